@@ -177,6 +177,55 @@ pub(crate) fn columns(rows: &[Vec<String>]) -> Vec<String> {
         .collect()
 }
 
+/// The header of [`script_header`] as comment lines behind `marker` (`%` or `#`), an empty line as the bare
+/// marker.
+pub(crate) fn comment_block(lines: &[String], marker: &str) -> String {
+    let mut out = String::new();
+    for line in lines {
+        if line.is_empty() {
+            out.push_str(marker);
+        } else {
+            out.push_str(marker);
+            out.push(' ');
+            out.push_str(line);
+        }
+        out.push('\n');
+    }
+    out
+}
+
+/// The rows of `m` as comma-separated literals (`literal` writes each number), columns right-aligned, each
+/// row paired with its signal's name (empty when `row_names` is short); `None` for an empty matrix.
+pub(crate) fn aligned_rows<'n>(
+    m: &DMatrix<f64>,
+    row_names: &'n [String],
+    literal: impl Fn(f64) -> String,
+) -> Option<Vec<(String, &'n str)>> {
+    if m.ncols() == 0 || m.nrows() == 0 {
+        return None;
+    }
+    let cells: Vec<Vec<String>> = (0..m.nrows())
+        .map(|r| (0..m.ncols()).map(|c| literal(m[(r, c)])).collect())
+        .collect();
+    let widths: Vec<usize> = (0..m.ncols())
+        .map(|c| cells.iter().map(|row| row[c].len()).max().unwrap_or(1))
+        .collect();
+    Some(
+        cells
+            .iter()
+            .enumerate()
+            .map(|(r, row)| {
+                let line: Vec<String> = row
+                    .iter()
+                    .zip(&widths)
+                    .map(|(cell, w)| format!("{cell:>w$}"))
+                    .collect();
+                (line.join(", "), row_names.get(r).map_or("", String::as_str))
+            })
+            .collect(),
+    )
+}
+
 /// The header shared by the Octave and Python scripts, as comment lines without the comment marker.
 pub(crate) fn script_header(e: &Export<'_>, dense: &Dense, tool: &[&str]) -> Vec<String> {
     let model = e.model;

@@ -6,7 +6,7 @@
 //! beside its short ones (`stname`/`statename` in `@ss/__set__.m`, `inname`/`inputname` and
 //! `outname`/`outputname` in `@lti/set.m`), so one call runs in both without branching.
 
-use super::{Dense, Export, number, script_header};
+use super::{Dense, Export, aligned_rows, comment_block, number, script_header};
 use nalgebra::DMatrix;
 use std::fmt::Write as _;
 
@@ -18,13 +18,7 @@ pub fn octave(e: &Export<'_>) -> String {
         "Runs in GNU Octave with the control package (`pkg install -forge control`) and in MATLAB with the",
         "Control System Toolbox. Numbers are written to read back to the same doubles, bit for bit.",
     ];
-    for line in script_header(e, &dense, &tool) {
-        if line.is_empty() {
-            out.push_str("%\n");
-        } else {
-            let _ = writeln!(out, "% {line}");
-        }
-    }
+    out.push_str(&comment_block(&script_header(e, &dense, &tool), "%"));
     out.push('\n');
     out.push_str("if exist('OCTAVE_VERSION', 'builtin')\n  pkg load control\nend\n\n");
     matrix(&mut out, "A", &dense.a, &dense.states);
@@ -50,25 +44,13 @@ pub fn octave(e: &Export<'_>) -> String {
 
 /// `NAME = [ ... ];` with one row a line, columns aligned, each row commented with its signal's name.
 fn matrix(out: &mut String, name: &str, m: &DMatrix<f64>, row_names: &[String]) {
-    if m.ncols() == 0 || m.nrows() == 0 {
+    let Some(rows) = aligned_rows(m, row_names, number) else {
         let _ = writeln!(out, "{name} = zeros({}, {});\n", m.nrows(), m.ncols());
         return;
-    }
-    let cells: Vec<Vec<String>> = (0..m.nrows())
-        .map(|r| (0..m.ncols()).map(|c| number(m[(r, c)])).collect())
-        .collect();
-    let widths: Vec<usize> = (0..m.ncols())
-        .map(|c| cells.iter().map(|row| row[c].len()).max().unwrap_or(1))
-        .collect();
+    };
     let _ = writeln!(out, "{name} = [");
-    for (r, row) in cells.iter().enumerate() {
-        let line: Vec<String> = row
-            .iter()
-            .zip(&widths)
-            .map(|(cell, w)| format!("{cell:>w$}"))
-            .collect();
-        let label = row_names.get(r).map_or("", String::as_str);
-        let _ = writeln!(out, "  {};  % {label}", line.join(", "));
+    for (line, label) in rows {
+        let _ = writeln!(out, "  {line};  % {label}");
     }
     out.push_str("];\n\n");
 }

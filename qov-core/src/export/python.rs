@@ -1,7 +1,7 @@
 //! A Python script for python-control (0.10 or later): numpy arrays `A, B, C, D` and
 //! `sys = control.ss(A, B, C, D, states=[...], inputs=[...], outputs=[...], name=...)`.
 
-use super::{Dense, Export, number, script_header};
+use super::{Dense, Export, aligned_rows, comment_block, number, script_header};
 use nalgebra::DMatrix;
 use std::fmt::Write as _;
 
@@ -13,13 +13,7 @@ pub fn python(e: &Export<'_>) -> String {
         "Needs python-control 0.10 or later and numpy (`pip install control numpy`). Numbers are written to",
         "read back to the same floats, bit for bit. Run it to print the system.",
     ];
-    for line in script_header(e, &dense, &tool) {
-        if line.is_empty() {
-            out.push_str("#\n");
-        } else {
-            let _ = writeln!(out, "# {line}");
-        }
-    }
+    out.push_str(&comment_block(&script_header(e, &dense, &tool), "#"));
     out.push_str("\nimport control\nimport numpy as np\n\n");
     matrix(&mut out, "A", &dense.a, &dense.states);
     matrix(&mut out, "B", &dense.b, &dense.states);
@@ -53,25 +47,13 @@ fn string(text: &str) -> String {
 
 /// `NAME = np.array([...], dtype=float)` with one row a line, columns aligned, each row commented.
 fn matrix(out: &mut String, name: &str, m: &DMatrix<f64>, row_names: &[String]) {
-    if m.ncols() == 0 || m.nrows() == 0 {
+    let Some(rows) = aligned_rows(m, row_names, literal) else {
         let _ = writeln!(out, "{name} = np.zeros(({}, {}))\n", m.nrows(), m.ncols());
         return;
-    }
-    let cells: Vec<Vec<String>> = (0..m.nrows())
-        .map(|r| (0..m.ncols()).map(|c| literal(m[(r, c)])).collect())
-        .collect();
-    let widths: Vec<usize> = (0..m.ncols())
-        .map(|c| cells.iter().map(|row| row[c].len()).max().unwrap_or(1))
-        .collect();
+    };
     let _ = writeln!(out, "{name} = np.array([");
-    for (r, row) in cells.iter().enumerate() {
-        let line: Vec<String> = row
-            .iter()
-            .zip(&widths)
-            .map(|(cell, w)| format!("{cell:>w$}"))
-            .collect();
-        let label = row_names.get(r).map_or("", String::as_str);
-        let _ = writeln!(out, "    [{}],  # {label}", line.join(", "));
+    for (line, label) in rows {
+        let _ = writeln!(out, "    [{line}],  # {label}");
     }
     out.push_str("], dtype=float)\n\n");
 }

@@ -215,6 +215,23 @@ fn percent(new: f64, old: f64) -> String {
     }
 }
 
+/// A passive-against-skyhook time plot on the bump, and its CSV.
+struct Comparison<'a> {
+    stem: String,
+    caption: String,
+    title: String,
+    y_label: String,
+    /// The decimated times, the CSV's first column.
+    times: &'a [f64],
+    /// The passive and the skyhook curve, each with its CSV column name.
+    curves: [(&'a [(f64, f64)], String); 2],
+    skyhook_label: &'a str,
+    /// The road, drawn as a third curve.
+    road: Option<&'a [(f64, f64)]>,
+    /// The road as the CSV's first data column (name, points).
+    road_column: Option<(&'a str, &'a [(f64, f64)])>,
+}
+
 /// The report being assembled: the page, the staged folder, the progress bar and the stdout summary.
 struct Report<'a> {
     staged: &'a Staged,
@@ -236,6 +253,46 @@ impl Report<'_> {
         self.staged.write(&csv_name, csv_text).map_err(invalid)?;
         self.page.figure(stem, caption, &csv_name);
         Ok(())
+    }
+
+    fn comparison(&mut self, c: Comparison<'_>) -> Result<(), CliError> {
+        let [(passive, passive_column), (skyhook, skyhook_column)] = c.curves;
+        let mut series = vec![
+            Series {
+                label: "passive".into(),
+                points: passive,
+            },
+            Series {
+                label: c.skyhook_label.to_string(),
+                points: skyhook,
+            },
+        ];
+        if let Some(road) = c.road {
+            series.push(Series {
+                label: "road".into(),
+                points: road,
+            });
+        }
+        let chart = Chart {
+            title: c.title,
+            x_label: "time [s]".into(),
+            y_label: c.y_label,
+            log_x: false,
+            series,
+        };
+        let values = |points: &[(f64, f64)]| points.iter().map(|p| p.1).collect::<Vec<f64>>();
+        let mut columns = Vec::new();
+        if let Some((name, road)) = c.road_column {
+            columns.push((name.to_string(), values(road)));
+        }
+        columns.push((passive_column, values(passive)));
+        columns.push((skyhook_column, values(skyhook)));
+        self.figure(
+            &c.stem,
+            &c.caption,
+            &chart,
+            csv("time_s", c.times, &columns),
+        )
     }
 
     fn table(
@@ -341,91 +398,49 @@ pub fn run(args: ReportArgs) -> Result<String, CliError> {
     let times: Vec<f64> = passive.trajectory.times.clone();
     let plot_times: Vec<f64> = times.iter().step_by(PLOT_EVERY).copied().collect();
     let road: Vec<(f64, f64)> = decimate(&times, passive.trajectory.road(0), 1e3);
+    let skyhook_label = format!("skyhook {csky} Ns/m");
     for (j, dof) in model.dofs.iter().enumerate() {
         let (unit, scale, acc_unit) = dof_unit(dof.kind);
+        let body = &model.bodies[dof.body].name;
         let p = decimate(&times, passive.trajectory.state(2 * j), scale);
         let s = decimate(&times, sky.trajectory.state(2 * j), scale);
-        let mut series = vec![
-            Series {
-                label: "passive".into(),
-                points: &p,
-            },
-            Series {
-                label: format!("skyhook {csky} Ns/m"),
-                points: &s,
-            },
-        ];
-        if dof.kind == DofKind::Heave {
-            series.push(Series {
-                label: "road".into(),
-                points: &road,
-            });
-        }
-        let body = &model.bodies[dof.body].name;
-        let chart = Chart {
-            title: format!("{} ({body}): displacement on the bump", dof.name),
-            x_label: "time [s]".into(),
-            y_label: format!("{} [{unit}]", dof.name),
-            log_x: false,
-            series,
-        };
-        let columns = vec![
-            ("road_mm".to_string(), road.iter().map(|p| p.1).collect()),
-            (
-                format!("{}_passive_{unit}", dof.name),
-                p.iter().map(|p| p.1).collect(),
-            ),
-            (
-                format!("{}_skyhook_{unit}", dof.name),
-                s.iter().map(|p| p.1).collect(),
-            ),
-        ];
-        r.figure(
-            &format!("bump_{}_displacement", dof.name),
-            &format!(
+        let road_series = (dof.kind == DofKind::Heave).then_some(&road[..]);
+        r.comparison(Comparison {
+            stem: format!("bump_{}_displacement", dof.name),
+            caption: format!(
                 "Displacement of {} ({body}) on the bump, passive and skyhook.",
                 dof.name
             ),
-            &chart,
-            csv("time_s", &plot_times, &columns),
-        )?;
+            title: format!("{} ({body}): displacement on the bump", dof.name),
+            y_label: format!("{} [{unit}]", dof.name),
+            times: &plot_times,
+            curves: [
+                (&p, format!("{}_passive_{unit}", dof.name)),
+                (&s, format!("{}_skyhook_{unit}", dof.name)),
+            ],
+            skyhook_label: &skyhook_label,
+            road: road_series,
+            road_column: Some(("road_mm", &road)),
+        })?;
         let pa = decimate(&times, passive.trajectory.acceleration(j), 1.0);
         let sa = decimate(&times, sky.trajectory.acceleration(j), 1.0);
-        let chart = Chart {
-            title: format!("{} ({body}): acceleration on the bump", dof.name),
-            x_label: "time [s]".into(),
-            y_label: format!("{}'' [{acc_unit}]", dof.name),
-            log_x: false,
-            series: vec![
-                Series {
-                    label: "passive".into(),
-                    points: &pa,
-                },
-                Series {
-                    label: format!("skyhook {csky} Ns/m"),
-                    points: &sa,
-                },
-            ],
-        };
-        let columns = vec![
-            (
-                format!("{}_acc_passive", dof.name),
-                pa.iter().map(|p| p.1).collect(),
-            ),
-            (
-                format!("{}_acc_skyhook", dof.name),
-                sa.iter().map(|p| p.1).collect(),
-            ),
-        ];
-        r.figure(
-            &format!("bump_{}_acceleration", dof.name),
-            &format!(
+        r.comparison(Comparison {
+            stem: format!("bump_{}_acceleration", dof.name),
+            caption: format!(
                 "Acceleration of {} ({body}) on the bump, passive and skyhook.",
                 dof.name
             ),
-            &chart,
-            csv("time_s", &plot_times, &columns),
-        )?;
+            title: format!("{} ({body}): acceleration on the bump", dof.name),
+            y_label: format!("{}'' [{acc_unit}]", dof.name),
+            times: &plot_times,
+            curves: [
+                (&pa, format!("{}_acc_passive", dof.name)),
+                (&sa, format!("{}_acc_skyhook", dof.name)),
+            ],
+            skyhook_label: &skyhook_label,
+            road: None,
+            road_column: None,
+        })?;
     }
     // Bump metrics, passive against skyhook, per DOF.
     let header: Vec<String> = [
