@@ -203,6 +203,113 @@ pub fn hold_matrices(
     }
 }
 
+/// One step of [`Hold`] as an affine map: x1 = phi x0 + controls u + road0 w0 + road1 w1 (the road
+/// velocities (w1 - w0) / dt folded into the two road matrices).
+#[derive(Debug, Clone)]
+pub struct HoldStep {
+    /// e^(A dt).
+    pub phi: DMatrix<f64>,
+    /// Coefficient of the held control forces.
+    pub controls: DMatrix<f64>,
+    /// Coefficient of the road heights at the start of the step.
+    pub road0: DMatrix<f64>,
+    /// Coefficient of the road heights at the end of the step.
+    pub road1: DMatrix<f64>,
+}
+
+impl HoldStep {
+    /// The hold step of the numeric system for steps of `dt`.
+    pub fn new(numeric: &NumericSystem, dt: f64) -> Self {
+        let (n, nu, nr) = (numeric.a.nrows(), numeric.bu.ncols(), numeric.bw.ncols());
+        // Held inputs: the controls and (when a damper ends on a road) the road velocities.
+        let mut held = DMatrix::zeros(n, nu + nr);
+        held.view_mut((0, 0), (n, nu)).copy_from(&numeric.bu);
+        held.view_mut((0, nu), (n, nr)).copy_from(&numeric.bw_rate);
+        let h = hold_matrices(&numeric.a, &held, &numeric.bw, dt);
+        // The road velocity over the step is (w1 - w0) / dt.
+        let rate = h.gamma_zoh.view((0, nu), (n, nr)) / dt;
+        HoldStep {
+            road0: &h.gamma_foh0 - &rate,
+            road1: &h.gamma_foh1 + &rate,
+            controls: h.gamma_zoh.view((0, 0), (n, nu)).into_owned(),
+            phi: h.phi,
+        }
+    }
+}
+
+/// One step of [`Rk4::step`] of x' = A x + Bu u + Bw w + Bw_rate w' as an affine map, the control held
+/// and the roads taken at the step's start (0), middle (m, used by k2 and k3) and end (1):
+///
+/// x1 = P x0 + h/6 [M0 b0 + Mm bm + b1], b = Bu u + Bw w + Bw_rate w',
+///
+/// with P = I + hA + h²A²/2 + h³A³/6 + h⁴A⁴/24 (RK4's amplification polynomial),
+/// M0 = I + hA + h²A²/2 + h³A³/4 and Mm = 4I + 2hA + h²A²/2. (Expand k1 = A x0 + b0,
+/// k2 = A (x0 + h/2 k1) + bm, k3 = A (x0 + h/2 k2) + bm, k4 = A (x0 + h k3) + b1 and collect.)
+#[derive(Debug, Clone)]
+pub struct Rk4Step {
+    /// The amplification polynomial P(hA).
+    pub p: DMatrix<f64>,
+    /// Coefficient of the held controls: h/6 (M0 + Mm + I) Bu.
+    pub controls: DMatrix<f64>,
+    /// Coefficients of the road heights at the start, middle and end: h/6 M0 Bw, h/6 Mm Bw, h/6 Bw.
+    pub roads: [DMatrix<f64>; 3],
+    /// Coefficients of the road velocities at the start, middle and end (the same with Bw_rate).
+    pub road_rates: [DMatrix<f64>; 3],
+    /// An upper bound of the spectral radius of A, 1/s: the smallest of ||A^k||^(1/k) (infinity norm,
+    /// k = 1, 2, 3, 4).
+    pub spectral_radius_bound: f64,
+}
+
+/// The infinity norm (largest absolute row sum).
+fn infinity_norm(m: &DMatrix<f64>) -> f64 {
+    m.row_iter()
+        .map(|r| r.iter().map(|v| v.abs()).sum::<f64>())
+        .fold(0.0, f64::max)
+}
+
+impl Rk4Step {
+    /// The RK4 step of the numeric system for steps of `dt`.
+    pub fn new(numeric: &NumericSystem, dt: f64) -> Self {
+        let a = &numeric.a;
+        let n = a.nrows();
+        let i = DMatrix::<f64>::identity(n, n);
+        let ha = a * dt;
+        let ha2 = &ha * &ha;
+        let ha3 = &ha2 * &ha;
+        let ha4 = &ha3 * &ha;
+        let p = &i + &ha + &ha2 * 0.5 + &ha3 * (1.0 / 6.0) + &ha4 * (1.0 / 24.0);
+        let m0 = (&i + &ha + &ha2 * 0.5 + &ha3 * 0.25) * (dt / 6.0);
+        let mm = (&i * 4.0 + &ha * 2.0 + &ha2 * 0.5) * (dt / 6.0);
+        let m1 = &i * (dt / 6.0);
+        let controls = (&m0 + &mm + &m1) * &numeric.bu;
+        let spectral_radius_bound = [
+            infinity_norm(&ha),
+            infinity_norm(&ha2).sqrt(),
+            infinity_norm(&ha3).cbrt(),
+            infinity_norm(&ha4).sqrt().sqrt(),
+        ]
+        .into_iter()
+        .fold(f64::INFINITY, f64::min)
+            / dt;
+        Rk4Step {
+            roads: [&m0 * &numeric.bw, &mm * &numeric.bw, &m1 * &numeric.bw],
+            road_rates: [
+                &m0 * &numeric.bw_rate,
+                &mm * &numeric.bw_rate,
+                &m1 * &numeric.bw_rate,
+            ],
+            controls,
+            p,
+            spectral_radius_bound,
+        }
+    }
+}
+
+/// A lower bound of [`rk4_stability_radius`] over every ray into the closed left half-plane: a mode with
+/// |lambda| dt at most this is inside RK4's stability region whatever its direction (checked against
+/// the radius on a fine grid of angles by a test).
+pub const RK4_SMALLEST_STABILITY_RADIUS: f64 = 2.5;
+
 /// A dense row-major matrix, small and allocation-free to apply.
 #[derive(Debug, Clone)]
 struct Dense {
@@ -256,23 +363,13 @@ impl<S: Clone + AsRef<[f64]> + AsMut<[f64]>> Hold<S> {
 
     /// Discretises numeric matrices; `zero` is a state of the right size.
     pub fn from_numeric(numeric: &NumericSystem, zero: S, dt: f64) -> Self {
-        let (n, nu, nr) = (numeric.a.nrows(), numeric.bu.ncols(), numeric.bw.ncols());
-        // Held inputs: the controls and (when a damper ends on a road) the road velocities.
-        let mut held = DMatrix::zeros(n, nu + nr);
-        held.view_mut((0, 0), (n, nu)).copy_from(&numeric.bu);
-        held.view_mut((0, nu), (n, nr)).copy_from(&numeric.bw_rate);
-        let h = hold_matrices(&numeric.a, &held, &numeric.bw, dt);
-        // The road velocity over the step is (w1 - w0) / dt.
-        let rate = h.gamma_zoh.view((0, nu), (n, nr)) / dt;
-        let road0 = &h.gamma_foh0 - &rate;
-        let road1 = &h.gamma_foh1 + &rate;
-        let controls = h.gamma_zoh.view((0, 0), (n, nu)).into_owned();
+        let m = HoldStep::new(numeric, dt);
         Hold {
             dt,
-            phi: Dense::from(&h.phi),
-            controls: Dense::from(&controls),
-            road0: Dense::from(&road0),
-            road1: Dense::from(&road1),
+            phi: Dense::from(&m.phi),
+            controls: Dense::from(&m.controls),
+            road0: Dense::from(&m.road0),
+            road1: Dense::from(&m.road1),
             next: zero,
         }
     }
@@ -305,6 +402,22 @@ mod tests {
         let imaginary = rk4_stability_radius(std::f64::consts::FRAC_PI_2).unwrap();
         assert!((imaginary - 8f64.sqrt()).abs() < 1e-6, "{imaginary}");
         assert!(rk4_stability_radius(0.3).is_none());
+    }
+
+    #[test]
+    fn smallest_stability_radius_is_a_lower_bound() {
+        let (lo, hi) = (
+            std::f64::consts::FRAC_PI_2,
+            3.0 * std::f64::consts::FRAC_PI_2,
+        );
+        let mut smallest = f64::INFINITY;
+        for k in 0..=4000 {
+            let angle = lo + (hi - lo) * k as f64 / 4000.0;
+            if let Some(r) = rk4_stability_radius(angle) {
+                smallest = smallest.min(r);
+            }
+        }
+        assert!(smallest > RK4_SMALLEST_STABILITY_RADIUS, "{smallest}");
     }
 
     #[test]

@@ -183,6 +183,12 @@ impl WeightingFilter {
         }
     }
 
+    /// The discretisation: phi (row-major), the coefficients of the previous and the current sample,
+    /// and the output row c and feedthrough d (weighted = c x + d a).
+    pub(crate) fn parts(&self) -> (&[f64], &[f64], &[f64], &[f64], f64) {
+        (&self.phi, &self.input0, &self.input1, &self.c, self.d)
+    }
+
     /// Back to rest.
     pub fn reset(&mut self) {
         self.x.fill(0.0);

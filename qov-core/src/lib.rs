@@ -3,6 +3,7 @@
 #![forbid(unsafe_code)]
 
 pub mod assemble;
+pub mod batch;
 pub mod codegen;
 pub mod control;
 pub mod criteria;

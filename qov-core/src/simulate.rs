@@ -60,6 +60,48 @@ impl Options {
     }
 }
 
+impl Options {
+    /// The number of steps, after checking that the step and the duration are positive finite times
+    /// and give between 1 and [`MAX_STEPS`] steps.
+    pub fn checked_steps(&self) -> Result<usize, SimulateError> {
+        for (name, value) in [("dt", self.dt), ("duration", self.duration)] {
+            if !(value.is_finite() && value > 0.0) {
+                return Err(SimulateError::BadTime { name, value });
+            }
+        }
+        let steps = self.steps();
+        if steps == 0 {
+            return Err(SimulateError::TooShort {
+                duration: self.duration,
+                dt: self.dt,
+            });
+        }
+        if steps > MAX_STEPS {
+            return Err(SimulateError::TooManySteps {
+                steps,
+                dt: self.dt,
+                max: MAX_STEPS,
+            });
+        }
+        Ok(steps)
+    }
+}
+
+/// Checks RK4's step `dt` against the fastest mode of `a` ([`SimulateError::StepTooLarge`] beyond it).
+pub fn rk4_step_check(a: &nalgebra::DMatrix<f64>, dt: f64) -> Result<(), SimulateError> {
+    if let Some(limit) = rk4_largest_stable_dt(a)
+        && dt > limit.largest_stable_dt
+    {
+        return Err(SimulateError::StepTooLarge {
+            dt,
+            largest_stable_dt: limit.largest_stable_dt,
+            eigenvalue_re: limit.eigenvalue.re,
+            eigenvalue_im: limit.eigenvalue.im,
+        });
+    }
+    Ok(())
+}
+
 /// Why a simulation could not start or did not finish.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum SimulateError {
@@ -202,25 +244,7 @@ impl<'a, M: StateSpace, C: Controller> Simulation<'a, M, C> {
         controller: C,
         options: Options,
     ) -> Result<Self, SimulateError> {
-        for (name, value) in [("dt", options.dt), ("duration", options.duration)] {
-            if !(value.is_finite() && value > 0.0) {
-                return Err(SimulateError::BadTime { name, value });
-            }
-        }
-        let steps = options.steps();
-        if steps == 0 {
-            return Err(SimulateError::TooShort {
-                duration: options.duration,
-                dt: options.dt,
-            });
-        }
-        if steps > MAX_STEPS {
-            return Err(SimulateError::TooManySteps {
-                steps,
-                dt: options.dt,
-                max: MAX_STEPS,
-            });
-        }
+        let steps = options.checked_steps()?;
         let road_names = model.road_names();
         if road.channels() != road_names.len() {
             return Err(SimulateError::RoadChannels {
@@ -230,16 +254,7 @@ impl<'a, M: StateSpace, C: Controller> Simulation<'a, M, C> {
         }
         let stepper = match options.integrator {
             Integrator::Rk4 => {
-                if let Some(limit) = rk4_largest_stable_dt(&model.numeric().a)
-                    && options.dt > limit.largest_stable_dt
-                {
-                    return Err(SimulateError::StepTooLarge {
-                        dt: options.dt,
-                        largest_stable_dt: limit.largest_stable_dt,
-                        eigenvalue_re: limit.eigenvalue.re,
-                        eigenvalue_im: limit.eigenvalue.im,
-                    });
-                }
+                rk4_step_check(&model.numeric().a, options.dt)?;
                 Stepper::Rk4(Rk4::new(model))
             }
             Integrator::Zoh => Stepper::Hold(Hold::new(model, options.dt)),

@@ -1080,6 +1080,11 @@ impl Selection {
     pub fn transient(&self) -> bool {
         self.transient
     }
+
+    /// The Wk filter for the study's step (when an ISO 2631 metric is selected).
+    pub(crate) fn filter(&self) -> Option<&WeightingFilter> {
+        self.filter.as_ref()
+    }
 }
 
 // ---------------------------------------------------------------------------------------------------
@@ -1088,7 +1093,7 @@ impl Selection {
 
 /// (state index, coefficient) terms of a place's displacement at the run's parameter values, and its
 /// road channel.
-fn displacement_terms(
+pub(crate) fn displacement_terms(
     model: &Model,
     values: &[f64],
     k: &Kinematics,
@@ -1207,12 +1212,60 @@ struct Acceleration {
     sum_sq: f64,
 }
 
+/// The displacement terms of an actuator's two ends: the suspension deflection is up - low.
 #[derive(Debug, Clone)]
-struct ActuatorTerms {
-    up: Vec<(usize, f64)>,
-    up_road: Option<usize>,
-    low: Vec<(usize, f64)>,
-    low_road: Option<usize>,
+pub(crate) struct ActuatorTerms {
+    /// (DOF, coefficient) of the upper end.
+    pub(crate) up: Vec<(usize, f64)>,
+    /// The upper end's road channel.
+    pub(crate) up_road: Option<usize>,
+    /// (DOF, coefficient) of the lower end.
+    pub(crate) low: Vec<(usize, f64)>,
+    /// The lower end's road channel.
+    pub(crate) low_road: Option<usize>,
+}
+
+/// Every actuator's end terms at parameter values `values`.
+pub(crate) fn actuator_terms(model: &Model, values: &[f64]) -> Vec<ActuatorTerms> {
+    model
+        .actuators
+        .iter()
+        .map(|a| {
+            let (up, up_road) = displacement_terms(model, values, &a.upper.kinematics);
+            let (low, low_road) = displacement_terms(model, values, &a.lower.kinematics);
+            ActuatorTerms {
+                up,
+                up_road,
+                low,
+                low_road,
+            }
+        })
+        .collect()
+}
+
+/// The (DOF, coefficient) terms of an output's acceleration: displacements and deflections of bodies
+/// only (`None` for others).
+pub(crate) fn acceleration_terms(
+    model: &Model,
+    values: &[f64],
+    measure: &Measure,
+) -> Option<Vec<(usize, f64)>> {
+    match measure {
+        Measure::Displacement(p) if p.kinematics.road.is_none() => {
+            Some(displacement_terms(model, values, &p.kinematics).0)
+        }
+        Measure::Deflection(p, q) if p.kinematics.road.is_none() && q.kinematics.road.is_none() => {
+            let mut terms = displacement_terms(model, values, &p.kinematics).0;
+            terms.extend(
+                displacement_terms(model, values, &q.kinematics)
+                    .0
+                    .into_iter()
+                    .map(|(j, c)| (j, -c)),
+            );
+            Some(terms)
+        }
+        _ => None,
+    }
 }
 
 #[derive(Debug, Clone)]
@@ -1236,14 +1289,20 @@ struct ComfortTrack {
     mtvv: f64,
 }
 
+/// A tyre's dynamic load k (w - z) + c (w' - v) and its running statistics.
 #[derive(Debug, Clone)]
-struct TyreTrack {
+pub(crate) struct TyreTrack {
     element: usize,
-    terms: Vec<(usize, f64)>,
-    road: usize,
-    stiffness: f64,
-    damping: f64,
-    static_load: f64,
+    /// (DOF, coefficient) of the body end's displacement.
+    pub(crate) terms: Vec<(usize, f64)>,
+    /// The road channel.
+    pub(crate) road: usize,
+    /// The spring's stiffness, N/m.
+    pub(crate) stiffness: f64,
+    /// Dampers in parallel with it, Ns/m.
+    pub(crate) damping: f64,
+    /// The static load under gravity, N.
+    pub(crate) static_load: f64,
     max_abs: f64,
     min: f64,
     sum_sq: f64,
@@ -1350,26 +1409,7 @@ impl<M: StateSpace> Reducer<M> {
                         Statistic::PeakAcceleration | Statistic::RmsAcceleration
                             if t.acceleration.is_none() =>
                         {
-                            let terms = match measure {
-                                Measure::Displacement(p) if p.kinematics.road.is_none() => {
-                                    Some(displacement_terms(model, values, &p.kinematics).0)
-                                }
-                                Measure::Deflection(p, q)
-                                    if p.kinematics.road.is_none()
-                                        && q.kinematics.road.is_none() =>
-                                {
-                                    let mut terms =
-                                        displacement_terms(model, values, &p.kinematics).0;
-                                    terms.extend(
-                                        displacement_terms(model, values, &q.kinematics)
-                                            .0
-                                            .into_iter()
-                                            .map(|(j, c)| (j, -c)),
-                                    );
-                                    Some(terms)
-                                }
-                                _ => None,
-                            };
+                            let terms = acceleration_terms(model, values, measure);
                             t.acceleration = terms.map(|terms| Acceleration {
                                 terms,
                                 peak: 0.0,
@@ -1401,20 +1441,7 @@ impl<M: StateSpace> Reducer<M> {
             picks.push(pick);
         }
         let suspension = wants(&|q| matches!(q, Quantity::Suspension(_))).then(|| {
-            let actuators: Vec<ActuatorTerms> = model
-                .actuators
-                .iter()
-                .map(|a| {
-                    let (up, up_road) = displacement_terms(model, values, &a.upper.kinematics);
-                    let (low, low_road) = displacement_terms(model, values, &a.lower.kinematics);
-                    ActuatorTerms {
-                        up,
-                        up_road,
-                        low,
-                        low_road,
-                    }
-                })
-                .collect();
+            let actuators = actuator_terms(model, values);
             SuspensionTrack {
                 output: if actuators.is_empty() {
                     model.output_index("suspension_deflection")
@@ -1538,7 +1565,7 @@ impl<M: StateSpace> Reducer<M> {
 }
 
 /// The static deflection of the DOFs under gravity, K q = -g m (None if K is singular).
-fn static_deflection(model: &Model, values: &[f64]) -> Option<nalgebra::DVector<f64>> {
+pub(crate) fn static_deflection(model: &Model, values: &[f64]) -> Option<nalgebra::DVector<f64>> {
     let n = model.dof_count();
     let second = dense::assemble(model, values);
     let mut weight = nalgebra::DVector::zeros(n);
@@ -1550,7 +1577,8 @@ fn static_deflection(model: &Model, values: &[f64]) -> Option<nalgebra::DVector<
     second.stiffness.lu().solve(&weight)
 }
 
-fn tyre_track(
+/// The tyre-load terms of the spring `element` (None when it is not a tyre).
+pub(crate) fn tyre_track(
     model: &Model,
     values: &[f64],
     element: usize,

@@ -1,0 +1,1036 @@
+//! A batched kernel for sweeps: `L` runs of one study advanced together, lanes innermost, every lane
+//! with its own parameters, and their metrics reduced on the fly.
+//!
+//! # Why one kernel serves both integrators
+//!
+//! The models are linear and the control force is held over each step, so one step of either integrator
+//! is an affine map of the state and of the step's inputs:
+//!
+//! - the exact hold ([`Integrator::Zoh`]): x1 = phi x0 + Gu u + G0 w0 + G1 w1 ([`HoldStep`]);
+//! - RK4 as [`crate::integrate::Rk4::step`] takes it: x1 = P x0 + Gu u + the road heights and velocities
+//!   at the step's start, middle and end, each times its matrix ([`Rk4Step`]).
+//!
+//! So a step is z -> S z with z = [x, u, w, w', the step's later road samples] and S one `n x width`
+//! matrix per lane. The batch keeps z structure-of-arrays, `[f64; L]` per entry with the lanes
+//! innermost, and S as `[f64; L]` per entry, only the entries nonzero in some lane (the union of the
+//! lanes' patterns). Every inner loop is `for l in 0..L` over such arrays, which the compiler turns into
+//! vector (fused) multiply-adds.
+//!
+//! # A step of the batch
+//!
+//! 1. Road samples: when every lane's [`RoadInput`] is equal, the road is sampled once per study (a
+//!    table of every start and mid-step sample, cached in the [`Plan`]) and broadcast; else each lane
+//!    samples its own. The sample times are the scalar path's expressions (`i dt + dt`, `i dt + dt/2`),
+//!    so the road values are the same to the bit.
+//! 2. Control forces per lane from the state: every law of [`crate::control`] (passive, skyhook of
+//!    either variant, groundhook, hybrid) is alpha_sky * skyhook + alpha_ground * groundhook with
+//!    per-lane weights, the switching and the [`crate::control::Limits`] done as selects, branch-free.
+//! 3. The affine step.
+//! 4. The metrics: every metric the batch supports is a statistic of a "probe", a linear combination of
+//!    (x, u, w, w') (an output row of C/D, a DOF acceleration row of A/B, an actuator's deflection, a
+//!    tyre's dynamic load), so only the probes the selection needs are evaluated, then running
+//!    max/min/sums per lane, the ISO 2631 Wk filter lane-wise, and `max_force` from u. The samples are
+//!    those of [`crate::study::Reducer`]: the initial state, every step and the final state, the controls
+//!    computed at each.
+//!
+//! # What the batch does not do
+//!
+//! Overshoot and settling time (`OUTPUT.overshoot`, `OUTPUT.settling_time`: a static solve per run and,
+//! for outputs other than lengths, a data-dependent stack of peaks) and `iso2631.mtvv` (a one-second
+//! window per lane) have no batched form: [`Plan::new`] refuses a selection with them and the study runs
+//! through the scalar path. Everything else of [`Selection`] is supported.
+//!
+//! # Agreement with the scalar path
+//!
+//! The same samples and definitions, but the operations are ordered differently (the step is one matrix
+//! product instead of four derivative evaluations, fused multiply-adds where the machine has them), so the
+//! metrics agree with [`crate::study::simulate`]'s to rounding, not to the bit (the tests hold them to
+//! 1e-9 relative). A lane whose state stops being finite is reported as [`Outcome::NonFinite`], for the
+//! caller to run again on the scalar path, which stops at the first non-finite state with its
+//! [`SimulateError`]. Setup errors (times, road channels, RK4's step limit) are the scalar path's, by the
+//! same functions.
+
+use crate::control::{Law, Measurement, SkyhookVariant, Suspension};
+use crate::evaluate::NumericSystem;
+use crate::integrate::{HoldStep, RK4_SMALLEST_STABILITY_RADIUS, Rk4Step};
+use crate::iso2631::WeightingFilter;
+use crate::model::Model;
+use crate::road::RoadInput;
+use crate::simulate::{Integrator, Options, SimulateError, rk4_step_check};
+use crate::study::{
+    self, ComfortStatistic, Quantity, Selection, Statistic, SuspensionStatistic, TyreStatistic,
+};
+use nalgebra::DMatrix;
+use std::sync::OnceLock;
+
+/// The lane count the sweep uses (eight f64 lanes: one AVX-512 register, two AVX2 registers).
+pub const LANES: usize = 8;
+
+/// The most road samples (heights and velocities of every channel) a [`Plan`] keeps in its table; a
+/// longer run samples its shared road step by step instead.
+const ROAD_TABLE_LIMIT: usize = 1 << 21;
+
+/// Why a study cannot run on the batched kernel.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[error("metric `{metric}` has no batched form ({reason}); use the scalar kernel")]
+pub struct Unsupported {
+    /// The metric's name.
+    pub metric: String,
+    /// Why.
+    pub reason: &'static str,
+}
+
+/// One run of a batch: what the sweep builds for it.
+#[derive(Debug, Clone, Copy)]
+pub struct Run<'a> {
+    /// The run's numeric matrices.
+    pub numeric: &'a NumericSystem,
+    /// The run's parameter values (declaration order).
+    pub values: &'a [f64],
+    /// The run's controller.
+    pub controller: &'a Suspension,
+    /// The run's road.
+    pub road: &'a RoadInput,
+}
+
+/// What one run of a batch gave.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Outcome {
+    /// The metrics, in the selection's order (`None` where undefined, as [`crate::study::Reducer`]).
+    Metrics(Vec<Option<f64>>),
+    /// The run could not start (the scalar path's error for it).
+    Failed(SimulateError),
+    /// The state stopped being finite; run it on the scalar path for its error.
+    NonFinite,
+}
+
+/// Where a metric's value comes from.
+#[derive(Debug, Clone, Copy)]
+enum Pick {
+    Value(usize, Statistic),
+    Acceleration(usize, Statistic),
+    Suspension(SuspensionStatistic),
+    Comfort(ComfortStatistic),
+    Force,
+    Tyre(usize, TyreStatistic),
+    Undefined,
+}
+
+/// The Wk filter's discretisation, its zero entries dropped.
+#[derive(Debug, Clone)]
+struct Filter {
+    rows: Vec<Vec<(usize, f64)>>,
+    input0: Vec<f64>,
+    input1: Vec<f64>,
+    c: Vec<f64>,
+    d: f64,
+}
+
+impl Filter {
+    fn new(f: &WeightingFilter) -> Self {
+        let (phi, input0, input1, c, d) = f.parts();
+        let m = input0.len();
+        Filter {
+            rows: (0..m)
+                .map(|r| {
+                    (0..m)
+                        .map(|k| (k, phi[r * m + k]))
+                        .filter(|(_, v)| *v != 0.0)
+                        .collect()
+                })
+                .collect(),
+            input0: input0.to_vec(),
+            input1: input1.to_vec(),
+            c: c.to_vec(),
+            d,
+        }
+    }
+}
+
+/// The road samples of a run at every step's start and middle: point 2i is step i's start, 2i + 1 its
+/// middle.
+#[derive(Debug, Clone)]
+struct RoadTable {
+    heights: Vec<f64>,
+    rates: Vec<f64>,
+}
+
+/// The time of road point k (2i: the start of step i, 2i + 1: its middle), as the scalar path computes it.
+#[inline]
+fn point_time(k: usize, dt: f64) -> f64 {
+    let i = k / 2;
+    if k % 2 == 1 {
+        i as f64 * dt + 0.5 * dt
+    } else if i == 0 {
+        0.0
+    } else {
+        (i - 1) as f64 * dt + dt
+    }
+}
+
+impl RoadTable {
+    fn new(road: &RoadInput, steps: usize, dt: f64) -> Self {
+        let nr = road.channels();
+        let points = 2 * steps + 1;
+        let mut heights = vec![0.0; points * nr];
+        let mut rates = vec![0.0; points * nr];
+        for k in 0..points {
+            road.sample(
+                point_time(k, dt),
+                &mut heights[k * nr..(k + 1) * nr],
+                &mut rates[k * nr..(k + 1) * nr],
+            );
+        }
+        RoadTable { heights, rates }
+    }
+}
+
+/// A study's selection and options, checked for the batched kernel and turned into probes.
+#[derive(Debug)]
+pub struct Plan<'m> {
+    model: &'m Model,
+    options: Options,
+    /// The selection's step (the filter's, and the one lift-off times and the VDV are counted in).
+    metric_dt: f64,
+    values: Vec<usize>,
+    accelerations: Vec<usize>,
+    suspension: bool,
+    comfort: Option<(usize, Filter)>,
+    force: bool,
+    tyres: Vec<usize>,
+    picks: Vec<Pick>,
+    road_table: OnceLock<Option<(RoadInput, RoadTable)>>,
+}
+
+/// Fused a * b + c where the machine has FMA, else a * b + c.
+#[inline(always)]
+fn fma(a: f64, b: f64, c: f64) -> f64 {
+    #[cfg(target_feature = "fma")]
+    {
+        a.mul_add(b, c)
+    }
+    #[cfg(not(target_feature = "fma"))]
+    {
+        a * b + c
+    }
+}
+
+/// Rows of a per-lane matrix over z, only the entries nonzero in some lane.
+#[derive(Debug, Clone)]
+struct Rows<const L: usize> {
+    start: Vec<usize>,
+    cols: Vec<usize>,
+    coefs: Vec<[f64; L]>,
+}
+
+impl<const L: usize> Rows<L> {
+    /// Packs lane l's matrix `lanes[l]` (all of the same shape) lane-wise.
+    fn pack(lanes: [&DMatrix<f64>; L]) -> Self {
+        let (rows, width) = lanes[0].shape();
+        let mut out = Rows {
+            start: Vec::with_capacity(rows + 1),
+            cols: Vec::new(),
+            coefs: Vec::new(),
+        };
+        out.start.push(0);
+        for r in 0..rows {
+            for c in 0..width {
+                if lanes.iter().any(|m| m[(r, c)] != 0.0) {
+                    out.cols.push(c);
+                    out.coefs.push(std::array::from_fn(|l| lanes[l][(r, c)]));
+                }
+            }
+            out.start.push(out.cols.len());
+        }
+        out
+    }
+
+    fn len(&self) -> usize {
+        self.start.len() - 1
+    }
+
+    /// Row r times z, every lane.
+    #[inline(always)]
+    fn row(&self, r: usize, z: &[[f64; L]]) -> [f64; L] {
+        let (s, e) = (self.start[r], self.start[r + 1]);
+        let mut acc = [0.0; L];
+        for (c, &j) in self.coefs[s..e].iter().zip(&self.cols[s..e]) {
+            let v = &z[j];
+            for l in 0..L {
+                acc[l] = fma(c[l], v[l], acc[l]);
+            }
+        }
+        acc
+    }
+
+    /// Every row times z into `out`.
+    #[inline(always)]
+    fn apply(&self, z: &[[f64; L]], out: &mut [[f64; L]]) {
+        for (r, o) in out.iter_mut().enumerate() {
+            *o = self.row(r, z);
+        }
+    }
+}
+
+/// The column layout of z: x, u, the roads and road velocities at the sample, then the step's later
+/// road samples (ZOH: the roads at the end; RK4: roads and velocities at the middle, then at the end).
+#[derive(Debug, Clone, Copy)]
+struct Layout {
+    n: usize,
+    nu: usize,
+    nr: usize,
+    rk4: bool,
+}
+
+impl Layout {
+    fn u(&self) -> usize {
+        self.n
+    }
+    fn w(&self) -> usize {
+        self.n + self.nu
+    }
+    fn rate(&self) -> usize {
+        self.n + self.nu + self.nr
+    }
+    fn extra(&self) -> usize {
+        self.n + self.nu + 2 * self.nr
+    }
+    fn width(&self) -> usize {
+        self.extra() + if self.rk4 { 4 } else { 1 } * self.nr
+    }
+}
+
+/// A lane's step matrix over z.
+fn step_matrix(numeric: &NumericSystem, lay: Layout, dt: f64) -> (DMatrix<f64>, f64) {
+    let (n, nr) = (lay.n, lay.nr);
+    let mut s = DMatrix::zeros(n, lay.width());
+    let mut put = |col: usize, m: &DMatrix<f64>| {
+        if m.ncols() > 0 {
+            s.view_mut((0, col), (n, m.ncols())).copy_from(m);
+        }
+    };
+    if lay.rk4 {
+        let r = Rk4Step::new(numeric, dt);
+        put(0, &r.p);
+        put(lay.u(), &r.controls);
+        put(lay.w(), &r.roads[0]);
+        put(lay.rate(), &r.road_rates[0]);
+        put(lay.extra(), &r.roads[1]);
+        put(lay.extra() + nr, &r.road_rates[1]);
+        put(lay.extra() + 2 * nr, &r.roads[2]);
+        put(lay.extra() + 3 * nr, &r.road_rates[2]);
+        (s, r.spectral_radius_bound)
+    } else {
+        let h = HoldStep::new(numeric, dt);
+        put(0, &h.phi);
+        put(lay.u(), &h.controls);
+        put(lay.w(), &h.road0);
+        put(lay.extra(), &h.road1);
+        (s, 0.0)
+    }
+}
+
+/// The per-lane law: force = sky_weight * skyhook + ground_weight * groundhook, then the limits.
+#[derive(Debug, Clone, Copy)]
+struct Gains {
+    sky_gain: f64,
+    ground_gain: f64,
+    sky_weight: f64,
+    ground_weight: f64,
+    paper: bool,
+    semi_active: bool,
+    max_force: f64,
+}
+
+impl Gains {
+    fn of(s: &Suspension) -> Self {
+        let (sky_gain, ground_gain, sky_weight, ground_weight, variant) = match *s.law() {
+            Law::Passive => (0.0, 0.0, 0.0, 0.0, SkyhookVariant::Classical),
+            Law::Skyhook { gain, variant } => (gain, 0.0, 1.0, 0.0, variant),
+            Law::Groundhook { gain } => (0.0, gain, 0.0, 1.0, SkyhookVariant::Classical),
+            Law::Hybrid {
+                sky_gain,
+                ground_gain,
+                alpha,
+                variant,
+            } => (sky_gain, ground_gain, alpha, 1.0 - alpha, variant),
+        };
+        Gains {
+            sky_gain,
+            ground_gain,
+            sky_weight,
+            ground_weight,
+            paper: variant == SkyhookVariant::Paper,
+            semi_active: s.limits().semi_active,
+            max_force: s.limits().max_force.unwrap_or(f64::INFINITY),
+        }
+    }
+}
+
+/// A measurement as a row over z.
+fn measurement_row(m: &Measurement, lay: Layout, row: &mut [f64]) {
+    for &(i, c) in &m.states {
+        row[i] += c;
+    }
+    for &(r, c) in &m.roads {
+        if r < lay.nr {
+            row[lay.rate() + r] += c;
+        }
+    }
+}
+
+/// Running statistics of one probe, per lane.
+#[derive(Debug, Clone, Copy)]
+struct Stats<const L: usize> {
+    max: [f64; L],
+    min: [f64; L],
+    peak: [f64; L],
+    sum_sq: [f64; L],
+}
+
+impl<const L: usize> Stats<L> {
+    fn new() -> Self {
+        Stats {
+            max: [f64::NEG_INFINITY; L],
+            min: [f64::INFINITY; L],
+            peak: [0.0; L],
+            sum_sq: [0.0; L],
+        }
+    }
+}
+
+impl<'m> Plan<'m> {
+    /// Checks that every metric of `selection` has a batched form (see the module documentation) and
+    /// prepares its probes, for runs of `model` with `options`.
+    pub fn new(
+        model: &'m Model,
+        selection: &Selection,
+        options: Options,
+    ) -> Result<Self, Unsupported> {
+        let defaults = model.default_values();
+        let mut plan = Plan {
+            model,
+            options,
+            metric_dt: selection.dt(),
+            values: Vec::new(),
+            accelerations: Vec::new(),
+            suspension: false,
+            comfort: None,
+            force: false,
+            tyres: Vec::new(),
+            picks: Vec::with_capacity(selection.len()),
+            road_table: OnceLock::new(),
+        };
+        let index = |list: &mut Vec<usize>, v: usize| match list.iter().position(|&o| o == v) {
+            Some(k) => k,
+            None => {
+                list.push(v);
+                list.len() - 1
+            }
+        };
+        for (name, q) in selection.names().zip(selection.quantities()) {
+            let unsupported = |reason| Unsupported {
+                metric: name.to_string(),
+                reason,
+            };
+            let pick = match q {
+                Quantity::Output { statistic, .. }
+                    if matches!(statistic, Statistic::Overshoot | Statistic::SettlingTime) =>
+                {
+                    return Err(unsupported(
+                        "overshoot and settling time need the run's static response and, for outputs \
+                         other than lengths, a data-dependent record of peaks",
+                    ));
+                }
+                Quantity::Output { output, statistic }
+                    if matches!(
+                        statistic,
+                        Statistic::PeakAcceleration | Statistic::RmsAcceleration
+                    ) =>
+                {
+                    let measure = &model.outputs[output].measure;
+                    if study::acceleration_terms(model, &defaults, measure).is_some() {
+                        Pick::Acceleration(index(&mut plan.accelerations, output), statistic)
+                    } else {
+                        Pick::Undefined
+                    }
+                }
+                Quantity::Output { output, statistic } => {
+                    Pick::Value(index(&mut plan.values, output), statistic)
+                }
+                Quantity::Suspension(s) => {
+                    plan.suspension = true;
+                    Pick::Suspension(s)
+                }
+                Quantity::Comfort(ComfortStatistic::Mtvv) => {
+                    return Err(unsupported(
+                        "the MTVV keeps a one-second window of weighted samples per run",
+                    ));
+                }
+                Quantity::Comfort(s) => match (selection.filter(), selection.comfort_dof()) {
+                    (Some(f), Some(dof)) => {
+                        plan.comfort = Some((dof, Filter::new(f)));
+                        Pick::Comfort(s)
+                    }
+                    _ => Pick::Undefined,
+                },
+                Quantity::MaxForce => {
+                    plan.force = true;
+                    Pick::Force
+                }
+                Quantity::Tyre { element, statistic } => {
+                    Pick::Tyre(index(&mut plan.tyres, element), statistic)
+                }
+            };
+            plan.picks.push(pick);
+        }
+        Ok(plan)
+    }
+
+    /// The options the runs are simulated with.
+    pub fn options(&self) -> &Options {
+        &self.options
+    }
+
+    /// Simulates `runs` (any number, `L` at a time) and gives each its outcome, in order.
+    pub fn run<const L: usize>(&self, runs: &[Run<'_>]) -> Vec<Outcome> {
+        let mut out = Vec::with_capacity(runs.len());
+        for chunk in runs.chunks(L.max(1)) {
+            out.extend(self.batch::<L>(chunk));
+        }
+        out
+    }
+
+    /// The road table for `road`, when it is the study's cached road (the first one asked for).
+    fn table(&self, road: &RoadInput, steps: usize) -> Option<&RoadTable> {
+        let points = (2 * steps + 1).saturating_mul(2 * road.channels());
+        let cached = self.road_table.get_or_init(|| {
+            (points <= ROAD_TABLE_LIMIT)
+                .then(|| (road.clone(), RoadTable::new(road, steps, self.options.dt)))
+        });
+        match cached {
+            Some((r, t)) if r == road => Some(t),
+            _ => None,
+        }
+    }
+
+    /// Up to L runs as one batch.
+    fn batch<const L: usize>(&self, runs: &[Run<'_>]) -> Vec<Outcome> {
+        let steps = match self.options.checked_steps() {
+            Ok(s) => s,
+            Err(e) => return runs.iter().map(|_| Outcome::Failed(e.clone())).collect(),
+        };
+        let dt = self.options.dt;
+        let rk4 = self.options.integrator == Integrator::Rk4;
+        let Some(first) = runs.first() else {
+            return Vec::new();
+        };
+        let lay = Layout {
+            n: first.numeric.a.nrows(),
+            nu: first.numeric.bu.ncols(),
+            nr: first.numeric.bw.ncols(),
+            rk4,
+        };
+        // Setup checks and step matrices, lane by lane (the scalar path's checks, in its order).
+        let mut outcomes: Vec<Option<Outcome>> = vec![None; runs.len()];
+        let mut steps_of: Vec<Option<DMatrix<f64>>> = vec![None; runs.len()];
+        for (k, run) in runs.iter().enumerate() {
+            let shape = (
+                run.numeric.a.nrows(),
+                run.numeric.bu.ncols(),
+                run.numeric.bw.ncols(),
+            );
+            if run.road.channels() != shape.2 {
+                outcomes[k] = Some(Outcome::Failed(SimulateError::RoadChannels {
+                    expected: shape.2,
+                    found: run.road.channels(),
+                }));
+                continue;
+            }
+            if shape != (lay.n, lay.nu, lay.nr) || run.controller.sensors().len() != lay.nu {
+                // Not one study; cannot happen from the sweep. Leave it to the scalar path.
+                outcomes[k] = Some(Outcome::NonFinite);
+                continue;
+            }
+            let (s, radius) = step_matrix(run.numeric, lay, dt);
+            // RK4's check needs A's eigenvalues only when |lambda| dt could reach the stability region's
+            // boundary: below RK4_SMALLEST_STABILITY_RADIUS every direction is stable, so the decision
+            // is the scalar path's.
+            if rk4
+                && !(radius * dt <= RK4_SMALLEST_STABILITY_RADIUS)
+                && let Err(e) = rk4_step_check(&run.numeric.a, dt)
+            {
+                outcomes[k] = Some(Outcome::Failed(e));
+                continue;
+            }
+            steps_of[k] = Some(s);
+        }
+        let live: Vec<usize> = (0..runs.len()).filter(|&k| steps_of[k].is_some()).collect();
+        if live.is_empty() {
+            return outcomes.into_iter().map(|o| o.expect("failed")).collect();
+        }
+        // Lane l runs live[l]; the lanes beyond are copies of the first, their results dropped.
+        let map: [usize; L] = std::array::from_fn(|l| live[l.min(live.len() - 1)]);
+        let lane_steps: [&DMatrix<f64>; L] =
+            std::array::from_fn(|l| steps_of[map[l]].as_ref().expect("live"));
+        let lanes: [Run<'_>; L] = std::array::from_fn(|l| runs[map[l]]);
+        let metrics = self.simulate::<L>(&lanes, lane_steps, lay, steps);
+        for (l, &k) in live.iter().enumerate() {
+            outcomes[k] = Some(metrics[l].clone());
+        }
+        outcomes
+            .into_iter()
+            .map(|o| o.unwrap_or(Outcome::NonFinite))
+            .collect()
+    }
+
+    /// The probes of a lane: rows over z (see the plan's lists for their order), and the tyres' static
+    /// loads (`None` when the stiffness matrix is singular).
+    fn probes(&self, run: &Run<'_>, lay: Layout) -> (DMatrix<f64>, Option<Vec<f64>>) {
+        let model = self.model;
+        let num = run.numeric;
+        let values = run.values;
+        let width = lay.width();
+        let mut rows: Vec<Vec<f64>> = Vec::new();
+        // [A | Bu | Bw | Bw_rate] row i, scaled, added to `row`.
+        let add_dynamics = |row: &mut [f64], i: usize, c: f64| {
+            for j in 0..lay.n {
+                row[j] += c * num.a[(i, j)];
+            }
+            for j in 0..lay.nu {
+                row[lay.u() + j] += c * num.bu[(i, j)];
+            }
+            for j in 0..lay.nr {
+                row[lay.w() + j] += c * num.bw[(i, j)];
+                row[lay.rate() + j] += c * num.bw_rate[(i, j)];
+            }
+        };
+        let output_row = |o: usize| {
+            let mut row = vec![0.0; width];
+            for j in 0..lay.n {
+                row[j] = num.c[(o, j)];
+            }
+            for j in 0..lay.nu {
+                row[lay.u() + j] = num.du[(o, j)];
+            }
+            for j in 0..lay.nr {
+                row[lay.w() + j] = num.dw[(o, j)];
+                row[lay.rate() + j] = num.dw_rate[(o, j)];
+            }
+            row
+        };
+        for &o in &self.values {
+            rows.push(output_row(o));
+        }
+        for &o in &self.accelerations {
+            let mut row = vec![0.0; width];
+            let terms = study::acceleration_terms(model, values, &model.outputs[o].measure)
+                .unwrap_or_default();
+            for (j, c) in terms {
+                add_dynamics(&mut row, 2 * j + 1, c);
+            }
+            rows.push(row);
+        }
+        if self.suspension {
+            let actuators = study::actuator_terms(model, values);
+            for a in &actuators {
+                let mut row = vec![0.0; width];
+                for &(j, c) in &a.up {
+                    row[2 * j] += c;
+                }
+                for &(j, c) in &a.low {
+                    row[2 * j] -= c;
+                }
+                if let Some(r) = a.up_road {
+                    row[lay.w() + r] += 1.0;
+                }
+                if let Some(r) = a.low_road {
+                    row[lay.w() + r] -= 1.0;
+                }
+                rows.push(row);
+            }
+            if actuators.is_empty()
+                && let Some(o) = model.output_index("suspension_deflection")
+            {
+                rows.push(output_row(o));
+            }
+        }
+        if let Some((dof, _)) = &self.comfort {
+            let mut row = vec![0.0; width];
+            add_dynamics(&mut row, 2 * dof + 1, 1.0);
+            rows.push(row);
+        }
+        let mut static_loads = None;
+        if !self.tyres.is_empty() {
+            let q = study::static_deflection(model, values);
+            let mut loads = Vec::with_capacity(self.tyres.len());
+            for &e in &self.tyres {
+                let mut row = vec![0.0; width];
+                let t = q
+                    .as_ref()
+                    .and_then(|q| study::tyre_track(model, values, e, q));
+                if let Some(t) = &t {
+                    for &(j, c) in &t.terms {
+                        row[2 * j] -= t.stiffness * c;
+                        row[2 * j + 1] -= t.damping * c;
+                    }
+                    row[lay.w() + t.road] += t.stiffness;
+                    row[lay.rate() + t.road] += t.damping;
+                    loads.push(t.static_load);
+                }
+                rows.push(row);
+            }
+            if q.is_some() && loads.len() == self.tyres.len() {
+                static_loads = Some(loads);
+            }
+        }
+        let count = rows.len();
+        let matrix = DMatrix::from_fn(count, width, |r, c| rows[r][c]);
+        (matrix, static_loads)
+    }
+
+    /// Simulates L lanes (all set up) and reduces their metrics.
+    fn simulate<const L: usize>(
+        &self,
+        lanes: &[Run<'_>; L],
+        step_matrices: [&DMatrix<f64>; L],
+        lay: Layout,
+        steps: usize,
+    ) -> [Outcome; L] {
+        let dt = self.options.dt;
+        let rk4 = lay.rk4;
+        let (n, nu, nr) = (lay.n, lay.nu, lay.nr);
+        let width = lay.width();
+        let step = Rows::<L>::pack(step_matrices);
+        // Probes.
+        let mut probe_mats = Vec::with_capacity(L);
+        let mut statics: Vec<Option<Vec<f64>>> = Vec::with_capacity(L);
+        for run in lanes.iter() {
+            let (m, s) = self.probes(run, lay);
+            probe_mats.push(m);
+            statics.push(s);
+        }
+        let probes = Rows::<L>::pack(std::array::from_fn(|l| &probe_mats[l]));
+        let (nv, na) = (self.values.len(), self.accelerations.len());
+        let ns = if self.suspension {
+            probes.len() - nv - na - usize::from(self.comfort.is_some()) - self.tyres.len()
+        } else {
+            0
+        };
+        let comfort_probe = nv + na + ns;
+        let tyre_probe = comfort_probe + usize::from(self.comfort.is_some());
+        // Controls: a body and a wheel row per actuator, and the per-lane gains.
+        let passive = lanes.iter().all(|r| *r.controller.law() == Law::Passive);
+        let sensor_mats: Vec<DMatrix<f64>> = lanes
+            .iter()
+            .map(|run| {
+                let mut m = DMatrix::zeros(2 * nu, width);
+                for (a, s) in run.controller.sensors().iter().enumerate() {
+                    let mut body = vec![0.0; width];
+                    let mut wheel = vec![0.0; width];
+                    measurement_row(&s.body_velocity, lay, &mut body);
+                    measurement_row(&s.wheel_velocity, lay, &mut wheel);
+                    for c in 0..width {
+                        m[(2 * a, c)] = body[c];
+                        m[(2 * a + 1, c)] = wheel[c];
+                    }
+                }
+                m
+            })
+            .collect();
+        let sensors = Rows::<L>::pack(std::array::from_fn(|l| &sensor_mats[l]));
+        let gains: [Gains; L] = std::array::from_fn(|l| Gains::of(lanes[l].controller));
+        let lane = |f: fn(&Gains) -> f64| -> [f64; L] { std::array::from_fn(|l| f(&gains[l])) };
+        let (sky_gain, ground_gain) = (lane(|g| g.sky_gain), lane(|g| g.ground_gain));
+        let (sky_weight, ground_weight) = (lane(|g| g.sky_weight), lane(|g| g.ground_weight));
+        let max_force = lane(|g| g.max_force);
+        let paper: [bool; L] = std::array::from_fn(|l| gains[l].paper);
+        let semi: [bool; L] = std::array::from_fn(|l| gains[l].semi_active);
+
+        // The road.
+        let shared = lanes.iter().all(|r| r.road == lanes[0].road);
+        let table = if shared {
+            self.table(lanes[0].road, steps)
+        } else {
+            None
+        };
+        let mut heights = vec![0.0; nr];
+        let mut rates = vec![0.0; nr];
+        // Writes road point k into z's columns at `hcol` (heights) and `rcol` (velocities, if any).
+        let mut road_point = |z: &mut [[f64; L]], k: usize, hcol: usize, rcol: Option<usize>| {
+            if let Some(t) = table {
+                for ch in 0..nr {
+                    z[hcol + ch] = [t.heights[k * nr + ch]; L];
+                    if let Some(rc) = rcol {
+                        z[rc + ch] = [t.rates[k * nr + ch]; L];
+                    }
+                }
+            } else if shared {
+                lanes[0]
+                    .road
+                    .sample(point_time(k, dt), &mut heights, &mut rates);
+                for ch in 0..nr {
+                    z[hcol + ch] = [heights[ch]; L];
+                    if let Some(rc) = rcol {
+                        z[rc + ch] = [rates[ch]; L];
+                    }
+                }
+            } else {
+                for (l, run) in lanes.iter().enumerate() {
+                    run.road.sample(point_time(k, dt), &mut heights, &mut rates);
+                    for ch in 0..nr {
+                        z[hcol + ch][l] = heights[ch];
+                        if let Some(rc) = rcol {
+                            z[rc + ch][l] = rates[ch];
+                        }
+                    }
+                }
+            }
+        };
+
+        // State and trackers.
+        let mut z = vec![[0.0; L]; width];
+        let mut next = vec![[0.0; L]; n];
+        let mut pv = vec![[0.0; L]; probes.len()];
+        let mut value_stats = vec![Stats::<L>::new(); nv];
+        let mut acc_stats = vec![Stats::<L>::new(); na];
+        let mut sus = Stats::<L>::new();
+        let mut tyre_stats = vec![Stats::<L>::new(); self.tyres.len()];
+        let static_load: Vec<[f64; L]> = (0..self.tyres.len())
+            .map(|t| std::array::from_fn(|l| statics[l].as_ref().map_or(f64::INFINITY, |s| s[t])))
+            .collect();
+        let mut lift_off = vec![[f64::NAN; L]; self.tyres.len()];
+        let mut force = [0.0f64; L];
+        let filter = self.comfort.as_ref().map(|(_, f)| f);
+        let fm = filter.map_or(0, |f| f.c.len());
+        let mut fx = vec![[0.0; L]; fm];
+        let mut fnext = vec![[0.0; L]; fm];
+        let mut previous = [0.0; L];
+        let (mut c_sum_sq, mut c_sum_4, mut c_peak) = ([0.0f64; L], [0.0f64; L], [0.0f64; L]);
+        let mut finite = [true; L];
+
+        road_point(&mut z, 0, lay.w(), Some(lay.rate()));
+        for i in 0..=steps {
+            // Controls at this sample.
+            if !passive {
+                for a in 0..nu {
+                    let vs = sensors.row(2 * a, &z);
+                    let vu = sensors.row(2 * a + 1, &z);
+                    let mut u = [0.0; L];
+                    for l in 0..L {
+                        let rate = vs[l] - vu[l];
+                        let q = if paper[l] { vu[l] } else { rate };
+                        let sky = if vs[l] * q > 0.0 {
+                            sky_gain[l] * vs[l]
+                        } else {
+                            0.0
+                        };
+                        let ground = if -vu[l] * rate > 0.0 {
+                            -ground_gain[l] * vu[l]
+                        } else {
+                            0.0
+                        };
+                        let mut f = sky_weight[l] * sky + ground_weight[l] * ground;
+                        if semi[l] && f * rate < 0.0 {
+                            f = 0.0;
+                        }
+                        u[l] = f.max(-max_force[l]).min(max_force[l]);
+                    }
+                    z[lay.u() + a] = u;
+                }
+            }
+            // Metrics of this sample.
+            probes.apply(&z, &mut pv);
+            for (k, s) in value_stats.iter_mut().enumerate() {
+                let v = &pv[k];
+                for l in 0..L {
+                    s.max[l] = s.max[l].max(v[l]);
+                    s.min[l] = s.min[l].min(v[l]);
+                    s.sum_sq[l] = fma(v[l], v[l], s.sum_sq[l]);
+                }
+            }
+            for (k, s) in acc_stats.iter_mut().enumerate() {
+                let v = &pv[nv + k];
+                for l in 0..L {
+                    s.peak[l] = s.peak[l].max(v[l].abs());
+                    s.sum_sq[l] = fma(v[l], v[l], s.sum_sq[l]);
+                }
+            }
+            for v in &pv[nv + na..nv + na + ns] {
+                for l in 0..L {
+                    sus.max[l] = sus.max[l].max(v[l]);
+                    sus.min[l] = sus.min[l].min(v[l]);
+                }
+            }
+            if let Some(f) = filter {
+                let a = pv[comfort_probe];
+                if i > 0 {
+                    for (r, row) in f.rows.iter().enumerate() {
+                        let mut v = [0.0; L];
+                        for l in 0..L {
+                            v[l] = fma(f.input0[r], previous[l], f.input1[r] * a[l]);
+                        }
+                        for &(k, c) in row {
+                            for l in 0..L {
+                                v[l] = fma(c, fx[k][l], v[l]);
+                            }
+                        }
+                        fnext[r] = v;
+                    }
+                    std::mem::swap(&mut fx, &mut fnext);
+                }
+                previous = a;
+                let mut w = [0.0; L];
+                for l in 0..L {
+                    w[l] = f.d * a[l];
+                }
+                for (r, c) in f.c.iter().enumerate() {
+                    for l in 0..L {
+                        w[l] = fma(*c, fx[r][l], w[l]);
+                    }
+                }
+                for l in 0..L {
+                    let sq = w[l] * w[l];
+                    c_sum_sq[l] += sq;
+                    c_sum_4[l] = fma(sq, sq, c_sum_4[l]);
+                    c_peak[l] = c_peak[l].max(w[l].abs());
+                }
+            }
+            if self.force {
+                for a in 0..nu {
+                    let u = &z[lay.u() + a];
+                    for l in 0..L {
+                        force[l] = force[l].max(u[l].abs());
+                    }
+                }
+            }
+            for (t, s) in tyre_stats.iter_mut().enumerate() {
+                let d = &pv[tyre_probe + t];
+                let st = &static_load[t];
+                let lift = &mut lift_off[t];
+                for l in 0..L {
+                    s.peak[l] = s.peak[l].max(d[l].abs());
+                    s.min[l] = s.min[l].min(d[l]);
+                    s.sum_sq[l] = fma(d[l], d[l], s.sum_sq[l]);
+                    if lift[l].is_nan() && st[l] + d[l] < 0.0 {
+                        lift[l] = i as f64;
+                    }
+                }
+            }
+            if i == steps {
+                break;
+            }
+            // The step's later road samples, then the step.
+            if rk4 {
+                road_point(&mut z, 2 * i + 1, lay.extra(), Some(lay.extra() + nr));
+                road_point(
+                    &mut z,
+                    2 * i + 2,
+                    lay.extra() + 2 * nr,
+                    Some(lay.extra() + 3 * nr),
+                );
+            } else {
+                road_point(&mut z, 2 * i + 2, lay.extra(), None);
+            }
+            step.apply(&z, &mut next);
+            z[..n].copy_from_slice(&next);
+            if rk4 {
+                let (head, tail) = z.split_at_mut(lay.extra());
+                head[lay.w()..lay.w() + nr].copy_from_slice(&tail[2 * nr..3 * nr]);
+                head[lay.rate()..lay.rate() + nr].copy_from_slice(&tail[3 * nr..4 * nr]);
+            } else {
+                road_point(&mut z, 2 * i + 2, lay.w(), Some(lay.rate()));
+            }
+            if i % 64 == 63 {
+                for x in &z[..n] {
+                    for l in 0..L {
+                        finite[l] &= x[l].is_finite();
+                    }
+                }
+            }
+        }
+        for x in &z[..n] {
+            for l in 0..L {
+                finite[l] &= x[l].is_finite();
+            }
+        }
+
+        // The metrics, as the scalar reducer finishes them.
+        let samples = (steps + 1) as f64;
+        let rms = |sum_sq: f64| (sum_sq / samples).sqrt();
+        let metric_dt = self.metric_dt;
+        std::array::from_fn(|l| {
+            if !finite[l] {
+                return Outcome::NonFinite;
+            }
+            let values = self
+                .picks
+                .iter()
+                .map(|pick| match *pick {
+                    Pick::Value(k, s) => {
+                        let t = &value_stats[k];
+                        let (max, min) = (t.max[l], t.min[l]);
+                        match s {
+                            Statistic::Peak => Some(max.abs().max(min.abs())),
+                            Statistic::Max => Some(max),
+                            Statistic::Min => Some(min),
+                            Statistic::PeakToPeak => Some(max - min),
+                            Statistic::Rms => Some(rms(t.sum_sq[l])),
+                            _ => None,
+                        }
+                    }
+                    Pick::Acceleration(k, s) => {
+                        let t = &acc_stats[k];
+                        match s {
+                            Statistic::PeakAcceleration => Some(t.peak[l]),
+                            Statistic::RmsAcceleration => Some(rms(t.sum_sq[l])),
+                            _ => None,
+                        }
+                    }
+                    Pick::Suspension(s) => Some(match s {
+                        SuspensionStatistic::Min => sus.min[l],
+                        SuspensionStatistic::Max => sus.max[l],
+                        SuspensionStatistic::Peak => sus.min[l].abs().max(sus.max[l].abs()),
+                        SuspensionStatistic::Range => sus.max[l] - sus.min[l],
+                    }),
+                    Pick::Comfort(s) => {
+                        let a_w = rms(c_sum_sq[l]);
+                        Some(match s {
+                            ComfortStatistic::AW => a_w,
+                            ComfortStatistic::CrestFactor => {
+                                if a_w > 0.0 {
+                                    c_peak[l] / a_w
+                                } else {
+                                    0.0
+                                }
+                            }
+                            ComfortStatistic::Vdv => (c_sum_4[l] * metric_dt).powf(0.25),
+                            ComfortStatistic::Mtvv => return None,
+                        })
+                    }
+                    Pick::Force => Some(force[l]),
+                    Pick::Tyre(k, s) => {
+                        statics[l].as_ref()?;
+                        let t = &tyre_stats[k];
+                        let st = static_load[k][l];
+                        let r = rms(t.sum_sq[l]);
+                        match s {
+                            TyreStatistic::StaticLoad => Some(st),
+                            TyreStatistic::MaxDynamicLoad => Some(t.peak[l]),
+                            TyreStatistic::RmsDynamicLoad => Some(r),
+                            TyreStatistic::MaxLoadRatio => Some(t.peak[l] / st),
+                            TyreStatistic::RmsLoadRatio => Some(r / st),
+                            TyreStatistic::MinTotalLoad => Some(st + t.min[l]),
+                            TyreStatistic::LiftOffTime => {
+                                let i = lift_off[k][l];
+                                (!i.is_nan()).then(|| i * metric_dt)
+                            }
+                        }
+                    }
+                    Pick::Undefined => None,
+                })
+                .collect();
+            Outcome::Metrics(values)
+        })
+    }
+}

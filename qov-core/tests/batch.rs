@@ -1,0 +1,489 @@
+//! The batched sweep kernel against the scalar path, run by run: quarter-7dof and full-car-passenger
+//! (24 states, 4 roads, 4 actuators), both integrators, every law with limits, each lane's parameters
+//! perturbed differently, every metric the batch supports within 1e-9 relative (or 1e-12 absolute) of
+//! `study::simulate`'s; partial batches, shared and per-lane roads, a run going non-finite and a step
+//! beyond RK4's limit giving the scalar path's outcome; and the two step propagators against
+//! `Rk4::step` and `Hold::step`.
+
+use qov_core::batch::{Outcome, Plan, Run, Unsupported};
+use qov_core::control::{Law, Limits, SkyhookVariant, Suspension};
+use qov_core::evaluate::{NumericSystem, ParameterSet};
+use qov_core::integrate::{Hold, HoldStep, Rk4, Rk4Step};
+use qov_core::road::{Bump, Profile, RoadInput, Sine, SplitMix64};
+use qov_core::simulate::{Integrator, Options, SimulateError};
+use qov_core::state_space::{Input, RuntimeModel, StateSpace};
+use qov_core::study::{self, Selection};
+use qov_core::{Model, assemble::assemble};
+
+const QUARTER_7DOF: &str = include_str!("../../models/quarter-7dof.qov");
+const FULL_CAR_PASSENGER: &str = include_str!("../../models/full-car-passenger.qov");
+
+/// 1e-9 relative or 1e-12 absolute.
+fn close(a: f64, b: f64) -> bool {
+    (a - b).abs() <= 1e-9 * a.abs().max(b.abs()) + 1e-12
+}
+
+fn load(text: &str) -> Model {
+    qov_core::load("test.qov", text).unwrap_or_else(|d| panic!("{}", d.render()))
+}
+
+/// Every metric the batch supports on this model and road.
+fn supported(model: &Model, transient: bool, dt: f64) -> Selection {
+    let names: Vec<String> = Selection::available(model, true, transient)
+        .into_iter()
+        .filter(|n| {
+            !n.ends_with(".overshoot") && !n.ends_with(".settling_time") && n != "iso2631.mtvv"
+        })
+        .collect();
+    Selection::new(model, &names, None, transient, dt).unwrap()
+}
+
+/// One run's inputs, built as the sweep builds them.
+struct Lane {
+    values: Vec<f64>,
+    system: RuntimeModel,
+    numeric: NumericSystem,
+    controller: Suspension,
+    road: RoadInput,
+}
+
+struct Case<'a> {
+    text: &'a str,
+    law: Law,
+    limits: Limits,
+    options: Options,
+    profile: Profile,
+    right: Option<Profile>,
+    /// Parameters that may be perturbed (all positive ones when empty), and by how much at most.
+    perturb: &'a [&'a str],
+    spread: f64,
+    runs: usize,
+    seed: u64,
+}
+
+fn lanes(model: &Model, case: &Case<'_>) -> Vec<Lane> {
+    let sys = assemble(model).unwrap();
+    let mut rng = SplitMix64::new(case.seed);
+    (0..case.runs)
+        .map(|_| {
+            let mut params = ParameterSet::defaults(model);
+            let current: Vec<(String, f64)> =
+                params.iter().map(|(n, v)| (n.to_string(), v)).collect();
+            for (name, v) in current {
+                let eligible = if case.perturb.is_empty() {
+                    v > 0.0 && name != "speed" && name != "a" && name != "b"
+                } else {
+                    case.perturb.contains(&name.as_str())
+                };
+                if eligible {
+                    let f = 1.0 + case.spread * (2.0 * rng.next_f64() - 1.0);
+                    let _ = params.set(model, &name, v * f);
+                }
+            }
+            let values = params.values().to_vec();
+            let system = RuntimeModel::new(&sys, &params);
+            let law = match case.law {
+                Law::Skyhook { gain, variant } => Law::Skyhook {
+                    gain: gain * (0.5 + rng.next_f64()),
+                    variant,
+                },
+                other => other,
+            };
+            let controller = Suspension::new(model, &values, law, case.limits).unwrap();
+            let mut road = RoadInput::for_model(model, &values, case.profile.clone()).unwrap();
+            if let Some(r) = &case.right {
+                road = road.with_right_track(r.clone()).unwrap();
+            }
+            Lane {
+                numeric: system.numeric(),
+                values,
+                system,
+                controller,
+                road,
+            }
+        })
+        .collect()
+}
+
+fn runs(lanes: &[Lane]) -> Vec<Run<'_>> {
+    lanes
+        .iter()
+        .map(|l| Run {
+            numeric: &l.numeric,
+            values: &l.values,
+            controller: &l.controller,
+            road: &l.road,
+        })
+        .collect()
+}
+
+/// Runs the case through the batch with L lanes and the scalar path; checks every metric of every run.
+fn check<const L: usize>(case: &Case<'_>) -> usize {
+    let model = load(case.text);
+    let transient = case.profile.transient().is_some();
+    let selection = supported(&model, transient, case.options.dt);
+    let lanes = lanes(&model, case);
+    let plan = Plan::new(&model, &selection, case.options).unwrap();
+    let batched = plan.run::<L>(&runs(&lanes));
+    assert_eq!(batched.len(), lanes.len());
+    let mut compared = 0;
+    for (k, (lane, outcome)) in lanes.iter().zip(&batched).enumerate() {
+        let scalar = study::simulate(
+            &lane.system,
+            &model,
+            &lane.values,
+            &lane.road,
+            lane.controller.clone(),
+            case.options,
+            &selection,
+        )
+        .unwrap();
+        let Outcome::Metrics(metrics) = outcome else {
+            panic!("run {k}: {outcome:?}");
+        };
+        for ((name, s), b) in selection.names().zip(&scalar).zip(metrics) {
+            match (s, b) {
+                (None, None) => {}
+                (Some(s), Some(b)) => {
+                    assert!(close(*s, *b), "run {k} {name}: scalar {s} batched {b}");
+                    compared += 1;
+                }
+                _ => panic!("run {k} {name}: scalar {s:?} batched {b:?}"),
+            }
+        }
+    }
+    compared
+}
+
+fn rk4(dt: f64) -> Options {
+    Options {
+        dt,
+        duration: 0.6,
+        integrator: Integrator::Rk4,
+    }
+}
+
+fn zoh(dt: f64) -> Options {
+    Options {
+        integrator: Integrator::Zoh,
+        ..rk4(dt)
+    }
+}
+
+fn skyhook(variant: SkyhookVariant) -> Law {
+    Law::Skyhook {
+        gain: 5000.0,
+        variant,
+    }
+}
+
+const LIMITS: Limits = Limits {
+    semi_active: true,
+    max_force: Some(800.0),
+};
+
+#[test]
+fn quarter_7dof_skyhook_rk4_partial_batch() {
+    // 5 runs in lanes of 8: three padding lanes.
+    let n = check::<8>(&Case {
+        text: QUARTER_7DOF,
+        law: skyhook(SkyhookVariant::Classical),
+        limits: LIMITS,
+        options: rk4(1e-3),
+        profile: Profile::Bump(Bump::default()),
+        right: None,
+        perturb: &[],
+        spread: 0.2,
+        runs: 5,
+        seed: 1,
+    });
+    assert!(n > 5 * 20, "{n}");
+}
+
+#[test]
+fn quarter_7dof_hybrid_paper_zoh_lanes_of_4() {
+    check::<4>(&Case {
+        text: QUARTER_7DOF,
+        law: Law::Hybrid {
+            sky_gain: 4000.0,
+            ground_gain: 2500.0,
+            alpha: 0.6,
+            variant: SkyhookVariant::Paper,
+        },
+        limits: LIMITS,
+        options: zoh(2e-3),
+        profile: Profile::Sine(Sine::default()),
+        right: None,
+        perturb: &[],
+        spread: 0.3,
+        runs: 11,
+        seed: 2,
+    });
+}
+
+#[test]
+fn quarter_7dof_passive_and_unlimited_skyhook() {
+    for (law, limits) in [
+        (Law::Passive, Limits::default()),
+        (skyhook(SkyhookVariant::Paper), Limits::default()),
+    ] {
+        check::<8>(&Case {
+            text: QUARTER_7DOF,
+            law,
+            limits,
+            options: rk4(5e-4),
+            profile: Profile::Bump(Bump::default()),
+            right: None,
+            perturb: &[],
+            spread: 0.2,
+            runs: 8,
+            seed: 3,
+        });
+    }
+}
+
+#[test]
+fn full_car_groundhook_rk4_shared_road() {
+    // Neither speed nor the wheelbase varies, so every lane has the same road (delays included).
+    check::<8>(&Case {
+        text: FULL_CAR_PASSENGER,
+        law: Law::Groundhook { gain: 3000.0 },
+        limits: LIMITS,
+        options: rk4(1e-3),
+        profile: Profile::Bump(Bump::default()),
+        right: Some(Profile::Sine(Sine::default())),
+        perturb: &["mb", "Ix", "ksp", "csp", "kt", "m1", "k4", "kst", "xd"],
+        spread: 0.2,
+        runs: 11,
+        seed: 4,
+    });
+}
+
+#[test]
+fn full_car_skyhook_zoh_per_lane_roads() {
+    // The speed varies, so the rear wheels' delay differs per lane: each lane samples its own road.
+    check::<8>(&Case {
+        text: FULL_CAR_PASSENGER,
+        law: skyhook(SkyhookVariant::Classical),
+        limits: LIMITS,
+        options: zoh(1e-3),
+        profile: Profile::Bump(Bump::default()),
+        right: Some(Profile::Sine(Sine::default())),
+        perturb: &["speed", "a", "ksp", "csp", "mu", "m2", "c3", "cst"],
+        spread: 0.3,
+        runs: 9,
+        seed: 5,
+    });
+}
+
+#[test]
+fn full_car_hybrid_rk4_classical() {
+    check::<4>(&Case {
+        text: FULL_CAR_PASSENGER,
+        law: Law::Hybrid {
+            sky_gain: 5000.0,
+            ground_gain: 2000.0,
+            alpha: 0.3,
+            variant: SkyhookVariant::Classical,
+        },
+        limits: Limits {
+            semi_active: false,
+            max_force: Some(500.0),
+        },
+        options: rk4(1e-3),
+        profile: Profile::Bump(Bump::default()),
+        right: None,
+        perturb: &[],
+        spread: 0.2,
+        runs: 6,
+        seed: 6,
+    });
+}
+
+#[test]
+fn a_run_going_non_finite_is_handed_back_and_the_others_are_kept() {
+    let model = load(QUARTER_7DOF);
+    let selection = supported(&model, true, 1e-3);
+    let case = Case {
+        text: QUARTER_7DOF,
+        law: skyhook(SkyhookVariant::Classical),
+        limits: Limits::default(),
+        options: zoh(1e-3),
+        profile: Profile::Bump(Bump::default()),
+        right: None,
+        perturb: &[],
+        spread: 0.1,
+        runs: 3,
+        seed: 7,
+    };
+    let mut lanes = lanes(&model, &case);
+    // A tyre so stiff that the hold discretisation's matrix exponential overflows.
+    let mut params = ParameterSet::defaults(&model);
+    params.set(&model, "kt", 1e300).unwrap();
+    lanes[1].system = RuntimeModel::new(&assemble(&model).unwrap(), &params);
+    lanes[1].numeric = lanes[1].system.numeric();
+    lanes[1].values = params.values().to_vec();
+    let plan = Plan::new(&model, &selection, case.options).unwrap();
+    let out = plan.run::<8>(&runs(&lanes));
+    assert_eq!(out[1], Outcome::NonFinite);
+    let scalar = study::simulate(
+        &lanes[1].system,
+        &model,
+        &lanes[1].values,
+        &lanes[1].road,
+        lanes[1].controller.clone(),
+        case.options,
+        &selection,
+    );
+    assert!(
+        matches!(scalar, Err(SimulateError::NonFinite { .. })),
+        "{scalar:?}"
+    );
+    for k in [0, 2] {
+        assert!(matches!(out[k], Outcome::Metrics(_)), "{:?}", out[k]);
+    }
+}
+
+#[test]
+fn a_step_beyond_rk4s_limit_is_the_scalar_error() {
+    let model = load(QUARTER_7DOF);
+    let options = rk4(0.05);
+    let selection = supported(&model, true, options.dt);
+    let case = Case {
+        text: QUARTER_7DOF,
+        law: Law::Passive,
+        limits: Limits::default(),
+        options,
+        profile: Profile::Bump(Bump::default()),
+        right: None,
+        perturb: &[],
+        spread: 0.1,
+        runs: 2,
+        seed: 8,
+    };
+    let lanes = lanes(&model, &case);
+    let out = Plan::new(&model, &selection, options)
+        .unwrap()
+        .run::<8>(&runs(&lanes));
+    for (lane, o) in lanes.iter().zip(&out) {
+        let scalar = study::simulate(
+            &lane.system,
+            &model,
+            &lane.values,
+            &lane.road,
+            lane.controller.clone(),
+            options,
+            &selection,
+        )
+        .unwrap_err();
+        assert!(matches!(scalar, SimulateError::StepTooLarge { .. }));
+        assert_eq!(*o, Outcome::Failed(scalar));
+    }
+}
+
+#[test]
+fn unsupported_metrics_are_refused_by_name() {
+    let model = load(QUARTER_7DOF);
+    for name in ["zsp.settling_time", "zsp.overshoot", "iso2631.mtvv"] {
+        let selection = Selection::new(&model, &[name], None, true, 1e-3).unwrap();
+        let err: Unsupported = Plan::new(&model, &selection, rk4(1e-3)).unwrap_err();
+        assert_eq!(err.metric, name);
+        assert!(err.to_string().contains(name), "{err}");
+    }
+}
+
+/// Random numbers in [-scale, scale].
+fn random(rng: &mut SplitMix64, n: usize, scale: f64) -> Vec<f64> {
+    (0..n)
+        .map(|_| scale * (2.0 * rng.next_f64() - 1.0))
+        .collect()
+}
+
+fn apply(m: &qov_core::nalgebra::DMatrix<f64>, v: &[f64], out: &mut [f64]) {
+    for (r, o) in out.iter_mut().enumerate() {
+        for (c, x) in v.iter().enumerate() {
+            *o += m[(r, c)] * x;
+        }
+    }
+}
+
+#[test]
+fn rk4_propagator_is_rk4_step() {
+    for text in [QUARTER_7DOF, FULL_CAR_PASSENGER] {
+        let model = load(text);
+        let sys = assemble(&model).unwrap();
+        let rt = RuntimeModel::new(&sys, &ParameterSet::defaults(&model));
+        let numeric = rt.numeric();
+        let (n, nu, nr) = (numeric.a.nrows(), numeric.bu.ncols(), numeric.bw.ncols());
+        let dt = 1e-3;
+        let step = Rk4Step::new(&numeric, dt);
+        let mut rng = SplitMix64::new(9);
+        let mut rk4 = Rk4::new(&rt);
+        for _ in 0..20 {
+            let x0 = random(&mut rng, n, 0.05);
+            let u = random(&mut rng, nu, 500.0);
+            let w: Vec<Vec<f64>> = (0..3).map(|_| random(&mut rng, nr, 0.03)).collect();
+            let r: Vec<Vec<f64>> = (0..3).map(|_| random(&mut rng, nr, 0.5)).collect();
+            let mut expected = x0.clone();
+            let inputs: Vec<Input<'_>> = (0..3)
+                .map(|k| Input {
+                    controls: &u,
+                    roads: &w[k],
+                    road_rates: &r[k],
+                })
+                .collect();
+            rk4.step(&rt, &mut expected, [&inputs[0], &inputs[1], &inputs[2]], dt);
+            let mut got = vec![0.0; n];
+            apply(&step.p, &x0, &mut got);
+            apply(&step.controls, &u, &mut got);
+            for k in 0..3 {
+                apply(&step.roads[k], &w[k], &mut got);
+                apply(&step.road_rates[k], &r[k], &mut got);
+            }
+            let scale = expected.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+            for (e, g) in expected.iter().zip(&got) {
+                assert!((e - g).abs() <= 1e-12 * scale, "{e} vs {g}");
+            }
+        }
+        // The bound of the spectral radius bounds every eigenvalue.
+        let largest = numeric
+            .a
+            .clone()
+            .complex_eigenvalues()
+            .iter()
+            .fold(0.0f64, |m, l| m.max(l.norm()));
+        assert!(step.spectral_radius_bound >= largest * (1.0 - 1e-12));
+    }
+}
+
+#[test]
+fn hold_propagator_is_hold_step() {
+    for text in [QUARTER_7DOF, FULL_CAR_PASSENGER] {
+        let model = load(text);
+        let sys = assemble(&model).unwrap();
+        let rt = RuntimeModel::new(&sys, &ParameterSet::defaults(&model));
+        let numeric = rt.numeric();
+        let (n, nu, nr) = (numeric.a.nrows(), numeric.bu.ncols(), numeric.bw.ncols());
+        let dt = 2e-3;
+        let step = HoldStep::new(&numeric, dt);
+        let mut hold = Hold::new(&rt, dt);
+        let mut rng = SplitMix64::new(10);
+        for _ in 0..20 {
+            let x0 = random(&mut rng, n, 0.05);
+            let u = random(&mut rng, nu, 500.0);
+            let w0 = random(&mut rng, nr, 0.03);
+            let w1 = random(&mut rng, nr, 0.03);
+            let mut expected = x0.clone();
+            hold.step(&mut expected, &u, &w0, &w1);
+            let mut got = vec![0.0; n];
+            apply(&step.phi, &x0, &mut got);
+            apply(&step.controls, &u, &mut got);
+            apply(&step.road0, &w0, &mut got);
+            apply(&step.road1, &w1, &mut got);
+            let scale = expected.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+            for (e, g) in expected.iter().zip(&got) {
+                assert!((e - g).abs() <= 1e-12 * scale, "{e} vs {g}");
+            }
+        }
+    }
+}
