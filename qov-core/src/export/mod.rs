@@ -84,6 +84,22 @@ pub(crate) struct Dense {
 }
 
 impl Dense {
+    /// Writes A, B, C, D and the state, input and output name lists with a script's two writers.
+    pub fn write_body(
+        &self,
+        out: &mut String,
+        matrix: fn(&mut String, &str, &DMatrix<f64>, &[String]),
+        names: fn(&mut String, &str, &[String]),
+    ) {
+        matrix(out, "A", &self.a, &self.states);
+        matrix(out, "B", &self.b, &self.states);
+        matrix(out, "C", &self.c, &self.outputs);
+        matrix(out, "D", &self.d, &self.outputs);
+        names(out, "state_names", &self.states);
+        names(out, "input_names", &self.inputs);
+        names(out, "output_names", &self.outputs);
+    }
+
     pub fn new(e: &Export<'_>) -> Dense {
         let n = NumericSystem::new(e.system, e.parameters);
         let road_rates = e.system.uses_road_rate();

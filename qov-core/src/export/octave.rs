@@ -21,13 +21,7 @@ pub fn octave(e: &Export<'_>) -> String {
     out.push_str(&comment_block(&script_header(e, &dense, &tool), "%"));
     out.push('\n');
     out.push_str("if exist('OCTAVE_VERSION', 'builtin')\n  pkg load control\nend\n\n");
-    matrix(&mut out, "A", &dense.a, &dense.states);
-    matrix(&mut out, "B", &dense.b, &dense.states);
-    matrix(&mut out, "C", &dense.c, &dense.outputs);
-    matrix(&mut out, "D", &dense.d, &dense.outputs);
-    names(&mut out, "state_names", &dense.states);
-    names(&mut out, "input_names", &dense.inputs);
-    names(&mut out, "output_names", &dense.outputs);
+    dense.write_body(&mut out, matrix, names);
     out.push('\n');
     let inputs = if dense.inputs.is_empty() {
         ""

@@ -15,13 +15,7 @@ pub fn python(e: &Export<'_>) -> String {
     ];
     out.push_str(&comment_block(&script_header(e, &dense, &tool), "#"));
     out.push_str("\nimport control\nimport numpy as np\n\n");
-    matrix(&mut out, "A", &dense.a, &dense.states);
-    matrix(&mut out, "B", &dense.b, &dense.states);
-    matrix(&mut out, "C", &dense.c, &dense.outputs);
-    matrix(&mut out, "D", &dense.d, &dense.outputs);
-    names(&mut out, "state_names", &dense.states);
-    names(&mut out, "input_names", &dense.inputs);
-    names(&mut out, "output_names", &dense.outputs);
+    dense.write_body(&mut out, matrix, names);
     let _ = writeln!(
         out,
         "\nsys = control.ss(\n    A, B, C, D,\n    states=state_names, inputs=input_names, outputs=output_names,\n    name={},\n)",
