@@ -196,7 +196,7 @@ fn rms(values: impl Iterator<Item = f64>) -> f64 {
 }
 
 /// Static gain of every output to a unit height on every road channel (None if A is singular).
-fn static_gains(numeric: &NumericSystem) -> Option<Vec<f64>> {
+pub(crate) fn static_gains(numeric: &NumericSystem) -> Option<Vec<f64>> {
     let n = numeric.a.nrows();
     let w = nalgebra::DVector::from_element(numeric.bw.ncols(), 1.0);
     let rhs = -(&numeric.bw * &w);

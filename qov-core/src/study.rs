@@ -68,7 +68,7 @@ use crate::diagnostic::did_you_mean;
 use crate::evaluate::NumericSystem;
 use crate::ir::ElementKind;
 use crate::iso2631::{WK, WeightingFilter};
-use crate::metrics::{GRAVITY, SETTLING_BAND, comfort_dof};
+use crate::metrics::{GRAVITY, SETTLING_BAND, comfort_dof, static_gains};
 use crate::model::{DofKind, Kinematics, Measure, Model};
 use crate::road::{RoadInput, SplitMix64, Transient};
 use crate::simulate::{Observer, Options, Sample, SimulateError, Simulation};
@@ -1106,20 +1106,6 @@ pub(crate) fn displacement_terms(
             .collect(),
         k.road,
     )
-}
-
-/// Static gain of every output to a unit height on every road channel (None if A is singular).
-fn static_gains(numeric: &NumericSystem) -> Option<Vec<f64>> {
-    let n = numeric.a.nrows();
-    let w = nalgebra::DVector::from_element(numeric.bw.ncols(), 1.0);
-    let rhs = -(&numeric.bw * &w);
-    let x = if n == 0 {
-        nalgebra::DVector::zeros(0)
-    } else {
-        numeric.a.clone().lu().solve(&rhs)?
-    };
-    let y = &numeric.c * x + &numeric.dw * w;
-    Some(y.iter().copied().collect())
 }
 
 /// sum c * v[j] over the terms, from 0 in the terms' order (as the recorded metrics combine series).
