@@ -1,12 +1,18 @@
 //! Derivative and RK4 step of the built-in quarter models: generated code vs the run-time evaluator vs a
-//! dense `SMatrix` product; and the dependency-latency bound of the generated 7-DOF RK4 step, computed
-//! from its sparsity pattern with add and multiply latencies measured on this machine in the same run.
+//! dense `SMatrix` product; the exact hold step in fixed-size arrays vs `integrate::Hold`; one closed-loop
+//! step (skyhook force, then RK4 or the hold); and the bounds of the generated 7-DOF RK4 step and of the
+//! hold step: the dependency-latency bound from the code's own dependency chains and the throughput
+//! bounds from its operation counts, with latencies and throughputs measured on this machine in the same
+//! run, and each kernel's ratio to them.
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use nalgebra::{SMatrix, SVector};
 use qov::core::assemble::{SymbolicSystem, assemble};
 use qov::core::evaluate::ParameterSet;
-use qov::core::integrate::Rk4;
+use qov::core::codegen::runtime::fmadd;
+use qov::core::codegen::{Latencies, rk4_latency, rk4_work};
+use qov::core::control::{Controller, Law, Limits, SkyhookVariant, Suspension};
+use qov::core::integrate::{Hold, Rk4};
 use qov::core::state_space::{Input, RuntimeModel, StateSpace};
 use qov::models::{FullCarPassenger, Quarter2Dof, Quarter3Dof, Quarter7Dof, builtin};
 use std::hint::black_box;
@@ -81,13 +87,36 @@ macro_rules! bench_model {
         group.finish();
 
         let mut group = $c.benchmark_group(concat!("rk4_step/", $name));
+        // The road at each step's start, middle and end, built once: the kernels are timed, not the copies.
+        let roads: Vec<[[f64; NR]; 3]> = (0..1024)
+            .map(|i| [[road[i]; NR], [road[(i + 1) & 1023]; NR], [road[(i + 2) & 1023]; NR]])
+            .collect();
         group.bench_function("generated", |bch| {
+            let rk4 = system.rk4(DT);
             let mut x = x0;
             let mut i = 0usize;
             bch.iter(|| {
                 i = (i + 1) & 1023;
-                let w = [[road[i]; NR]; 3];
-                system.rk4_step(&mut x, &u, &w, DT);
+                rk4.step(&mut x, &u, &roads[i]);
+                black_box(x[N - 1])
+            })
+        });
+        group.bench_function("generated_chained", |bch| {
+            let rk4 = system.rk4(DT);
+            let mut x = x0;
+            let mut i = 0usize;
+            bch.iter(|| {
+                i = (i + 1) & 1023;
+                rk4.step_chained(&mut x, &u, &roads[i]);
+                black_box(x[N - 1])
+            })
+        });
+        group.bench_function("generated_rk4_step", |bch| {
+            let mut x = x0;
+            let mut i = 0usize;
+            bch.iter(|| {
+                i = (i + 1) & 1023;
+                system.rk4_step(&mut x, &u, &roads[i], DT);
                 black_box(x[N - 1])
             })
         });
@@ -163,100 +192,183 @@ fn chain_latency(op: fn(f64) -> f64) -> f64 {
     best
 }
 
-/// Steady-state time per RK4 step along the longest dependency chain of the generated code, with sums as
-/// the balanced trees codegen writes and the RK4 combination as `integrate::Rk4` writes it.
-fn rk4_latency_bound(sys: &SymbolicSystem, t_add: f64, t_mul: f64) -> f64 {
-    let n = sys.a.rows();
-    // Arrival time of each row of A x (+ constant inputs) given arrival times of x.
-    let derivative = |x: &[f64]| -> Vec<f64> {
-        (0..n)
-            .map(|r| {
-                let mut terms: Vec<f64> = Vec::new();
-                for (rr, c, e) in sys.a.nonzeros() {
-                    if rr == r {
-                        let unit = e.symbols().is_empty() && e.evaluate(&|_| 0.0).abs() == 1.0;
-                        terms.push(if unit { x[c] } else { x[c] + t_mul });
-                    }
-                }
-                let inputs = sys
-                    .bu
-                    .nonzeros()
-                    .chain(sys.bw.nonzeros())
-                    .filter(|(rr, _, _)| *rr == r)
-                    .count();
-                terms.extend(std::iter::repeat_n(t_mul, inputs));
-                tree(&terms, t_add)
-            })
-            .collect()
-    };
-    fn tree(t: &[f64], t_add: f64) -> f64 {
-        match t.len() {
-            0 => 0.0,
-            1 => t[0],
-            k => {
-                let (l, r) = t.split_at(k.div_ceil(2));
-                tree(l, t_add).max(tree(r, t_add)) + t_add
-            }
+/// The hold matrices of quarter-7dof by column, for the bench's own variants of the fixed hold step.
+struct Columns<const N: usize> {
+    phi: [[f64; N]; N],
+    inputs: [[f64; N]; 3],
+}
+
+impl<const N: usize> Columns<N> {
+    fn new(system: &impl StateSpace, dt: f64) -> Self {
+        let h = qov::core::hold_fixed::HoldStep::new(&system.numeric(), dt);
+        let col = |m: &nalgebra::DMatrix<f64>, c: usize| std::array::from_fn(|r| m[(r, c)]);
+        Columns {
+            phi: std::array::from_fn(|c| col(&h.phi, c)),
+            inputs: [col(&h.controls, 0), col(&h.road0, 0), col(&h.road1, 0)],
         }
     }
-    let mut x = vec![0.0; n];
-    const STEPS: usize = 200;
-    for _ in 0..STEPS {
-        let k1 = derivative(&x);
-        let s1: Vec<f64> = (0..n).map(|i| x[i].max(k1[i] + t_mul) + t_add).collect();
-        let k2 = derivative(&s1);
-        let s2: Vec<f64> = (0..n).map(|i| x[i].max(k2[i] + t_mul) + t_add).collect();
-        let k3 = derivative(&s2);
-        let s3: Vec<f64> = (0..n).map(|i| x[i].max(k3[i] + t_mul) + t_add).collect();
-        let k4 = derivative(&s3);
-        // x += dt/6 * ((k1 + k4) + 2 (k2 + k3)), as the generated `rk4_step` writes it.
-        x = (0..n)
-            .map(|i| {
-                let a = k1[i].max(k4[i]) + t_add;
-                let b = k2[i].max(k3[i]) + t_add + t_mul;
-                let c = a.max(b) + t_add;
-                x[i].max(c + t_mul) + t_add
+
+    /// The hold step with `K` partial sums over the columns.
+    #[inline]
+    fn step<const K: usize>(&self, x: &mut [f64; N], v: [f64; 3]) {
+        let mut acc = [[0.0; N]; K];
+        for (column, v) in self.inputs.iter().zip(v) {
+            for i in 0..N {
+                acc[0][i] = fmadd(column[i], v, acc[0][i]);
+            }
+        }
+        for (j, column) in self.phi.iter().enumerate() {
+            for i in 0..N {
+                acc[j % K][i] = fmadd(column[i], x[j], acc[j % K][i]);
+            }
+        }
+        for i in 0..N {
+            x[i] = acc.iter().map(|a| a[i]).sum();
+        }
+    }
+}
+
+/// The exact hold step of quarter-7dof: fixed-size (`FixedHold`, and the bench's variants with 1 and 2
+/// partial sums) vs `integrate::Hold`; and one closed-loop step: the classical skyhook force from the
+/// state, then the generated RK4 step, the fixed hold step or `integrate::Hold`.
+fn holds(c: &mut Criterion) {
+    const N: usize = Quarter7Dof::STATES;
+    let p = Quarter7Dof::default();
+    let system = p.system();
+    let x0: [f64; N] = std::array::from_fn(|i| 1e-3 * (i as f64 + 1.0));
+    let road: Vec<f64> = (0..1025).map(|i| 0.01 * (i as f64 * 0.05).sin()).collect();
+    let fixed = system.hold(DT);
+    let columns = Columns::<N>::new(&system, DT);
+    let mut group = c.benchmark_group("hold_step/quarter-7dof");
+    group.bench_function("fixed", |bch| {
+        let mut x = x0;
+        let mut i = 0usize;
+        bch.iter(|| {
+            i = (i + 1) & 1023;
+            fixed.step(&mut x, &[250.0], &[road[i]], &[road[i + 1]]);
+            black_box(x[N - 1])
+        })
+    });
+    for (name, k) in [("fixed_1_sum", 1), ("fixed_2_sums", 2)] {
+        group.bench_function(name, |bch| {
+            let mut x = x0;
+            let mut i = 0usize;
+            bch.iter(|| {
+                i = (i + 1) & 1023;
+                let v = [250.0, road[i], road[i + 1]];
+                if k == 1 {
+                    columns.step::<1>(&mut x, v);
+                } else {
+                    columns.step::<2>(&mut x, v);
+                }
+                black_box(x[N - 1])
             })
-            .collect();
+        });
     }
-    x.iter().cloned().fold(0.0, f64::max) / STEPS as f64
+    group.bench_function("integrate_hold", |bch| {
+        let mut hold = Hold::new(&system, DT);
+        let mut x = x0;
+        let mut i = 0usize;
+        bch.iter(|| {
+            i = (i + 1) & 1023;
+            hold.step(&mut x, &[250.0], &[road[i]], &[road[i + 1]]);
+            black_box(x[N - 1])
+        })
+    });
+    group.finish();
+
+    let b = builtin("quarter-7dof").expect("built-in model");
+    let model = qov::core::load(b.file, b.text).expect("valid built-in");
+    let controller = || {
+        Suspension::new(
+            &model,
+            &p.parameter_values(),
+            Law::Skyhook {
+                gain: 5000.0,
+                variant: SkyhookVariant::Classical,
+            },
+            Limits {
+                semi_active: true,
+                max_force: Some(2000.0),
+            },
+        )
+        .expect("skyhook on quarter-7dof")
+    };
+    let rk4 = system.rk4(DT);
+    let mut group = c.benchmark_group("closed_loop_step/quarter-7dof");
+    group.bench_function("skyhook_rk4", |bch| {
+        let mut law = controller();
+        let (mut x, mut u) = (x0, [0.0]);
+        let mut i = 0usize;
+        bch.iter(|| {
+            i = (i + 1) & 1023;
+            law.forces(0.0, &x, &[], &mut u);
+            let (w0, w1) = (road[i], road[i + 1]);
+            rk4.step(&mut x, &u, &[[w0], [0.5 * (w0 + w1)], [w1]]);
+            black_box(x[N - 1])
+        })
+    });
+    group.bench_function("skyhook_fixed_hold", |bch| {
+        let mut law = controller();
+        let (mut x, mut u) = (x0, [0.0]);
+        let mut i = 0usize;
+        bch.iter(|| {
+            i = (i + 1) & 1023;
+            law.forces(0.0, &x, &[], &mut u);
+            fixed.step(&mut x, &u, &[road[i]], &[road[i + 1]]);
+            black_box(x[N - 1])
+        })
+    });
+    group.bench_function("skyhook_integrate_hold", |bch| {
+        let mut law = controller();
+        let mut hold = Hold::new(&system, DT);
+        let (mut x, mut u) = (x0, [0.0]);
+        let mut i = 0usize;
+        bch.iter(|| {
+            i = (i + 1) & 1023;
+            law.forces(0.0, &x, &[], &mut u);
+            hold.step(&mut x, &u, &[road[i]], &[road[i + 1]]);
+            black_box(x[N - 1])
+        })
+    });
+    group.finish();
 }
 
-/// Floating-point operations of one generated RK4 step: four derivatives (a multiply per non-unit
-/// coefficient, an add per extra term), three stage updates and the final combination.
-fn rk4_flops(sys: &SymbolicSystem) -> usize {
-    let n = sys.a.rows();
-    let mut derivative = 0;
-    for r in 0..n {
-        let terms: Vec<_> = sys
-            .a
-            .nonzeros()
-            .chain(sys.bu.nonzeros())
-            .chain(sys.bw.nonzeros())
-            .filter(|(rr, _, _)| *rr == r)
-            .collect();
-        let muls = terms
-            .iter()
-            .filter(|(_, _, e)| !(e.symbols().is_empty() && e.evaluate(&|_| 0.0).abs() == 1.0))
-            .count();
-        derivative += muls + terms.len().saturating_sub(1);
-    }
-    4 * derivative + 3 * 2 * n + 6 * n
-}
-
-/// Nanoseconds per floating-point operation when many independent multiply-adds are in flight.
-fn flop_throughput() -> f64 {
+/// Nanoseconds per operation when `CHAINS` independent dependency chains of `op` are interleaved: the
+/// throughput of scalar `op` for enough chains. Every chain has its own constant, and the loop is checked
+/// in the assembly to stay scalar (`vfmadd231sd`, `vaddsd`).
+#[inline(never)]
+fn scalar_throughput(op: fn(f64, f64) -> f64) -> f64 {
     const N: usize = 2_000_000;
     let mut best = f64::INFINITY;
     for _ in 0..5 {
-        let mut v = black_box([
-            1.0f64, 1.1, 1.2, 1.3, 1.4, 1.5, 1.6, 1.7, 1.8, 1.9, 2.0, 2.1,
-        ]);
+        let k = black_box([1.0, 1.1, 1.2, 1.3, 1.4, 1.5, 1.6, 1.7, 1.8, 1.9, 2.0, 2.1]);
+        let mut v = black_box([0.1f64; 12]);
+        let t = Instant::now();
+        for _ in 0..N {
+            // A rotation (each chain reads its neighbour's constant) keeps the lanes from being packed.
+            for j in 0..12 {
+                v[j] = op(v[j], k[(j * 5) % 12]);
+            }
+        }
+        black_box(v);
+        best = best.min(t.elapsed().as_secs_f64() * 1e9 / (N * 12) as f64);
+    }
+    best
+}
+
+/// Nanoseconds per floating-point operation (a multiply-add counting two) when a loop the compiler
+/// vectorises keeps many independent multiply-adds in flight: the SIMD throughput.
+fn simd_flop_throughput() -> f64 {
+    const N: usize = 2_000_000;
+    let mut best = f64::INFINITY;
+    for _ in 0..5 {
+        let mut v = black_box([1.0f64; 64]);
         let (m, a) = (black_box(0.999_999_9), black_box(1e-9));
         let t = Instant::now();
         for _ in 0..N {
             for x in v.iter_mut() {
-                *x = *x * m + a;
+                *x = fmadd(*x, m, a);
             }
         }
         black_box(v);
@@ -265,10 +377,71 @@ fn flop_throughput() -> f64 {
     best
 }
 
+/// Median nanoseconds per call of `f` over 21 runs of 200 000 calls.
+fn median_ns(mut f: impl FnMut()) -> f64 {
+    let mut runs: Vec<f64> = (0..21)
+        .map(|_| {
+            let t = Instant::now();
+            for _ in 0..200_000 {
+                f();
+            }
+            t.elapsed().as_secs_f64() * 1e9 / 200_000.0
+        })
+        .collect();
+    runs.sort_by(f64::total_cmp);
+    runs[runs.len() / 2]
+}
+
+/// The measured costs the bounds are made of, in nanoseconds.
+struct Costs {
+    latency: Latencies,
+    /// Per scalar FMA (or multiply) with many in flight.
+    fma: f64,
+    /// Per scalar addition with many in flight.
+    add: f64,
+    /// Per floating-point operation, vectorised.
+    simd_flop: f64,
+}
+
+impl Costs {
+    fn measure() -> Self {
+        Costs {
+            latency: Latencies {
+                add: chain_latency(|v| v + 1e-9),
+                mul: chain_latency(|v| v * 1.000_000_01),
+                fma: chain_latency(|v| fmadd(v, 1.000_000_01, 1e-9)),
+            },
+            fma: scalar_throughput(|v, k| fmadd(v, k, 1e-9)),
+            add: scalar_throughput(|v, k| v + k),
+            simd_flop: simd_flop_throughput(),
+        }
+    }
+
+    /// Scalar throughput bound: the multiply-adds and multiplies on their ports, the additions on
+    /// theirs, whichever takes longer (x86 cores of this kind issue them on partly separate ports).
+    fn scalar(&self, fma_or_mul: usize, add: usize) -> f64 {
+        (fma_or_mul as f64 * self.fma).max(add as f64 * self.add)
+    }
+}
+
+fn report(kernel: &str, time: f64, latency: f64, scalar: f64, simd: f64) {
+    println!(
+        "bound {kernel}: measured {time:.2} ns; latency bound {latency:.2} ns, scalar throughput bound \
+         {scalar:.2} ns, SIMD throughput bound {simd:.2} ns; ratio to latency {:.2}, to max(latency, \
+         scalar throughput) {:.2}",
+        time / latency,
+        time / latency.max(scalar)
+    );
+}
+
 fn bound(_: &mut Criterion) {
-    let t_add = chain_latency(|v| v + 1e-9);
-    let t_mul = chain_latency(|v| v * 1.000_000_01);
-    let t_flop = flop_throughput();
+    let costs = Costs::measure();
+    let l = &costs.latency;
+    println!(
+        "measured: latency add {:.3} ns, mul {:.3} ns, fma {:.3} ns; scalar throughput fma {:.3} ns, add \
+         {:.3} ns; SIMD {:.4} ns/flop",
+        l.add, l.mul, l.fma, costs.fma, costs.add, costs.simd_flop
+    );
     for name in [
         "quarter-2dof",
         "quarter-3dof",
@@ -276,15 +449,61 @@ fn bound(_: &mut Criterion) {
         "full-car-passenger",
     ] {
         let (_, sys) = runtime(name);
-        let latency = rk4_latency_bound(&sys, t_add, t_mul);
-        let flops = rk4_flops(&sys);
-        let throughput = flops as f64 * t_flop;
+        let work = rk4_work(&sys);
         println!(
-            "bound {name} rk4_step: latency {latency:.2} ns (add {t_add:.3} ns, mul {t_mul:.3} ns), \
-             throughput {throughput:.2} ns ({flops} flops at {t_flop:.3} ns/flop); bound = {:.2} ns",
-            latency.max(throughput)
+            "work {name} rk4 step: {} fma, {} mul, {} add ({} operations, {} flops)",
+            work.fma,
+            work.mul,
+            work.add,
+            work.operations(),
+            work.flops()
         );
     }
+    let (_, sys) = runtime("quarter-7dof");
+    let work = rk4_work(&sys);
+    let system = Quarter7Dof::default().system();
+    let rk4 = system.rk4(DT);
+    let mut x: [f64; 14] = std::array::from_fn(|i| 1e-3 * (i as f64 + 1.0));
+    let mut i = 0usize;
+    let road: Vec<f64> = (0..1024).map(|i| 0.01 * (i as f64 * 0.05).sin()).collect();
+    let time = median_ns(|| {
+        i = (i + 1) & 1023;
+        let w = road[i];
+        rk4.step(&mut x, &[250.0], &[[w]; 3]);
+        black_box(x[13]);
+    });
+    report(
+        "quarter-7dof rk4 step",
+        time,
+        rk4_latency(&sys, l),
+        costs.scalar(work.fma + work.mul, work.add),
+        work.flops() as f64 * costs.simd_flop,
+    );
+
+    // The hold step: N (N + inputs) multiply-adds; the chain through x is one dot product of N + inputs
+    // terms, as a tree a multiply and ceil(log2(N + inputs)) additions deep (FixedHold's four partial sums
+    // are ceil(N / 4) multiply-adds and two additions deep).
+    let (n, inputs) = (14usize, 3usize);
+    let fmas = n * (n + inputs);
+    let tree = l.mul + ((n + inputs) as f64).log2().ceil() * l.add;
+    let sums = n.div_ceil(4) as f64 * l.fma + 2.0 * l.add;
+    let fixed = system.hold(DT);
+    let time = median_ns(|| {
+        i = (i + 1) & 1023;
+        fixed.step(&mut x, &[250.0], &[road[i]], &[road[(i + 1) & 1023]]);
+        black_box(x[13]);
+    });
+    println!(
+        "work quarter-7dof hold step: {fmas} fma; latency as a tree {tree:.2} ns, as FixedHold's four \
+         partial sums {sums:.2} ns"
+    );
+    report(
+        "quarter-7dof fixed hold step",
+        time,
+        tree,
+        costs.scalar(fmas, n * 3),
+        (2 * fmas) as f64 * costs.simd_flop,
+    );
 }
 
 criterion_group! {
@@ -292,6 +511,6 @@ criterion_group! {
     // No plots: criterion draws them with plotters, whose text needs a font registered with it (qov registers
     // its own only for the report), so plotting would fail here.
     config = Criterion::default().without_plots();
-    targets = bound, steps
+    targets = bound, steps, holds
 }
 criterion_main!(benches);

@@ -98,6 +98,42 @@ fn ten_thousand_rk4_steps_allocate_nothing() {
     assert!(x[12].abs() > 1e-5, "wheel displacement {}", x[12]);
 }
 
+/// The generated fixed-size steps, in a closed loop with the classical skyhook force: 10 000 steps of
+/// `...Rk4::step` and 10 000 of the fixed hold step allocate nothing (building them may).
+#[test]
+fn ten_thousand_fixed_size_steps_allocate_nothing() {
+    let system = Quarter7Dof::default().system();
+    let dt = 1e-4;
+    let rk4 = system.rk4(dt);
+    let hold = system.hold(dt);
+    let skyhook = |x: &[f64; 14]| {
+        if x[11] * (x[11] - x[13]) > 0.0 {
+            5000.0 * x[11]
+        } else {
+            0.0
+        }
+    };
+    let road = |t: f64| 0.01 * (t * 10.0).sin();
+    let (mut a, mut b) = (system.zero_state(), system.zero_state());
+    let before = mine();
+    for n in 0..10_000 {
+        let t = n as f64 * dt;
+        let u = [skyhook(&a)];
+        rk4.step(&mut a, &u, &[[road(t)], [road(t + 0.5 * dt)], [road(t + dt)]]);
+        let u = [skyhook(&b)];
+        hold.step(&mut b, &u, &[road(t)], &[road(t + dt)]);
+    }
+    let after = mine();
+    assert_eq!(after - before, 0, "the steps allocated {} times", after - before);
+    // Both moved the wheel with the road, and agree (both are accurate at this step; the switching
+    // force may switch a step apart, hence the loose tolerance).
+    assert!(a[12].abs() > 1e-5, "wheel displacement {}", a[12]);
+    let scale = b.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+    for (p, q) in a.iter().zip(&b) {
+        assert!((p - q).abs() < 1e-2 * scale, "{p} vs {q}");
+    }
+}
+
 /// The whole simulation loop (road, skyhook controller, integrator, finiteness check and the recorder
 /// writing every sample into its reserved storage) on the generated 7-DOF allocates nothing, for both
 /// integrators.

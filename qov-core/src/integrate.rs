@@ -256,23 +256,13 @@ impl<S: Clone + AsRef<[f64]> + AsMut<[f64]>> Hold<S> {
 
     /// Discretises numeric matrices; `zero` is a state of the right size.
     pub fn from_numeric(numeric: &NumericSystem, zero: S, dt: f64) -> Self {
-        let (n, nu, nr) = (numeric.a.nrows(), numeric.bu.ncols(), numeric.bw.ncols());
-        // Held inputs: the controls and (when a damper ends on a road) the road velocities.
-        let mut held = DMatrix::zeros(n, nu + nr);
-        held.view_mut((0, 0), (n, nu)).copy_from(&numeric.bu);
-        held.view_mut((0, nu), (n, nr)).copy_from(&numeric.bw_rate);
-        let h = hold_matrices(&numeric.a, &held, &numeric.bw, dt);
-        // The road velocity over the step is (w1 - w0) / dt.
-        let rate = h.gamma_zoh.view((0, nu), (n, nr)) / dt;
-        let road0 = &h.gamma_foh0 - &rate;
-        let road1 = &h.gamma_foh1 + &rate;
-        let controls = h.gamma_zoh.view((0, 0), (n, nu)).into_owned();
+        let h = crate::hold_fixed::HoldStep::new(numeric, dt);
         Hold {
             dt,
             phi: Dense::from(&h.phi),
-            controls: Dense::from(&controls),
-            road0: Dense::from(&road0),
-            road1: Dense::from(&road1),
+            controls: Dense::from(&h.controls),
+            road0: Dense::from(&h.road0),
+            road1: Dense::from(&h.road1),
             next: zero,
         }
     }

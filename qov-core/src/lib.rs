@@ -12,6 +12,7 @@ pub mod equations;
 pub mod evaluate;
 pub mod export;
 pub mod frequency;
+pub mod hold_fixed;
 pub mod integrate;
 pub mod ir;
 pub mod iso2631;

@@ -8,6 +8,8 @@ use crate::symbolic::SymExpr;
 use proc_macro2::{Ident, Literal, Span, TokenStream};
 use quote::{format_ident, quote};
 
+pub mod runtime;
+
 /// What to generate and where the runtime crate lives.
 #[derive(Debug, Clone)]
 pub struct Options {
@@ -215,6 +217,286 @@ fn balanced_sum(terms: &[(bool, TokenStream)]) -> TokenStream {
             }
         }
     }
+}
+
+/// A value an RK4 stage row reads.
+#[derive(Debug, Clone)]
+enum Value {
+    /// `s[j]`, the stage's state: it arrives late, from the previous stage.
+    State(usize),
+    /// `base[r]`, what the stage adds to.
+    Base(usize),
+    /// `u[c]` or `w[c]`, known at the step's start.
+    Input(TokenStream),
+}
+
+impl Value {
+    fn tokens(&self) -> TokenStream {
+        match self {
+            Value::State(j) => {
+                let j = Literal::usize_unsuffixed(*j);
+                quote!(s[#j])
+            }
+            Value::Base(r) => {
+                let r = Literal::usize_unsuffixed(*r);
+                quote!(base[#r])
+            }
+            Value::Input(t) => t.clone(),
+        }
+    }
+}
+
+/// The expression of one RK4 stage row, kept as a tree so that the benches can count its operations and
+/// its dependency chain from the code exactly as generated.
+#[derive(Debug, Clone)]
+enum Expr {
+    Value(Value),
+    Mul(TokenStream, Value),
+    Fma(TokenStream, Value, Box<Expr>),
+    Add(Box<Expr>, Box<Expr>),
+}
+
+impl Expr {
+    fn tokens(&self) -> TokenStream {
+        match self {
+            Expr::Value(v) => v.tokens(),
+            Expr::Mul(k, v) => {
+                let v = v.tokens();
+                quote!(#k * #v)
+            }
+            Expr::Fma(k, v, e) => {
+                let (v, e) = (v.tokens(), e.tokens());
+                quote!(fmadd(#k, #v, #e))
+            }
+            Expr::Add(a, b) => {
+                let operand = |e: &Expr| match e {
+                    Expr::Add(..) => {
+                        let t = e.tokens();
+                        quote!((#t))
+                    }
+                    _ => e.tokens(),
+                };
+                let (a, b) = (operand(a), operand(b));
+                quote!(#a + #b)
+            }
+        }
+    }
+
+    fn count(&self, work: &mut Work) {
+        match self {
+            Expr::Value(_) => {}
+            Expr::Mul(..) => work.mul += 1,
+            Expr::Fma(_, _, e) => {
+                work.fma += 1;
+                e.count(work);
+            }
+            Expr::Add(a, b) => {
+                work.add += 1;
+                a.count(work);
+                b.count(work);
+            }
+        }
+    }
+
+    fn arrival(&self, state: &[f64], base: &[f64], l: &Latencies) -> f64 {
+        let value = |v: &Value| match v {
+            Value::State(j) => state[*j],
+            Value::Base(r) => base[*r],
+            Value::Input(_) => 0.0,
+        };
+        match self {
+            Expr::Value(v) => value(v),
+            Expr::Mul(_, v) => value(v) + l.mul,
+            Expr::Fma(_, v, e) => value(v).max(e.arrival(state, base, l)) + l.fma,
+            Expr::Add(a, b) => a.arrival(state, base, l).max(b.arrival(state, base, l)) + l.add,
+        }
+    }
+}
+
+/// A node while a row's sum is built: a product not yet written, or an expression.
+enum Node {
+    Product(TokenStream, Value),
+    Expr(Expr),
+}
+
+impl Node {
+    fn expr(self) -> Expr {
+        match self {
+            Node::Product(k, v) => Expr::Mul(k, v),
+            Node::Expr(e) => e,
+        }
+    }
+}
+
+/// Joins two nodes: a product meeting anything becomes a fused multiply-add onto it, two expressions an
+/// addition.
+fn join(a: Node, b: Node) -> Node {
+    Node::Expr(match (a, b) {
+        (Node::Product(k, v), Node::Product(k2, v2)) => {
+            Expr::Fma(k, v, Box::new(Expr::Mul(k2, v2)))
+        }
+        (Node::Expr(e), Node::Product(k, v)) | (Node::Product(k, v), Node::Expr(e)) => {
+            Expr::Fma(k, v, Box::new(e))
+        }
+        (Node::Expr(a), Node::Expr(b)) => Expr::Add(Box::new(a), Box::new(b)),
+    })
+}
+
+/// A balanced tree over the nodes: about log2(n) operations deep, products fused into the first level.
+fn tree(mut nodes: Vec<Node>) -> Node {
+    match nodes.len() {
+        0 => Node::Expr(Expr::Value(Value::Input(quote!(0.0)))),
+        1 => nodes.pop().expect("one node"),
+        n => {
+            let right = nodes.split_off(n.div_ceil(2));
+            join(tree(nodes), tree(right))
+        }
+    }
+}
+
+/// How a stage row adds its terms up.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum SumShape {
+    /// One balanced tree: shortest dependency chain.
+    Tree,
+    /// `k` interleaved chains of fused multiply-adds, added at the end: fewest operations.
+    Chains(usize),
+}
+
+/// The rows of one RK4 stage, `out[r] = base[r] + h (A s + Bu u + Bw w)[r]`, to be computed by a system
+/// whose coefficients are already multiplied by `h` (constant entries are multiplied by `h` in the row).
+fn stage_rows(sys: &SymbolicSystem, shape: SumShape) -> Vec<Expr> {
+    let coefficient_tokens = |prefix: &str, r: usize, c: usize, e: &SymExpr| match coefficient(
+        prefix, r, c, e,
+    ) {
+        Coefficient::Field(name, _) => quote!(self.#name),
+        Coefficient::One => quote!(h),
+        Coefficient::MinusOne => quote!(-h),
+        Coefficient::Constant(v) => {
+            let k = f64_lit(v);
+            quote!((#k * h))
+        }
+    };
+    let mut rows = Vec::new();
+    for r in 0..sys.states.len() {
+        // The inputs do not depend on the stage: they go first, onto the base.
+        let mut base = Expr::Value(Value::Base(r));
+        for (prefix, m, vector) in [("bu", &sys.bu, quote!(u)), ("bw", &sys.bw, quote!(w))] {
+            for c in 0..m.cols() {
+                let e = m.get(r, c);
+                if !e.is_zero() {
+                    let i = Literal::usize_unsuffixed(c);
+                    let v = Value::Input(quote!(#vector[#i]));
+                    base = Expr::Fma(coefficient_tokens(prefix, r, c, e), v, Box::new(base));
+                }
+            }
+        }
+        let products = (0..sys.a.cols())
+            .filter(|&c| !sys.a.get(r, c).is_zero())
+            .map(|c| Node::Product(coefficient_tokens("a", r, c, sys.a.get(r, c)), Value::State(c)));
+        let row = match shape {
+            SumShape::Tree => tree(std::iter::once(Node::Expr(base)).chain(products).collect()),
+            SumShape::Chains(k) => {
+                let k = k.max(1);
+                let mut chains: Vec<Option<Node>> = (0..k).map(|_| None).collect();
+                chains[0] = Some(Node::Expr(base));
+                for (i, p) in products.enumerate() {
+                    let slot = &mut chains[i % k];
+                    *slot = Some(match slot.take() {
+                        None => p,
+                        Some(acc) => join(p, acc),
+                    });
+                }
+                tree(chains.into_iter().flatten().collect())
+            }
+        };
+        rows.push(row.expr());
+    }
+    rows
+}
+
+/// Operation latencies (any unit) for [`rk4_latency`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Latencies {
+    /// Addition or subtraction.
+    pub add: f64,
+    /// Multiplication.
+    pub mul: f64,
+    /// Fused multiply-add (or a multiply then an add, without FMA).
+    pub fma: f64,
+}
+
+/// Floating-point operations of generated code, by kind.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct Work {
+    /// Fused multiply-adds.
+    pub fma: usize,
+    /// Multiplications.
+    pub mul: usize,
+    /// Additions and subtractions.
+    pub add: usize,
+}
+
+impl Work {
+    /// All operations, a fused multiply-add counted once.
+    pub fn operations(&self) -> usize {
+        self.fma + self.mul + self.add
+    }
+
+    /// Floating-point operations, a fused multiply-add counted as two.
+    pub fn flops(&self) -> usize {
+        2 * self.fma + self.mul + self.add
+    }
+}
+
+/// The operations of one generated RK4 step (`...Rk4::step`): four stages and the combination before the
+/// last one, counted from the code as generated for this sparsity pattern.
+pub fn rk4_work(sys: &SymbolicSystem) -> Work {
+    let mut work = Work::default();
+    for row in stage_rows(sys, SumShape::Tree) {
+        row.count(&mut work);
+    }
+    let n = sys.states.len();
+    Work {
+        fma: 4 * work.fma + n,
+        mul: 4 * work.mul + n,
+        add: 4 * work.add + 2 * n,
+    }
+}
+
+/// The steady-state time per generated RK4 step along its longest loop-carried dependency chain, for
+/// the given operation latencies (the code's own sums, as generated; coefficients and inputs early).
+pub fn rk4_latency(sys: &SymbolicSystem, l: &Latencies) -> f64 {
+    let rows = stage_rows(sys, SumShape::Tree);
+    let n = sys.states.len();
+    let stage = |state: &[f64], base: &[f64]| -> Vec<f64> {
+        rows.iter().map(|e| e.arrival(state, base, l)).collect()
+    };
+    const STEPS: usize = 200;
+    let mut x = vec![0.0; n];
+    for _ in 0..STEPS {
+        let s1 = stage(&x, &x);
+        let s2 = stage(&s1, &x);
+        let s3 = stage(&s2, &x);
+        // base = fmadd(1/3, s1 - x + s3, (2/3) s2), as `...Rk4::step` writes it.
+        let base: Vec<f64> = (0..n)
+            .map(|i| {
+                let sum = (s1[i].max(x[i]) + l.add).max(s3[i]) + l.add;
+                sum.max(s2[i] + l.mul) + l.fma
+            })
+            .collect();
+        x = stage(&s3, &base);
+    }
+    x.iter().copied().fold(0.0, f64::max) / STEPS as f64
+}
+
+/// Whether `tokens` contain the identifier `name`, at any depth.
+fn mentions(tokens: &TokenStream, name: &str) -> bool {
+    tokens.clone().into_iter().any(|tt| match tt {
+        proc_macro2::TokenTree::Group(g) => mentions(&g.stream(), name),
+        proc_macro2::TokenTree::Ident(i) => i == name,
+        _ => false,
+    })
 }
 
 fn symbolic_const(name: &Ident, m: &SymMatrix, doc: &str) -> TokenStream {
@@ -461,8 +743,48 @@ pub fn generate(
         .map(|(_, e)| e)
         .collect();
     let derivative_statements = &derivative.statements;
-    let output_statements = &output.statements;
     let uses = |m: &[&SymMatrix]| m.iter().any(|m| m.nonzero_count() > 0);
+    let scaled_names: Vec<&Ident> = derivative.fields.iter().map(|(n, _)| n).collect();
+    let statements = |rows: Vec<Expr>| -> (Vec<TokenStream>, bool) {
+        let tokens: Vec<TokenStream> = rows.iter().map(Expr::tokens).collect();
+        let uses_h = tokens.iter().any(|t| mentions(t, "h"));
+        let statements = tokens
+            .iter()
+            .enumerate()
+            .map(|(r, t)| {
+                let r = Literal::usize_unsuffixed(r);
+                quote!(out[#r] = #t;)
+            })
+            .collect();
+        (statements, uses_h)
+    };
+    let (stage_statements, stage_uses_h) = statements(stage_rows(sys, SumShape::Tree));
+    let (chained_statements, _) = statements(stage_rows(sys, SumShape::Chains(2)));
+    let allow_h = if stage_uses_h {
+        quote!()
+    } else {
+        quote!(#[allow(unused_variables)])
+    };
+    let allow_s = if sys.a.nonzero_count() > 0 {
+        quote!()
+    } else {
+        quote!(#[allow(unused_variables)])
+    };
+    let allow_stage_u = if uses(&[&sys.bu]) {
+        quote!()
+    } else {
+        quote!(#[allow(unused_variables)])
+    };
+    let allow_stage_w = if uses(&[&sys.bw]) {
+        quote!()
+    } else {
+        quote!(#[allow(unused_variables)])
+    };
+    let rk4_ty = format_ident!("{}Rk4", type_text);
+    let rk4_doc = format!(
+        " Classical Runge-Kutta steps of one length for the `{model_name}` model: the derivative's coefficients multiplied by each stage's step fraction once, so that a step is four straight-line stages."
+    );
+    let output_statements = &output.statements;
     let allow_u = if uses(&[&sys.bu, &sys.du]) {
         quote!()
     } else {
@@ -649,6 +971,64 @@ pub fn generate(
                 }
             }
 
+            /// An RK4 integrator for steps of `dt`, faster than [`Self::rk4_step`] for many steps of one length.
+            pub fn rk4(&self, dt: f64) -> #rk4_ty {
+                #rk4_ty {
+                    dt,
+                    half_dt: 0.5 * dt,
+                    sixth_dt: dt / 6.0,
+                    half: self.scaled(0.5 * dt),
+                    full: self.scaled(dt),
+                    sixth: self.scaled(dt / 6.0),
+                }
+            }
+
+            /// The exact hold integrator (control held, road interpolated linearly) for steps of `dt`, in
+            /// fixed-size arrays.
+            pub fn hold(&self, dt: f64) -> #core::hold_fixed::FixedHold<#ns_l, #nc_l, #nr_l> {
+                #core::hold_fixed::FixedHold::new(self, dt)
+            }
+
+            /// This system with the derivative's coefficients multiplied by `h`.
+            fn scaled(&self, h: f64) -> Self {
+                #system_ty {
+                    #(#scaled_names: h * self.#scaled_names,)*
+                    ..*self
+                }
+            }
+
+            /// `base + h (A s + Bu u + Bw w)`, with `self` scaled by `h` (see `scaled`): an RK4 stage.
+            #[inline(always)]
+            fn rk4_stage(
+                &self,
+                #allow_h h: f64,
+                base: &[f64; #ns_l],
+                #allow_s s: &[f64; #ns_l],
+                #allow_stage_u u: &[f64; #nc_l],
+                #allow_stage_w w: &[f64; #nr_l],
+            ) -> [f64; #ns_l] {
+                use #core::codegen::runtime::fmadd;
+                let mut out = [0.0; #ns_l];
+                #(#stage_statements)*
+                out
+            }
+
+            /// `rk4_stage` with each row summed as two chains of fused multiply-adds.
+            #[inline(always)]
+            fn rk4_stage_chained(
+                &self,
+                #allow_h h: f64,
+                base: &[f64; #ns_l],
+                #allow_s s: &[f64; #ns_l],
+                #allow_stage_u u: &[f64; #nc_l],
+                #allow_stage_w w: &[f64; #nr_l],
+            ) -> [f64; #ns_l] {
+                use #core::codegen::runtime::fmadd;
+                let mut out = [0.0; #ns_l];
+                #(#chained_statements)*
+                out
+            }
+
             /// y = C x + Du u + Dw w + Dw_rate w', nonzero terms only.
             #[inline]
             pub fn outputs_into(
@@ -660,6 +1040,56 @@ pub fn generate(
                 y: &mut [f64; #no_l],
             ) {
                 #(#output_statements)*
+            }
+        }
+
+        #[doc = #rk4_doc]
+        #[derive(::core::fmt::Debug, ::core::clone::Clone, ::core::marker::Copy, ::core::cmp::PartialEq)]
+        pub struct #rk4_ty {
+            dt: f64,
+            half_dt: f64,
+            sixth_dt: f64,
+            half: #system_ty,
+            full: #system_ty,
+            sixth: #system_ty,
+        }
+
+        impl #rk4_ty {
+            /// The step length.
+            pub fn dt(&self) -> f64 {
+                self.dt
+            }
+
+            /// One classical Runge-Kutta step: the control held over the step, the road given at the step's
+            /// start, middle and end (road velocities zero), as the system's `rk4_step` computes it.
+            #[inline]
+            pub fn step(&self, x: &mut [f64; #ns_l], u: &[f64; #nc_l], w: &[[f64; #nr_l]; 3]) {
+                let x0: &[f64; #ns_l] = x;
+                // The stages s = x + h k: k1 at x, k2 at s1, k3 at s2, k4 at s3.
+                let s1 = self.half.rk4_stage(self.half_dt, x0, x0, u, &w[0]);
+                let s2 = self.half.rk4_stage(self.half_dt, x0, &s1, u, &w[1]);
+                let s3 = self.full.rk4_stage(self.dt, x0, &s2, u, &w[1]);
+                // x + dt/6 (k1 + 2 k2 + 2 k3) = (s1 - x + s3) / 3 + 2 s2 / 3; the last stage adds dt/6 k4.
+                let mut base = [0.0; #ns_l];
+                for i in 0..#ns_l {
+                    base[i] = #core::codegen::runtime::fmadd(1.0 / 3.0, s1[i] - x0[i] + s3[i], (2.0 / 3.0) * s2[i]);
+                }
+                *x = self.sixth.rk4_stage(self.sixth_dt, &base, &s3, u, &w[2]);
+            }
+
+            /// `step` with the stage rows summed as two chains of fused multiply-adds (for comparison).
+            #[doc(hidden)]
+            #[inline]
+            pub fn step_chained(&self, x: &mut [f64; #ns_l], u: &[f64; #nc_l], w: &[[f64; #nr_l]; 3]) {
+                let x0: &[f64; #ns_l] = x;
+                let s1 = self.half.rk4_stage_chained(self.half_dt, x0, x0, u, &w[0]);
+                let s2 = self.half.rk4_stage_chained(self.half_dt, x0, &s1, u, &w[1]);
+                let s3 = self.full.rk4_stage_chained(self.dt, x0, &s2, u, &w[1]);
+                let mut base = [0.0; #ns_l];
+                for i in 0..#ns_l {
+                    base[i] = #core::codegen::runtime::fmadd(1.0 / 3.0, s1[i] - x0[i] + s3[i], (2.0 / 3.0) * s2[i]);
+                }
+                *x = self.sixth.rk4_stage_chained(self.sixth_dt, &base, &s3, u, &w[2]);
             }
         }
 

@@ -1,0 +1,118 @@
+//! The generated fixed-size steps agree with the generic integrators for every built-in model, at
+//! default and perturbed parameters: `...Rk4::step` with `integrate::Rk4` and the system's `rk4_step`,
+//! and `FixedHold::step` (the system's `hold`) with `integrate::Hold::step`.
+
+use qov_core::integrate::{Hold, Rk4};
+use qov_core::state_space::Input;
+use qov_models::{FullCar, FullCarPassenger, HalfCar, Quarter2Dof, Quarter3Dof, Quarter7Dof};
+
+/// Each component within `tol` of the reference, relative to the reference's largest component.
+fn assert_close(what: &str, got: &[f64], expected: &[f64], tol: f64) {
+    let scale = expected.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+    assert!(scale > 0.0, "{what}: the reference is zero");
+    for (i, (g, e)) in got.iter().zip(expected).enumerate() {
+        assert!(
+            (g - e).abs() <= tol * scale,
+            "{what}[{i}]: {g} vs {e} (scale {scale})"
+        );
+    }
+}
+
+/// A deterministic pseudo-random value in [-1, 1).
+fn noise(seed: &mut u64) -> f64 {
+    *seed = seed
+        .wrapping_mul(6_364_136_223_846_793_005)
+        .wrapping_add(1_442_695_040_888_963_407);
+    (*seed >> 11) as f64 / (1u64 << 52) as f64 - 1.0
+}
+
+macro_rules! fixed_step_tests {
+    ($module:ident, $ty:ty) => {
+        mod $module {
+            use super::*;
+            const N: usize = <$ty>::STATES;
+            const NU: usize = <$ty>::CONTROLS;
+            const NR: usize = <$ty>::ROADS;
+
+            /// The default parameters and three perturbed sets (each parameter scaled by 0.6 to 1.6).
+            fn parameter_sets() -> Vec<$ty> {
+                let mut seed = 7u64;
+                let mut sets = vec![<$ty>::default()];
+                for _ in 0..3 {
+                    let mut values = <$ty>::default().parameter_values();
+                    for v in values.iter_mut() {
+                        *v *= 1.1 + 0.5 * noise(&mut seed);
+                    }
+                    sets.push(<$ty>::from_parameter_values(&values));
+                }
+                sets
+            }
+
+            fn inputs(seed: &mut u64) -> ([f64; N], [f64; NU], [[f64; NR]; 3]) {
+                let x = std::array::from_fn(|_| 0.05 * noise(seed));
+                let u = std::array::from_fn(|_| 1500.0 * noise(seed));
+                let w = std::array::from_fn(|_| std::array::from_fn(|_| 0.02 * noise(seed)));
+                (x, u, w)
+            }
+
+            #[test]
+            fn rk4_step_equals_the_generic_rk4() {
+                for (k, p) in parameter_sets().iter().enumerate() {
+                    let system = p.system();
+                    for dt in [1e-4, 1e-3] {
+                        let rk4 = system.rk4(dt);
+                        assert_eq!(rk4.dt(), dt);
+                        let mut generic = Rk4::new(&system);
+                        let mut seed = 11 + k as u64;
+                        for _ in 0..20 {
+                            let (x0, u, w) = inputs(&mut seed);
+                            let mut fast = x0;
+                            rk4.step(&mut fast, &u, &w);
+                            let mut plain = x0;
+                            system.rk4_step(&mut plain, &u, &w, dt);
+                            let mut reference = x0;
+                            let input = |w: &[f64; NR]| Input {
+                                controls: &u,
+                                roads: w,
+                                road_rates: &[],
+                            };
+                            let (i0, i1, i2) = (input(&w[0]), input(&w[1]), input(&w[2]));
+                            generic.step(&system, &mut reference, [&i0, &i1, &i2], dt);
+                            assert_close("Rk4::step vs integrate::Rk4", &fast, &reference, 1e-13);
+                            assert_close("rk4_step vs integrate::Rk4", &plain, &reference, 1e-13);
+                        }
+                    }
+                }
+            }
+
+            #[test]
+            fn fixed_hold_equals_integrate_hold() {
+                for (k, p) in parameter_sets().iter().enumerate() {
+                    let system = p.system();
+                    for dt in [1e-4, 1e-3, 1e-2] {
+                        let fixed = system.hold(dt);
+                        assert_eq!(fixed.dt(), dt);
+                        let mut hold = Hold::new(&system, dt);
+                        let mut seed = 23 + k as u64;
+                        let (mut a, _, _) = inputs(&mut seed);
+                        let mut b = a;
+                        for _ in 0..20 {
+                            let (_, u, w) = inputs(&mut seed);
+                            fixed.step(&mut a, &u, &w[0], &w[2]);
+                            hold.step(&mut b, &u, &w[0], &w[2]);
+                            assert_close("FixedHold vs Hold", &a, &b, 1e-13);
+                            b = a;
+                        }
+                    }
+                }
+            }
+        }
+    };
+}
+
+fixed_step_tests!(quarter_2dof, Quarter2Dof);
+fixed_step_tests!(quarter_3dof, Quarter3Dof);
+fixed_step_tests!(quarter_7dof, Quarter7Dof);
+fixed_step_tests!(half_car, HalfCar);
+fixed_step_tests!(full_car, FullCar);
+fixed_step_tests!(full_car_passenger, FullCarPassenger);
