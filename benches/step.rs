@@ -12,7 +12,7 @@ use qov::core::evaluate::ParameterSet;
 use qov::core::codegen::runtime::fmadd;
 use qov::core::codegen::{Latencies, rk4_latency, rk4_work};
 use qov::core::control::{Controller, Law, Limits, SkyhookVariant, Suspension};
-use qov::core::integrate::{Hold, Rk4};
+use qov::core::integrate::{Hold, HoldStep, Rk4};
 use qov::core::state_space::{Input, RuntimeModel, StateSpace};
 use qov::models::{FullCarPassenger, Quarter2Dof, Quarter3Dof, Quarter7Dof, builtin};
 use std::hint::black_box;
@@ -101,6 +101,16 @@ macro_rules! bench_model {
                 black_box(x[N - 1])
             })
         });
+        group.bench_function("generated_affine", |bch| {
+            let rk4 = system.rk4_affine(DT);
+            let mut x = x0;
+            let mut i = 0usize;
+            bch.iter(|| {
+                i = (i + 1) & 1023;
+                rk4.step(&mut x, &u, &roads[i]);
+                black_box(x[N - 1])
+            })
+        });
         group.bench_function("generated_chained", |bch| {
             let rk4 = system.rk4(DT);
             let mut x = x0;
@@ -177,7 +187,7 @@ fn steps(c: &mut Criterion) {
 }
 
 /// Nanoseconds per operation of a chain of `n` dependent operations (the latency of that operation).
-fn chain_latency(op: fn(f64) -> f64) -> f64 {
+fn chain_latency(op: impl Fn(f64) -> f64) -> f64 {
     const N: usize = 10_000_000;
     let mut best = f64::INFINITY;
     for _ in 0..5 {
@@ -200,7 +210,7 @@ struct Columns<const N: usize> {
 
 impl<const N: usize> Columns<N> {
     fn new(system: &impl StateSpace, dt: f64) -> Self {
-        let h = qov::core::hold_fixed::HoldStep::new(&system.numeric(), dt);
+        let h = HoldStep::new(&system.numeric(), dt);
         let col = |m: &nalgebra::DMatrix<f64>, c: usize| std::array::from_fn(|r| m[(r, c)]);
         Columns {
             phi: std::array::from_fn(|c| col(&h.phi, c)),
@@ -228,10 +238,73 @@ impl<const N: usize> Columns<N> {
     }
 }
 
-/// The exact hold step of quarter-7dof: fixed-size (`FixedHold`, and the bench's variants with 1 and 2
-/// partial sums) vs `integrate::Hold`; and one closed-loop step: the classical skyhook force from the
-/// state, then the generated RK4 step, the fixed hold step or `integrate::Hold`.
+/// The exact hold step of one model: fixed-size (`FixedHold`, the system's `hold`) vs `integrate::Hold`
+/// (run-time sized) vs the same matrices as dense `SMatrix` products.
+macro_rules! bench_hold {
+    ($c:expr, $ty:ty, $name:literal) => {{
+        const N: usize = <$ty>::STATES;
+        const NU: usize = <$ty>::CONTROLS;
+        const NR: usize = <$ty>::ROADS;
+        const NI: usize = NU + 2 * NR;
+        let system = <$ty>::default().system();
+        let (rt, _) = runtime($name);
+        let x0: [f64; N] = std::array::from_fn(|i| 1e-3 * (i as f64 + 1.0));
+        let road: Vec<f64> = (0..1025).map(|i| 0.01 * (i as f64 * 0.05).sin()).collect();
+        let u = [250.0; NU];
+        let fixed = system.hold(DT);
+        let mut group = $c.benchmark_group(concat!("hold_step/", $name));
+        group.bench_function("generated_fixed", |bch| {
+            let mut x = x0;
+            let mut i = 0usize;
+            bch.iter(|| {
+                i = (i + 1) & 1023;
+                fixed.step(&mut x, &u, &[road[i]; NR], &[road[i + 1]; NR]);
+                black_box(x[N - 1])
+            })
+        });
+        group.bench_function("runtime", |bch| {
+            let mut hold = Hold::new(&rt, DT);
+            let mut x = x0.to_vec();
+            let mut i = 0usize;
+            bch.iter(|| {
+                i = (i + 1) & 1023;
+                hold.step(&mut x, &u, &[road[i]; NR], &[road[i + 1]; NR]);
+                black_box(x[N - 1])
+            })
+        });
+        let h = HoldStep::new(&system.numeric(), DT);
+        let phi = SMatrix::<f64, N, N>::from_fn(|r, c| h.phi[(r, c)]);
+        let gamma = SMatrix::<f64, N, NI>::from_fn(|r, c| match c {
+            c if c < NU => h.controls[(r, c)],
+            c if c < NU + NR => h.road0[(r, c - NU)],
+            c => h.road1[(r, c - NU - NR)],
+        });
+        group.bench_function("dense_smatrix", |bch| {
+            let mut x = SVector::<f64, N>::from_column_slice(&x0);
+            let mut i = 0usize;
+            bch.iter(|| {
+                i = (i + 1) & 1023;
+                let v = SVector::<f64, NI>::from_fn(|c, _| match c {
+                    c if c < NU => u[c],
+                    c if c < NU + NR => road[i],
+                    _ => road[i + 1],
+                });
+                x = phi * x + gamma * v;
+                black_box(x[N - 1])
+            })
+        });
+        group.finish();
+    }};
+}
+
+/// The exact hold step of quarter-7dof with 1, 2 and 4 partial sums (`FixedHold` uses 2); and one
+/// closed-loop step: the classical skyhook force from the state, then the generated RK4 step, the fixed
+/// hold step or `integrate::Hold`.
 fn holds(c: &mut Criterion) {
+    bench_hold!(c, Quarter2Dof, "quarter-2dof");
+    bench_hold!(c, Quarter3Dof, "quarter-3dof");
+    bench_hold!(c, Quarter7Dof, "quarter-7dof");
+    bench_hold!(c, FullCarPassenger, "full-car-passenger");
     const N: usize = Quarter7Dof::STATES;
     let p = Quarter7Dof::default();
     let system = p.system();
@@ -239,42 +312,23 @@ fn holds(c: &mut Criterion) {
     let road: Vec<f64> = (0..1025).map(|i| 0.01 * (i as f64 * 0.05).sin()).collect();
     let fixed = system.hold(DT);
     let columns = Columns::<N>::new(&system, DT);
-    let mut group = c.benchmark_group("hold_step/quarter-7dof");
-    group.bench_function("fixed", |bch| {
-        let mut x = x0;
-        let mut i = 0usize;
-        bch.iter(|| {
-            i = (i + 1) & 1023;
-            fixed.step(&mut x, &[250.0], &[road[i]], &[road[i + 1]]);
-            black_box(x[N - 1])
-        })
-    });
-    for (name, k) in [("fixed_1_sum", 1), ("fixed_2_sums", 2)] {
+    let mut group = c.benchmark_group("hold_step_sums/quarter-7dof");
+    for (name, k) in [("fixed_1_sum", 1), ("fixed_2_sums", 2), ("fixed_4_sums", 4)] {
         group.bench_function(name, |bch| {
             let mut x = x0;
             let mut i = 0usize;
             bch.iter(|| {
                 i = (i + 1) & 1023;
                 let v = [250.0, road[i], road[i + 1]];
-                if k == 1 {
-                    columns.step::<1>(&mut x, v);
-                } else {
-                    columns.step::<2>(&mut x, v);
+                match k {
+                    1 => columns.step::<1>(&mut x, v),
+                    2 => columns.step::<2>(&mut x, v),
+                    _ => columns.step::<4>(&mut x, v),
                 }
                 black_box(x[N - 1])
             })
         });
     }
-    group.bench_function("integrate_hold", |bch| {
-        let mut hold = Hold::new(&system, DT);
-        let mut x = x0;
-        let mut i = 0usize;
-        bch.iter(|| {
-            i = (i + 1) & 1023;
-            hold.step(&mut x, &[250.0], &[road[i]], &[road[i + 1]]);
-            black_box(x[N - 1])
-        })
-    });
     group.finish();
 
     let b = builtin("quarter-7dof").expect("built-in model");
@@ -308,6 +362,19 @@ fn holds(c: &mut Criterion) {
             black_box(x[N - 1])
         })
     });
+    let rk4_affine = system.rk4_affine(DT);
+    group.bench_function("skyhook_rk4_affine", |bch| {
+        let mut law = controller();
+        let (mut x, mut u) = (x0, [0.0]);
+        let mut i = 0usize;
+        bch.iter(|| {
+            i = (i + 1) & 1023;
+            law.forces(0.0, &x, &[], &mut u);
+            let (w0, w1) = (road[i], road[i + 1]);
+            rk4_affine.step(&mut x, &u, &[[w0], [0.5 * (w0 + w1)], [w1]]);
+            black_box(x[N - 1])
+        })
+    });
     group.bench_function("skyhook_fixed_hold", |bch| {
         let mut law = controller();
         let (mut x, mut u) = (x0, [0.0]);
@@ -334,29 +401,6 @@ fn holds(c: &mut Criterion) {
     group.finish();
 }
 
-/// Nanoseconds per operation when `CHAINS` independent dependency chains of `op` are interleaved: the
-/// throughput of scalar `op` for enough chains. Every chain has its own constant, and the loop is checked
-/// in the assembly to stay scalar (`vfmadd231sd`, `vaddsd`).
-#[inline(never)]
-fn scalar_throughput(op: fn(f64, f64) -> f64) -> f64 {
-    const N: usize = 2_000_000;
-    let mut best = f64::INFINITY;
-    for _ in 0..5 {
-        let k = black_box([1.0, 1.1, 1.2, 1.3, 1.4, 1.5, 1.6, 1.7, 1.8, 1.9, 2.0, 2.1]);
-        let mut v = black_box([0.1f64; 12]);
-        let t = Instant::now();
-        for _ in 0..N {
-            // A rotation (each chain reads its neighbour's constant) keeps the lanes from being packed.
-            for j in 0..12 {
-                v[j] = op(v[j], k[(j * 5) % 12]);
-            }
-        }
-        black_box(v);
-        best = best.min(t.elapsed().as_secs_f64() * 1e9 / (N * 12) as f64);
-    }
-    best
-}
-
 /// Nanoseconds per floating-point operation (a multiply-add counting two) when a loop the compiler
 /// vectorises keeps many independent multiply-adds in flight: the SIMD throughput.
 fn simd_flop_throughput() -> f64 {
@@ -377,13 +421,17 @@ fn simd_flop_throughput() -> f64 {
     best
 }
 
-/// Median nanoseconds per call of `f` over 21 runs of 200 000 calls.
-fn median_ns(mut f: impl FnMut()) -> f64 {
+/// Median nanoseconds per step over 21 runs of 200 000 steps of `step` (given the state and the step's
+/// index), the state starting at `x0` and kept in this function.
+#[inline(never)]
+fn median_step<const N: usize>(x0: [f64; N], mut step: impl FnMut(&mut [f64; N], usize)) -> f64 {
+    let mut x = x0;
     let mut runs: Vec<f64> = (0..21)
         .map(|_| {
             let t = Instant::now();
-            for _ in 0..200_000 {
-                f();
+            for i in 0..200_000 {
+                step(&mut x, i & 1023);
+                black_box(x[N - 1]);
             }
             t.elapsed().as_secs_f64() * 1e9 / 200_000.0
         })
@@ -395,42 +443,47 @@ fn median_ns(mut f: impl FnMut()) -> f64 {
 /// The measured costs the bounds are made of, in nanoseconds.
 struct Costs {
     latency: Latencies,
-    /// Per scalar FMA (or multiply) with many in flight.
-    fma: f64,
-    /// Per scalar addition with many in flight.
-    add: f64,
+    /// One core cycle: the measured FMA latency over its 4 cycles.
+    cycle: f64,
     /// Per floating-point operation, vectorised.
     simd_flop: f64,
 }
 
 impl Costs {
     fn measure() -> Self {
+        let latency = Latencies {
+            add: chain_latency(|v| v + 1e-9),
+            mul: chain_latency(|v| v * 1.000_000_01),
+            fma: chain_latency(|v| fmadd(v, 1.000_000_01, 1e-9)),
+        };
         Costs {
-            latency: Latencies {
-                add: chain_latency(|v| v + 1e-9),
-                mul: chain_latency(|v| v * 1.000_000_01),
-                fma: chain_latency(|v| fmadd(v, 1.000_000_01, 1e-9)),
-            },
-            fma: scalar_throughput(|v, k| fmadd(v, k, 1e-9)),
-            add: scalar_throughput(|v, k| v + k),
+            cycle: latency.fma / 4.0,
+            latency,
             simd_flop: simd_flop_throughput(),
         }
     }
 
-    /// Scalar throughput bound: the multiply-adds and multiplies on their ports, the additions on
-    /// theirs, whichever takes longer (x86 cores of this kind issue them on partly separate ports).
+    /// Scalar throughput bound, ns. Sapphire Rapids (Golden Cove) issues per cycle at most two scalar
+    /// multiply-adds or multiplies (ports 0 and 1), two additions (ports 1 and 5), and three of all of
+    /// them together. (Measuring this with a loop of independent chains fails: the compiler vectorises
+    /// the chains.)
     fn scalar(&self, fma_or_mul: usize, add: usize) -> f64 {
-        (fma_or_mul as f64 * self.fma).max(add as f64 * self.add)
+        let (m, a) = (fma_or_mul as f64, add as f64);
+        (m / 2.0).max(a / 2.0).max((m + a) / 3.0) * self.cycle
     }
 }
 
+/// Prints a kernel's time, its bounds and its ratios to them: to the latency bound, to the larger of the
+/// latency and scalar throughput bounds (scalar code's limit) and to the larger of the latency and SIMD
+/// throughput bounds (any code's limit).
 fn report(kernel: &str, time: f64, latency: f64, scalar: f64, simd: f64) {
     println!(
         "bound {kernel}: measured {time:.2} ns; latency bound {latency:.2} ns, scalar throughput bound \
          {scalar:.2} ns, SIMD throughput bound {simd:.2} ns; ratio to latency {:.2}, to max(latency, \
-         scalar throughput) {:.2}",
+         scalar) {:.2}, to max(latency, SIMD) {:.2}",
         time / latency,
-        time / latency.max(scalar)
+        time / latency.max(scalar),
+        time / latency.max(simd)
     );
 }
 
@@ -438,9 +491,14 @@ fn bound(_: &mut Criterion) {
     let costs = Costs::measure();
     let l = &costs.latency;
     println!(
-        "measured: latency add {:.3} ns, mul {:.3} ns, fma {:.3} ns; scalar throughput fma {:.3} ns, add \
-         {:.3} ns; SIMD {:.4} ns/flop",
-        l.add, l.mul, l.fma, costs.fma, costs.add, costs.simd_flop
+        "measured: latency add {:.3} ns, mul {:.3} ns, fma {:.3} ns (cycle {:.3} ns, {:.2} GHz); SIMD \
+         throughput {:.4} ns/flop",
+        l.add,
+        l.mul,
+        l.fma,
+        costs.cycle,
+        1.0 / costs.cycle,
+        costs.simd_flop
     );
     for name in [
         "quarter-2dof",
@@ -463,14 +521,11 @@ fn bound(_: &mut Criterion) {
     let work = rk4_work(&sys);
     let system = Quarter7Dof::default().system();
     let rk4 = system.rk4(DT);
-    let mut x: [f64; 14] = std::array::from_fn(|i| 1e-3 * (i as f64 + 1.0));
-    let mut i = 0usize;
-    let road: Vec<f64> = (0..1024).map(|i| 0.01 * (i as f64 * 0.05).sin()).collect();
-    let time = median_ns(|| {
-        i = (i + 1) & 1023;
+    let x0: [f64; 14] = std::array::from_fn(|i| 1e-3 * (i as f64 + 1.0));
+    let road: Vec<f64> = (0..1025).map(|i| 0.01 * (i as f64 * 0.05).sin()).collect();
+    let time = median_step(x0, |x, i| {
         let w = road[i];
-        rk4.step(&mut x, &[250.0], &[[w]; 3]);
-        black_box(x[13]);
+        rk4.step(x, &[250.0], &[[w]; 3]);
     });
     report(
         "quarter-7dof rk4 step",
@@ -480,28 +535,51 @@ fn bound(_: &mut Criterion) {
         work.flops() as f64 * costs.simd_flop,
     );
 
-    // The hold step: N (N + inputs) multiply-adds; the chain through x is one dot product of N + inputs
-    // terms, as a tree a multiply and ceil(log2(N + inputs)) additions deep (FixedHold's four partial sums
-    // are ceil(N / 4) multiply-adds and two additions deep).
-    let (n, inputs) = (14usize, 3usize);
+    // The RK4 step as one affine map (`rk4_affine`): N (N + 4) multiply-adds (one control, the road at
+    // three times), the same kernel as the hold step below. Its own latency bound is a dot product's; the
+    // sparse pattern's (above) is the issue's target.
+    let (n, inputs) = (14usize, 4usize);
     let fmas = n * (n + inputs);
-    let tree = l.mul + ((n + inputs) as f64).log2().ceil() * l.add;
-    let sums = n.div_ceil(4) as f64 * l.fma + 2.0 * l.add;
-    let fixed = system.hold(DT);
-    let time = median_ns(|| {
-        i = (i + 1) & 1023;
-        fixed.step(&mut x, &[250.0], &[road[i]], &[road[(i + 1) & 1023]]);
-        black_box(x[13]);
+    let tree = l.mul + ((n + 1) as f64).log2().ceil() * l.add;
+    let affine = system.rk4_affine(DT);
+    let time = median_step(x0, |x, i| {
+        let w = road[i];
+        affine.step(x, &[250.0], &[[w]; 3]);
     });
     println!(
-        "work quarter-7dof hold step: {fmas} fma; latency as a tree {tree:.2} ns, as FixedHold's four \
+        "work quarter-7dof rk4 step as one affine map: {fmas} fma; ratio to the sparse pattern's latency \
+         bound {:.2}",
+        time / rk4_latency(&sys, l)
+    );
+    report(
+        "quarter-7dof rk4 affine step",
+        time,
+        tree,
+        costs.scalar(fmas, n),
+        (2 * fmas) as f64 * costs.simd_flop,
+    );
+
+    // The hold step: N (N + inputs) multiply-adds. The inputs are known at the step's start, so the chain
+    // through x is one dot product of N products and the inputs' sum, as a tree a multiply and
+    // ceil(log2(N + 1)) additions deep (FixedHold's two partial sums are ceil(N / 2) multiply-adds and one
+    // addition deep: it trades latency for fewer operations).
+    let (n, inputs) = (14usize, 3usize);
+    let fmas = n * (n + inputs);
+    let tree = l.mul + ((n + 1) as f64).log2().ceil() * l.add;
+    let sums = n.div_ceil(2) as f64 * l.fma + l.add;
+    let fixed = system.hold(DT);
+    let time = median_step(x0, |x, i| {
+        fixed.step(x, &[250.0], &[road[i]], &[road[i + 1]]);
+    });
+    println!(
+        "work quarter-7dof hold step: {fmas} fma; latency as a tree {tree:.2} ns, as FixedHold's two \
          partial sums {sums:.2} ns"
     );
     report(
         "quarter-7dof fixed hold step",
         time,
         tree,
-        costs.scalar(fmas, n * 3),
+        costs.scalar(fmas, n),
         (2 * fmas) as f64 * costs.simd_flop,
     );
 }

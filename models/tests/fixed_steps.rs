@@ -1,7 +1,9 @@
 //! The generated fixed-size steps agree with the generic integrators for every built-in model, at
 //! default and perturbed parameters: `...Rk4::step` with `integrate::Rk4` and the system's `rk4_step`,
-//! and `FixedHold::step` (the system's `hold`) with `integrate::Hold::step`.
+//! `FixedRk4::step` (the system's `rk4_affine`) with `integrate::Rk4`, and `FixedHold::step` (the
+//! system's `hold`) with `integrate::Hold::step`.
 
+use qov_core::fixed_step::{FixedHold, FixedRk4};
 use qov_core::integrate::{Hold, Rk4};
 use qov_core::state_space::Input;
 use qov_models::{FullCar, FullCarPassenger, HalfCar, Quarter2Dof, Quarter3Dof, Quarter7Dof};
@@ -62,24 +64,31 @@ macro_rules! fixed_step_tests {
                     for dt in [1e-4, 1e-3] {
                         let rk4 = system.rk4(dt);
                         assert_eq!(rk4.dt(), dt);
+                        let rk4_affine = system.rk4_affine(dt);
+                        assert_eq!(rk4_affine.dt(), dt);
                         let mut generic = Rk4::new(&system);
                         let mut seed = 11 + k as u64;
                         for _ in 0..20 {
                             let (x0, u, w) = inputs(&mut seed);
                             let mut fast = x0;
                             rk4.step(&mut fast, &u, &w);
+                            let mut affine = x0;
+                            rk4_affine.step(&mut affine, &u, &w);
                             let mut plain = x0;
                             system.rk4_step(&mut plain, &u, &w, dt);
                             let mut reference = x0;
-                            let input = |w: &[f64; NR]| Input {
-                                controls: &u,
-                                roads: w,
-                                road_rates: &[],
-                            };
-                            let (i0, i1, i2) = (input(&w[0]), input(&w[1]), input(&w[2]));
+                            fn input<'a>(u: &'a [f64], w: &'a [f64]) -> Input<'a> {
+                                Input {
+                                    controls: u,
+                                    roads: w,
+                                    road_rates: &[],
+                                }
+                            }
+                            let (i0, i1, i2) = (input(&u, &w[0]), input(&u, &w[1]), input(&u, &w[2]));
                             generic.step(&system, &mut reference, [&i0, &i1, &i2], dt);
                             assert_close("Rk4::step vs integrate::Rk4", &fast, &reference, 1e-13);
                             assert_close("rk4_step vs integrate::Rk4", &plain, &reference, 1e-13);
+                            assert_close("FixedRk4 vs integrate::Rk4", &affine, &reference, 1e-13);
                         }
                     }
                 }
@@ -108,6 +117,18 @@ macro_rules! fixed_step_tests {
             }
         }
     };
+}
+
+/// Fixed-size steps of the wrong sizes for a model are errors that name the matrix, not panics.
+#[test]
+fn fixed_steps_of_the_wrong_size_are_errors() {
+    let system = Quarter7Dof::default().system();
+    let e = FixedHold::<14, 2, 1>::new(&system, 1e-3).unwrap_err();
+    assert_eq!((e.matrix, e.found, e.expected), ("controls", (14, 1), (14, 2)));
+    assert!(e.to_string().contains("controls is 14x1"), "{e}");
+    let e = FixedRk4::<14, 1, 3>::new(&system, 1e-3).unwrap_err();
+    assert_eq!((e.matrix, e.found, e.expected), ("roads[0]", (14, 1), (14, 3)));
+    assert!(FixedRk4::<14, 1, 1>::new(&system, 1e-3).is_ok());
 }
 
 fixed_step_tests!(quarter_2dof, Quarter2Dof);

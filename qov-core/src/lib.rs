@@ -3,6 +3,7 @@
 #![forbid(unsafe_code)]
 
 pub mod assemble;
+pub mod batch;
 pub mod codegen;
 pub mod control;
 pub mod criteria;
@@ -11,8 +12,8 @@ pub mod diagnostic;
 pub mod equations;
 pub mod evaluate;
 pub mod export;
+pub mod fixed_step;
 pub mod frequency;
-pub mod hold_fixed;
 pub mod integrate;
 pub mod ir;
 pub mod iso2631;

@@ -985,8 +985,22 @@ pub fn generate(
 
             /// The exact hold integrator (control held, road interpolated linearly) for steps of `dt`, in
             /// fixed-size arrays.
-            pub fn hold(&self, dt: f64) -> #core::hold_fixed::FixedHold<#ns_l, #nc_l, #nr_l> {
-                #core::hold_fixed::FixedHold::new(self, dt)
+            pub fn hold(&self, dt: f64) -> #core::fixed_step::FixedHold<#ns_l, #nc_l, #nr_l> {
+                match #core::fixed_step::FixedHold::new(self, dt) {
+                    ::core::result::Result::Ok(hold) => hold,
+                    // The sizes are this model's own constants.
+                    ::core::result::Result::Err(e) => ::core::unreachable!("{}", e),
+                }
+            }
+
+            /// The RK4 step for steps of `dt` as one dense affine map in fixed-size arrays (the same step as
+            /// [`Self::rk4`], rounded differently).
+            pub fn rk4_affine(&self, dt: f64) -> #core::fixed_step::FixedRk4<#ns_l, #nc_l, #nr_l> {
+                match #core::fixed_step::FixedRk4::new(self, dt) {
+                    ::core::result::Result::Ok(rk4) => rk4,
+                    // The sizes are this model's own constants.
+                    ::core::result::Result::Err(e) => ::core::unreachable!("{}", e),
+                }
             }
 
             /// This system with the derivative's coefficients multiplied by `h`.
