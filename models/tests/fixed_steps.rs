@@ -84,7 +84,8 @@ macro_rules! fixed_step_tests {
                                     road_rates: &[],
                                 }
                             }
-                            let (i0, i1, i2) = (input(&u, &w[0]), input(&u, &w[1]), input(&u, &w[2]));
+                            let (i0, i1, i2) =
+                                (input(&u, &w[0]), input(&u, &w[1]), input(&u, &w[2]));
                             generic.step(&system, &mut reference, [&i0, &i1, &i2], dt);
                             assert_close("Rk4::step vs integrate::Rk4", &fast, &reference, 1e-13);
                             assert_close("rk4_step vs integrate::Rk4", &plain, &reference, 1e-13);
@@ -124,10 +125,16 @@ macro_rules! fixed_step_tests {
 fn fixed_steps_of_the_wrong_size_are_errors() {
     let system = Quarter7Dof::default().system();
     let e = FixedHold::<14, 2, 1>::new(&system, 1e-3).unwrap_err();
-    assert_eq!((e.matrix, e.found, e.expected), ("controls", (14, 1), (14, 2)));
+    assert_eq!(
+        (e.matrix, e.found, e.expected),
+        ("controls", (14, 1), (14, 2))
+    );
     assert!(e.to_string().contains("controls is 14x1"), "{e}");
     let e = FixedRk4::<14, 1, 3>::new(&system, 1e-3).unwrap_err();
-    assert_eq!((e.matrix, e.found, e.expected), ("roads[0]", (14, 1), (14, 3)));
+    assert_eq!(
+        (e.matrix, e.found, e.expected),
+        ("roads[0]", (14, 1), (14, 3))
+    );
     assert!(FixedRk4::<14, 1, 1>::new(&system, 1e-3).is_ok());
 }
 

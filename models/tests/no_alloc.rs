@@ -115,19 +115,36 @@ fn ten_thousand_fixed_size_steps_allocate_nothing() {
         }
     };
     let road = |t: f64| 0.01 * (t * 10.0).sin();
-    let (mut a, mut b, mut c) = (system.zero_state(), system.zero_state(), system.zero_state());
+    let (mut a, mut b, mut c) = (
+        system.zero_state(),
+        system.zero_state(),
+        system.zero_state(),
+    );
     let before = mine();
     for n in 0..10_000 {
         let t = n as f64 * dt;
         let u = [skyhook(&a)];
-        rk4.step(&mut a, &u, &[[road(t)], [road(t + 0.5 * dt)], [road(t + dt)]]);
+        rk4.step(
+            &mut a,
+            &u,
+            &[[road(t)], [road(t + 0.5 * dt)], [road(t + dt)]],
+        );
         let u = [skyhook(&b)];
         hold.step(&mut b, &u, &[road(t)], &[road(t + dt)]);
         let u = [skyhook(&c)];
-        affine.step(&mut c, &u, &[[road(t)], [road(t + 0.5 * dt)], [road(t + dt)]]);
+        affine.step(
+            &mut c,
+            &u,
+            &[[road(t)], [road(t + 0.5 * dt)], [road(t + dt)]],
+        );
     }
     let after = mine();
-    assert_eq!(after - before, 0, "the steps allocated {} times", after - before);
+    assert_eq!(
+        after - before,
+        0,
+        "the steps allocated {} times",
+        after - before
+    );
     // Both moved the wheel with the road, and agree (both are accurate at this step; the switching
     // force may switch a step apart, hence the loose tolerance).
     assert!(a[12].abs() > 1e-5, "wheel displacement {}", a[12]);

@@ -90,28 +90,38 @@ impl<const N: usize, const NU: usize, const NR: usize> FixedHold<N, NU, NR> {
     }
 
     /// Advances `x` by one step with the controls `u` held and the roads going from `w0` to `w1`.
-    #[inline]
+    // Not inlined: inlined into the bench's loops it ran about 4x slower on quarter-7dof (63 ns against
+    // 17 ns, `cargo bench --bench step`), probably from x kept in registers and each component broadcast
+    // by shuffles instead of loads.
+    #[inline(never)]
     pub fn step(&self, x: &mut [f64; N], u: &[f64; NU], w0: &[f64; NR], w1: &[f64; NR]) {
-        let inputs = (self.controls.iter().zip(u))
-            .chain(self.road0.iter().zip(w0))
-            .chain(self.road1.iter().zip(w1));
+        let mut inputs = [0.0; N];
+        add_columns(&mut inputs, &self.controls, u);
+        add_columns(&mut inputs, &self.road0, w0);
+        add_columns(&mut inputs, &self.road1, w1);
         affine_step(x, &self.phi, inputs);
     }
 }
 
-/// x = phi x + the sum of the input columns times their values, phi and the columns stored by column.
+/// acc += the columns times their values.
 #[inline(always)]
-fn affine_step<'a, const N: usize>(
-    x: &mut [f64; N],
-    phi: &[[f64; N]; N],
-    inputs: impl Iterator<Item = (&'a [f64; N], &'a f64)>,
+fn add_columns<const N: usize, const C: usize>(
+    acc: &mut [f64; N],
+    columns: &[[f64; N]; C],
+    values: &[f64; C],
 ) {
+    for (column, v) in columns.iter().zip(values) {
+        axpy(acc, column, *v);
+    }
+}
+
+/// x = phi x + inputs, phi stored by column.
+#[inline(always)]
+fn affine_step<const N: usize>(x: &mut [f64; N], phi: &[[f64; N]; N], inputs: [f64; N]) {
     // Two partial sums, so that the chain through x is about N / 2 multiply-adds deep, not N; the inputs
     // are known early and go first. (Measured on quarter-7dof, `cargo bench --bench step`, group
     // hold_step_sums: two sums were faster than one and than four.)
-    let mut acc = [[0.0; N]; 2];
-    // (`for_each` runs the chained inputs' parts as separate loops, as `for` over a chain would not.)
-    inputs.for_each(|(column, v)| axpy(&mut acc[0], column, *v));
+    let mut acc = [inputs, [0.0; N]];
     for (j, (column, v)) in phi.iter().zip(x.iter()).enumerate() {
         axpy(&mut acc[j % 2], column, *v);
     }
@@ -163,12 +173,16 @@ impl<const N: usize, const NU: usize, const NR: usize> FixedRk4<N, NU, NR> {
 
     /// Advances `x` by one step with the controls `u` held and the roads `w` at the step's start, middle
     /// and end.
-    #[inline]
+    // Not inlined: inlined into the bench's loops it ran about 4x slower on quarter-7dof (63 ns against
+    // 17 ns, `cargo bench --bench step`), probably from x kept in registers and each component broadcast
+    // by shuffles instead of loads.
+    #[inline(never)]
     pub fn step(&self, x: &mut [f64; N], u: &[f64; NU], w: &[[f64; NR]; 3]) {
-        let inputs = (self.controls.iter().zip(u))
-            .chain(self.roads[0].iter().zip(&w[0]))
-            .chain(self.roads[1].iter().zip(&w[1]))
-            .chain(self.roads[2].iter().zip(&w[2]));
+        let mut inputs = [0.0; N];
+        add_columns(&mut inputs, &self.controls, u);
+        for (columns, w) in self.roads.iter().zip(w) {
+            add_columns(&mut inputs, columns, w);
+        }
         affine_step(x, &self.p, inputs);
     }
 }

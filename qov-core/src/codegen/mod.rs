@@ -366,17 +366,16 @@ enum SumShape {
 /// The rows of one RK4 stage, `out[r] = base[r] + h (A s + Bu u + Bw w)[r]`, to be computed by a system
 /// whose coefficients are already multiplied by `h` (constant entries are multiplied by `h` in the row).
 fn stage_rows(sys: &SymbolicSystem, shape: SumShape) -> Vec<Expr> {
-    let coefficient_tokens = |prefix: &str, r: usize, c: usize, e: &SymExpr| match coefficient(
-        prefix, r, c, e,
-    ) {
-        Coefficient::Field(name, _) => quote!(self.#name),
-        Coefficient::One => quote!(h),
-        Coefficient::MinusOne => quote!(-h),
-        Coefficient::Constant(v) => {
-            let k = f64_lit(v);
-            quote!((#k * h))
-        }
-    };
+    let coefficient_tokens =
+        |prefix: &str, r: usize, c: usize, e: &SymExpr| match coefficient(prefix, r, c, e) {
+            Coefficient::Field(name, _) => quote!(self.#name),
+            Coefficient::One => quote!(h),
+            Coefficient::MinusOne => quote!(-h),
+            Coefficient::Constant(v) => {
+                let k = f64_lit(v);
+                quote!((#k * h))
+            }
+        };
     let mut rows = Vec::new();
     for r in 0..sys.states.len() {
         // The inputs do not depend on the stage: they go first, onto the base.
@@ -393,7 +392,12 @@ fn stage_rows(sys: &SymbolicSystem, shape: SumShape) -> Vec<Expr> {
         }
         let products = (0..sys.a.cols())
             .filter(|&c| !sys.a.get(r, c).is_zero())
-            .map(|c| Node::Product(coefficient_tokens("a", r, c, sys.a.get(r, c)), Value::State(c)));
+            .map(|c| {
+                Node::Product(
+                    coefficient_tokens("a", r, c, sys.a.get(r, c)),
+                    Value::State(c),
+                )
+            });
         let row = match shape {
             SumShape::Tree => tree(std::iter::once(Node::Expr(base)).chain(products).collect()),
             SumShape::Chains(k) => {
