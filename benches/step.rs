@@ -1,9 +1,10 @@
-//! Derivative and RK4 step of the built-in quarter models: generated code vs the run-time evaluator vs a
-//! dense `SMatrix` product; the exact hold step in fixed-size arrays vs `integrate::Hold`; one closed-loop
-//! step (skyhook force, then RK4 or the hold); and the bounds of the generated 7-DOF RK4 step and of the
-//! hold step: the dependency-latency bound from the code's own dependency chains and the throughput
-//! bounds from its operation counts, with latencies and throughputs measured on this machine in the same
-//! run, and each kernel's ratio to them.
+//! Derivative and RK4 step of the built-in models (2/3/7-DOF quarter cars and the full car with
+//! passenger): generated code (sparse straight-line stages, and the step as one dense affine map) vs the
+//! run-time evaluator vs a dense `SMatrix` product; the exact hold (ZOH) step in fixed-size arrays vs
+//! `integrate::Hold` vs `SMatrix`; one closed-loop step (skyhook force from the state, then the step);
+//! and the bounds of the 7-DOF kernels: the dependency-latency bound from the code's own dependency chains,
+//! the scalar and SIMD throughput bounds from its operation counts, with latencies and the SIMD throughput
+//! measured on this machine in the same run, and each kernel's ratio to them.
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use nalgebra::{SMatrix, SVector};
