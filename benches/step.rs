@@ -112,16 +112,6 @@ macro_rules! bench_model {
                 black_box(x[N - 1])
             })
         });
-        group.bench_function("generated_chained", |bch| {
-            let rk4 = system.rk4(DT);
-            let mut x = x0;
-            let mut i = 0usize;
-            bch.iter(|| {
-                i = (i + 1) & 1023;
-                rk4.step_chained(&mut x, &u, &roads[i]);
-                black_box(x[N - 1])
-            })
-        });
         group.bench_function("generated_rk4_step", |bch| {
             let mut x = x0;
             let mut i = 0usize;

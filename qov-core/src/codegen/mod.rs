@@ -354,18 +354,9 @@ fn tree(mut nodes: Vec<Node>) -> Node {
     }
 }
 
-/// How a stage row adds its terms up.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-enum SumShape {
-    /// One balanced tree: shortest dependency chain.
-    Tree,
-    /// `k` interleaved chains of fused multiply-adds, added at the end: fewest operations.
-    Chains(usize),
-}
-
 /// The rows of one RK4 stage, `out[r] = base[r] + h (A s + Bu u + Bw w)[r]`, to be computed by a system
 /// whose coefficients are already multiplied by `h` (constant entries are multiplied by `h` in the row).
-fn stage_rows(sys: &SymbolicSystem, shape: SumShape) -> Vec<Expr> {
+fn stage_rows(sys: &SymbolicSystem) -> Vec<Expr> {
     let coefficient_tokens =
         |prefix: &str, r: usize, c: usize, e: &SymExpr| match coefficient(prefix, r, c, e) {
             Coefficient::Field(name, _) => quote!(self.#name),
@@ -398,22 +389,8 @@ fn stage_rows(sys: &SymbolicSystem, shape: SumShape) -> Vec<Expr> {
                     Value::State(c),
                 )
             });
-        let row = match shape {
-            SumShape::Tree => tree(std::iter::once(Node::Expr(base)).chain(products).collect()),
-            SumShape::Chains(k) => {
-                let k = k.max(1);
-                let mut chains: Vec<Option<Node>> = (0..k).map(|_| None).collect();
-                chains[0] = Some(Node::Expr(base));
-                for (i, p) in products.enumerate() {
-                    let slot = &mut chains[i % k];
-                    *slot = Some(match slot.take() {
-                        None => p,
-                        Some(acc) => join(p, acc),
-                    });
-                }
-                tree(chains.into_iter().flatten().collect())
-            }
-        };
+        // One balanced tree: the shortest dependency chain.
+        let row = tree(std::iter::once(Node::Expr(base)).chain(products).collect());
         rows.push(row.expr());
     }
     rows
@@ -457,7 +434,7 @@ impl Work {
 /// last one, counted from the code as generated for this sparsity pattern.
 pub fn rk4_work(sys: &SymbolicSystem) -> Work {
     let mut work = Work::default();
-    for row in stage_rows(sys, SumShape::Tree) {
+    for row in stage_rows(sys) {
         row.count(&mut work);
     }
     let n = sys.states.len();
@@ -471,7 +448,7 @@ pub fn rk4_work(sys: &SymbolicSystem) -> Work {
 /// The steady-state time per generated RK4 step along its longest loop-carried dependency chain, for
 /// the given operation latencies (the code's own sums, as generated; coefficients and inputs early).
 pub fn rk4_latency(sys: &SymbolicSystem, l: &Latencies) -> f64 {
-    let rows = stage_rows(sys, SumShape::Tree);
+    let rows = stage_rows(sys);
     let n = sys.states.len();
     let stage = |state: &[f64], base: &[f64]| -> Vec<f64> {
         rows.iter().map(|e| e.arrival(state, base, l)).collect()
@@ -762,8 +739,7 @@ pub fn generate(
             .collect();
         (statements, uses_h)
     };
-    let (stage_statements, stage_uses_h) = statements(stage_rows(sys, SumShape::Tree));
-    let (chained_statements, _) = statements(stage_rows(sys, SumShape::Chains(2)));
+    let (stage_statements, stage_uses_h) = statements(stage_rows(sys));
     let allow_h = if stage_uses_h {
         quote!()
     } else {
@@ -1031,22 +1007,6 @@ pub fn generate(
                 out
             }
 
-            /// `rk4_stage` with each row summed as two chains of fused multiply-adds.
-            #[inline(always)]
-            fn rk4_stage_chained(
-                &self,
-                #allow_h h: f64,
-                base: &[f64; #ns_l],
-                #allow_s s: &[f64; #ns_l],
-                #allow_stage_u u: &[f64; #nc_l],
-                #allow_stage_w w: &[f64; #nr_l],
-            ) -> [f64; #ns_l] {
-                use #core::codegen::runtime::fmadd;
-                let mut out = [0.0; #ns_l];
-                #(#chained_statements)*
-                out
-            }
-
             /// y = C x + Du u + Dw w + Dw_rate w', nonzero terms only.
             #[inline]
             pub fn outputs_into(
@@ -1093,21 +1053,6 @@ pub fn generate(
                     base[i] = #core::codegen::runtime::fmadd(1.0 / 3.0, s1[i] - x0[i] + s3[i], (2.0 / 3.0) * s2[i]);
                 }
                 *x = self.sixth.rk4_stage(self.sixth_dt, &base, &s3, u, &w[2]);
-            }
-
-            /// `step` with the stage rows summed as two chains of fused multiply-adds (for comparison).
-            #[doc(hidden)]
-            #[inline]
-            pub fn step_chained(&self, x: &mut [f64; #ns_l], u: &[f64; #nc_l], w: &[[f64; #nr_l]; 3]) {
-                let x0: &[f64; #ns_l] = x;
-                let s1 = self.half.rk4_stage_chained(self.half_dt, x0, x0, u, &w[0]);
-                let s2 = self.half.rk4_stage_chained(self.half_dt, x0, &s1, u, &w[1]);
-                let s3 = self.full.rk4_stage_chained(self.dt, x0, &s2, u, &w[1]);
-                let mut base = [0.0; #ns_l];
-                for i in 0..#ns_l {
-                    base[i] = #core::codegen::runtime::fmadd(1.0 / 3.0, s1[i] - x0[i] + s3[i], (2.0 / 3.0) * s2[i]);
-                }
-                *x = self.sixth.rk4_stage_chained(self.sixth_dt, &base, &s3, u, &w[2]);
             }
         }
 
