@@ -500,12 +500,15 @@ fn bound(_: &mut Criterion) {
         let (_, sys) = runtime(name);
         let work = rk4_work(&sys);
         println!(
-            "work {name} rk4 step: {} fma, {} mul, {} add ({} operations, {} flops)",
+            "work {name} rk4 step: {} fma, {} mul, {} add ({} operations, {} flops); latency bound {:.2} \
+             ns, scalar throughput bound {:.2} ns",
             work.fma,
             work.mul,
             work.add,
             work.operations(),
-            work.flops()
+            work.flops(),
+            rk4_latency(&sys, l),
+            costs.scalar(work.fma + work.mul, work.add)
         );
     }
     let (_, sys) = runtime("quarter-7dof");
