@@ -12,6 +12,7 @@ pub mod diagnostic;
 pub mod equations;
 pub mod evaluate;
 pub mod export;
+pub mod fixed_step;
 pub mod frequency;
 pub mod integrate;
 pub mod ir;

@@ -1,0 +1,188 @@
+//! Steps of linear models as affine maps in fixed-size arrays, for generated models: the exact hold step
+//! (see [`crate::integrate::Hold`]) and the classical RK4 step (see [`crate::integrate::Rk4Step`]). No
+//! heap, no bounds checks, loops of constant length the compiler unrolls and vectorises.
+
+use crate::codegen::runtime::fmadd;
+use crate::evaluate::NumericSystem;
+use crate::integrate::{HoldStep, Rk4Step};
+use crate::state_space::StateSpace;
+use nalgebra::DMatrix;
+
+/// The exact hold integrator for `N` states, `NU` controls and `NR` roads, its matrices stored by column.
+#[derive(Debug, Clone, PartialEq)]
+pub struct FixedHold<const N: usize, const NU: usize, const NR: usize> {
+    dt: f64,
+    phi: [[f64; N]; N],
+    controls: [[f64; N]; NU],
+    road0: [[f64; N]; NR],
+    road1: [[f64; N]; NR],
+}
+
+/// The hold matrices did not have the sizes of the [`FixedHold`] asked for.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct SizeMismatch {
+    /// Which matrix.
+    pub matrix: &'static str,
+    /// Its (rows, columns).
+    pub found: (usize, usize),
+    /// The (rows, columns) the fixed-size step needs.
+    pub expected: (usize, usize),
+}
+
+impl std::fmt::Display for SizeMismatch {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(
+            f,
+            "the hold matrix {} is {}x{}, the fixed-size step needs {}x{}",
+            self.matrix, self.found.0, self.found.1, self.expected.0, self.expected.1
+        )
+    }
+}
+
+impl std::error::Error for SizeMismatch {}
+
+/// The columns of `m` (N rows, C columns) as arrays.
+fn columns<const N: usize, const C: usize>(
+    matrix: &'static str,
+    m: &DMatrix<f64>,
+) -> Result<[[f64; N]; C], SizeMismatch> {
+    if (m.nrows(), m.ncols()) != (N, C) {
+        return Err(SizeMismatch {
+            matrix,
+            found: (m.nrows(), m.ncols()),
+            expected: (N, C),
+        });
+    }
+    Ok(std::array::from_fn(|c| std::array::from_fn(|r| m[(r, c)])))
+}
+
+/// acc += column * v.
+#[inline(always)]
+fn axpy<const N: usize>(acc: &mut [f64; N], column: &[f64; N], v: f64) {
+    for (a, k) in acc.iter_mut().zip(column) {
+        *a = fmadd(*k, v, *a);
+    }
+}
+
+impl<const N: usize, const NU: usize, const NR: usize> FixedHold<N, NU, NR> {
+    /// Discretises `model` (its A, Bu, Bw, Bw_rate at the current parameters) for steps of `dt`; an error
+    /// when the model does not have `NU` controls and `NR` roads.
+    pub fn new<M: StateSpace<State = [f64; N]>>(model: &M, dt: f64) -> Result<Self, SizeMismatch> {
+        Self::from_numeric(&model.numeric(), dt)
+    }
+
+    /// Discretises numeric matrices for steps of `dt`; an error unless they have `N` states, `NU`
+    /// controls and `NR` roads.
+    pub fn from_numeric(numeric: &NumericSystem, dt: f64) -> Result<Self, SizeMismatch> {
+        let h = HoldStep::new(numeric, dt);
+        Ok(FixedHold {
+            dt,
+            phi: columns("phi", &h.phi)?,
+            controls: columns("controls", &h.controls)?,
+            road0: columns("road0", &h.road0)?,
+            road1: columns("road1", &h.road1)?,
+        })
+    }
+
+    /// The step the matrices were computed for.
+    pub fn dt(&self) -> f64 {
+        self.dt
+    }
+
+    /// Advances `x` by one step with the controls `u` held and the roads going from `w0` to `w1`.
+    // Not inlined: inlined into the bench's loops it ran about 4x slower on quarter-7dof (63 ns against
+    // 17 ns, `cargo bench --bench step`), probably from x kept in registers and each component broadcast
+    // by shuffles instead of loads.
+    #[inline(never)]
+    pub fn step(&self, x: &mut [f64; N], u: &[f64; NU], w0: &[f64; NR], w1: &[f64; NR]) {
+        let mut inputs = [0.0; N];
+        add_columns(&mut inputs, &self.controls, u);
+        add_columns(&mut inputs, &self.road0, w0);
+        add_columns(&mut inputs, &self.road1, w1);
+        affine_step(x, &self.phi, inputs);
+    }
+}
+
+/// acc += the columns times their values.
+#[inline(always)]
+fn add_columns<const N: usize, const C: usize>(
+    acc: &mut [f64; N],
+    columns: &[[f64; N]; C],
+    values: &[f64; C],
+) {
+    for (column, v) in columns.iter().zip(values) {
+        axpy(acc, column, *v);
+    }
+}
+
+/// x = phi x + inputs, phi stored by column.
+#[inline(always)]
+fn affine_step<const N: usize>(x: &mut [f64; N], phi: &[[f64; N]; N], inputs: [f64; N]) {
+    // Two partial sums, so that the chain through x is about N / 2 multiply-adds deep, not N; the inputs
+    // are known early and go first. (Measured on quarter-7dof, `cargo bench --bench step`, group
+    // hold_step_sums: two sums were faster than one and than four.)
+    let mut acc = [inputs, [0.0; N]];
+    for (j, (column, v)) in phi.iter().zip(x.iter()).enumerate() {
+        axpy(&mut acc[j % 2], column, *v);
+    }
+    let [a, b] = acc;
+    for i in 0..N {
+        x[i] = a[i] + b[i];
+    }
+}
+
+/// The classical RK4 step for `N` states, `NU` controls and `NR` roads as one affine map (RK4 applied to
+/// a linear model is one): x1 = P x0 + controls u + the roads at the step's start, middle and end times
+/// their matrices, stored by column. The same step as [`crate::integrate::Rk4`] with the controls held
+/// and the road velocities zero, in a dense matrix-vector product instead of four sparse stages.
+#[derive(Debug, Clone, PartialEq)]
+pub struct FixedRk4<const N: usize, const NU: usize, const NR: usize> {
+    dt: f64,
+    p: [[f64; N]; N],
+    controls: [[f64; N]; NU],
+    roads: [[[f64; N]; NR]; 3],
+}
+
+impl<const N: usize, const NU: usize, const NR: usize> FixedRk4<N, NU, NR> {
+    /// The RK4 step of `model` (its A, Bu, Bw at the current parameters) for steps of `dt`; an error when
+    /// the model does not have `NU` controls and `NR` roads.
+    pub fn new<M: StateSpace<State = [f64; N]>>(model: &M, dt: f64) -> Result<Self, SizeMismatch> {
+        Self::from_numeric(&model.numeric(), dt)
+    }
+
+    /// The RK4 step of numeric matrices for steps of `dt`; an error unless they have `N` states, `NU`
+    /// controls and `NR` roads.
+    pub fn from_numeric(numeric: &NumericSystem, dt: f64) -> Result<Self, SizeMismatch> {
+        let m = Rk4Step::new(numeric, dt);
+        Ok(FixedRk4 {
+            dt,
+            p: columns("p", &m.p)?,
+            controls: columns("controls", &m.controls)?,
+            roads: [
+                columns("roads[0]", &m.roads[0])?,
+                columns("roads[1]", &m.roads[1])?,
+                columns("roads[2]", &m.roads[2])?,
+            ],
+        })
+    }
+
+    /// The step the matrices were computed for.
+    pub fn dt(&self) -> f64 {
+        self.dt
+    }
+
+    /// Advances `x` by one step with the controls `u` held and the roads `w` at the step's start, middle
+    /// and end.
+    // Not inlined: inlined into the bench's loops it ran about 4x slower on quarter-7dof (63 ns against
+    // 17 ns, `cargo bench --bench step`), probably from x kept in registers and each component broadcast
+    // by shuffles instead of loads.
+    #[inline(never)]
+    pub fn step(&self, x: &mut [f64; N], u: &[f64; NU], w: &[[f64; NR]; 3]) {
+        let mut inputs = [0.0; N];
+        add_columns(&mut inputs, &self.controls, u);
+        for (columns, w) in self.roads.iter().zip(w) {
+            add_columns(&mut inputs, columns, w);
+        }
+        affine_step(x, &self.p, inputs);
+    }
+}
