@@ -215,12 +215,18 @@ fn fma(a: f64, b: f64, c: f64) -> f64 {
     }
 }
 
-/// Rows of a per-lane matrix over z, only the entries nonzero in some lane.
+/// Rows a block of [`Rows`] computes together: four independent chains of fused multiply-adds per lane
+/// vector, enough to cover the FMA latency.
+const BLOCK: usize = 4;
+
+/// The rows of a per-lane matrix over z, in blocks of [`BLOCK`] rows, only the columns nonzero in some
+/// row of the block and some lane.
 #[derive(Debug, Clone)]
 struct Rows<const L: usize> {
-    start: Vec<usize>,
+    rows: usize,
+    blocks: Vec<(usize, usize)>,
     cols: Vec<usize>,
-    coefs: Vec<[f64; L]>,
+    coefs: Vec<[[f64; L]; BLOCK]>,
 }
 
 impl<const L: usize> Rows<L> {
@@ -228,46 +234,53 @@ impl<const L: usize> Rows<L> {
     fn pack(lanes: [&DMatrix<f64>; L]) -> Self {
         let (rows, width) = lanes[0].shape();
         let mut out = Rows {
-            start: Vec::with_capacity(rows + 1),
+            rows,
+            blocks: Vec::with_capacity(rows.div_ceil(BLOCK)),
             cols: Vec::new(),
             coefs: Vec::new(),
         };
-        out.start.push(0);
-        for r in 0..rows {
+        for r0 in (0..rows).step_by(BLOCK) {
+            let r1 = (r0 + BLOCK).min(rows);
+            let first = out.cols.len();
             for c in 0..width {
-                if lanes.iter().any(|m| m[(r, c)] != 0.0) {
+                if (r0..r1).any(|r| lanes.iter().any(|m| m[(r, c)] != 0.0)) {
                     out.cols.push(c);
-                    out.coefs.push(std::array::from_fn(|l| lanes[l][(r, c)]));
+                    out.coefs.push(std::array::from_fn(|b| {
+                        std::array::from_fn(|l| {
+                            if r0 + b < r1 {
+                                lanes[l][(r0 + b, c)]
+                            } else {
+                                0.0
+                            }
+                        })
+                    }));
                 }
             }
-            out.start.push(out.cols.len());
+            out.blocks.push((first, out.cols.len()));
         }
         out
     }
 
     fn len(&self) -> usize {
-        self.start.len() - 1
+        self.rows
     }
 
-    /// Row r times z, every lane.
-    #[inline(always)]
-    fn row(&self, r: usize, z: &[[f64; L]]) -> [f64; L] {
-        let (s, e) = (self.start[r], self.start[r + 1]);
-        let mut acc = [0.0; L];
-        for (c, &j) in self.coefs[s..e].iter().zip(&self.cols[s..e]) {
-            let v = &z[j];
-            for l in 0..L {
-                acc[l] = fma(c[l], v[l], acc[l]);
-            }
-        }
-        acc
-    }
-
-    /// Every row times z into `out`.
+    /// Every row times z into `out` (at least as long as the rows).
     #[inline(always)]
     fn apply(&self, z: &[[f64; L]], out: &mut [[f64; L]]) {
-        for (r, o) in out.iter_mut().enumerate() {
-            *o = self.row(r, z);
+        for (k, &(s, e)) in self.blocks.iter().enumerate() {
+            let mut acc = [[0.0; L]; BLOCK];
+            for (c, &j) in self.coefs[s..e].iter().zip(&self.cols[s..e]) {
+                let v = &z[j];
+                for b in 0..BLOCK {
+                    for l in 0..L {
+                        acc[b][l] = fma(c[b][l], v[l], acc[b][l]);
+                    }
+                }
+            }
+            let r0 = k * BLOCK;
+            let r1 = (r0 + BLOCK).min(self.rows);
+            out[r0..r1].copy_from_slice(&acc[..r1 - r0]);
         }
     }
 }
@@ -792,6 +805,7 @@ impl<'m> Plan<'m> {
         let mut z = vec![[0.0; L]; width];
         let mut next = vec![[0.0; L]; n];
         let mut pv = vec![[0.0; L]; probes.len()];
+        let mut sv = vec![[0.0; L]; 2 * nu];
         let mut value_stats = vec![Stats::<L>::new(); nv];
         let mut acc_stats = vec![Stats::<L>::new(); na];
         let mut sus = Stats::<L>::new();
@@ -813,9 +827,9 @@ impl<'m> Plan<'m> {
         for i in 0..=steps {
             // Controls at this sample.
             if !passive {
+                sensors.apply(&z, &mut sv);
                 for a in 0..nu {
-                    let vs = sensors.row(2 * a, &z);
-                    let vu = sensors.row(2 * a + 1, &z);
+                    let (vs, vu) = (sv[2 * a], sv[2 * a + 1]);
                     let mut u = [0.0; L];
                     for l in 0..L {
                         let rate = vs[l] - vu[l];

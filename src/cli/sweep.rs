@@ -19,7 +19,9 @@ use super::error::CliError;
 use super::load::{self, Loaded, Origin};
 use super::sim::{self, ControllerFile, ControllerKind, IntegratorArg, SimArgs};
 use qov::ParameterSet;
+use qov::core::batch::{LANES, Outcome, Plan, Run};
 use qov::core::control::{Law, Suspension};
+use qov::core::evaluate::NumericSystem;
 use qov::core::model::Role;
 use qov::core::road::{Profile, RoadInput};
 use qov::core::simulate::{Integrator, Options, SimulateError, Simulation};
@@ -128,6 +130,13 @@ pub struct SweepArgs {
     /// Run only the K-th of N contiguous slices of the runs (1 <= K <= N).
     #[arg(long, value_name = "K/N")]
     pub shard: Option<String>,
+    /// The simulation kernel: `batched` advances 8 runs at once (not every metric has a batched form),
+    /// `scalar` one run at a time, `auto` the batched one whenever the metrics allow it.
+    #[arg(long, value_enum, default_value_t = KernelArg::Auto)]
+    pub kernel: KernelArg,
+    /// Print the simulation's wall time and throughput as one JSON object to stderr (for benches/peers).
+    #[arg(long, hide = true)]
+    pub timing: bool,
     /// Join the CSVs of a study's shards into the study's CSV (with --out, or to stdout).
     #[arg(
         long,
@@ -136,9 +145,22 @@ pub struct SweepArgs {
         conflicts_with_all = [
             "model", "vary", "samples", "seed", "controller", "csky", "cgnd", "alpha", "variant",
             "semi_active", "max_force", "set", "params", "metrics", "list_metrics", "comfort_at", "shard",
+            "kernel", "timing",
         ]
     )]
     pub merge: Vec<PathBuf>,
+}
+
+/// Which kernel simulates the runs.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum KernelArg {
+    /// The batched kernel when every metric has a batched form, else the scalar one.
+    Auto,
+    /// Eight runs at once, lanes of one vector register ([`qov::core::batch`]); an error if a metric
+    /// has no batched form.
+    Batched,
+    /// One run at a time, through the same simulation as `qov sim`.
+    Scalar,
 }
 
 /// The controller settings a sweep can vary besides the model's parameters.
@@ -344,13 +366,8 @@ impl Study<'_> {
             .join(", ")
     }
 
-    /// Sets up (and unless `dry`, runs) the run with varied values `values`; the second value says
-    /// whether generated code ran it.
-    fn run_values(
-        &self,
-        values: &[f64],
-        dry: bool,
-    ) -> Result<(RunMetrics, &'static str), CliError> {
+    /// The run with varied values `values`: its parameters, controller and road.
+    fn prepare(&self, values: &[f64]) -> Result<(ParameterSet, Suspension, RoadInput), CliError> {
         let model = &self.loaded.model;
         let mut params = self.base.clone();
         let mut gains = [None; 3];
@@ -368,11 +385,79 @@ impl Study<'_> {
             }
         }
         let (law, limits, _) = sim::control(&sim_args(self.args, gains), &self.file, &params)?;
-        let values_now = params.values();
-        let controller = Suspension::new(model, values_now, law, limits)
+        let controller = Suspension::new(model, params.values(), law, limits)
             .map_err(|e| CliError::Invalid(e.to_string()))?;
-        let road = RoadInput::for_model(model, values_now, self.profile.clone())
+        let road = RoadInput::for_model(model, params.values(), self.profile.clone())
             .map_err(|e| CliError::Invalid(format!("--road: {e}")))?;
+        Ok((params, controller, road))
+    }
+
+    /// The numeric matrices of a run (from the generated type for a built-in model).
+    fn numeric(&self, params: &ParameterSet) -> Option<NumericSystem> {
+        struct Numeric;
+        impl qov::models::Visitor for Numeric {
+            type Output = NumericSystem;
+            fn visit<M: StateSpace + Sync>(self, system: &M) -> NumericSystem {
+                system.numeric()
+            }
+        }
+        match (self.generated, &self.loaded.origin) {
+            (true, Origin::Builtin(b)) => {
+                qov::models::with_generated(b.name, params.iter(), Numeric)?.ok()
+            }
+            _ => Some(NumericSystem::new(&self.loaded.system, params)),
+        }
+    }
+
+    /// The CSV rows of runs `runs` on the batched kernel. A run the batch cannot finish (its setup
+    /// fails, or its state stops being finite) runs on the scalar path, which gives its error.
+    fn rows_batched(
+        &self,
+        plan: &Plan<'_>,
+        runs: std::ops::Range<usize>,
+    ) -> Result<Vec<String>, CliError> {
+        let prepared: Vec<(usize, Vec<f64>, Option<_>)> = runs
+            .map(|run| {
+                let values = self.runs.run_values(run);
+                let ready = self.prepare(&values).ok().and_then(|(p, c, r)| {
+                    let numeric = self.numeric(&p)?;
+                    Some((p, c, r, numeric))
+                });
+                (run, values, ready)
+            })
+            .collect();
+        let batch: Vec<Run<'_>> = prepared
+            .iter()
+            .filter_map(|(_, _, ready)| ready.as_ref())
+            .map(|(p, c, r, numeric)| Run {
+                numeric,
+                values: p.values(),
+                controller: c,
+                road: r,
+            })
+            .collect();
+        let mut outcomes = plan.run::<LANES>(&batch).into_iter();
+        prepared
+            .iter()
+            .map(|(run, values, ready)| {
+                let outcome = ready.as_ref().and_then(|_| outcomes.next());
+                match outcome {
+                    Some(Outcome::Metrics(m)) => Ok(study::csv_row(*run, values, &m)),
+                    _ => self.row(*run),
+                }
+            })
+            .collect()
+    }
+
+    /// Sets up (and unless `dry`, runs) the run with varied values `values`; the second value says
+    /// whether generated code ran it.
+    fn run_values(
+        &self,
+        values: &[f64],
+        dry: bool,
+    ) -> Result<(RunMetrics, &'static str), CliError> {
+        let (params, controller, road) = self.prepare(values)?;
+        let values_now = params.values();
         struct Job<'s, 'a> {
             study: &'s Study<'a>,
             values: &'s [f64],
@@ -799,30 +884,79 @@ pub fn run(args: SweepArgs) -> Result<String, CliError> {
         }
         bar
     });
+    let plan = match args.kernel {
+        KernelArg::Scalar => None,
+        KernelArg::Auto => Plan::new(&loaded.model, &study.selection, study.options).ok(),
+        KernelArg::Batched => Some(
+            Plan::new(&loaded.model, &study.selection, study.options)
+                .map_err(|e| CliError::Invalid(format!("--kernel batched: {e}")))?,
+        ),
+    };
+    // Time spent handing rows to the sink, taken out of the simulation's time.
+    let mut writing = std::time::Duration::ZERO;
+    let mut write = |row: &str| {
+        let t = Instant::now();
+        let r = sink.write(row);
+        writing += t.elapsed();
+        r
+    };
     let started = Instant::now();
-    let result = study::run_ordered(
-        slice.clone(),
-        1024,
-        |run| {
-            let row = study.row(run);
-            if let Some(b) = &bar {
-                b.inc(1);
-            }
-            row
-        },
-        |_, row| sink.write(&row),
-    );
+    let result = match &plan {
+        None => study::run_ordered(
+            slice.clone(),
+            1024,
+            |run| {
+                let row = study.row(run);
+                if let Some(b) = &bar {
+                    b.inc(1);
+                }
+                row
+            },
+            |_, row| write(&row),
+        ),
+        Some(plan) => {
+            let batches = slice.len().div_ceil(LANES);
+            study::run_ordered(
+                0..batches,
+                1024 / LANES,
+                |b| {
+                    let start = slice.start + b * LANES;
+                    let end = (start + LANES).min(slice.end);
+                    let rows = study.rows_batched(plan, start..end);
+                    if let Some(bar) = &bar {
+                        bar.inc((end - start) as u64);
+                    }
+                    rows
+                },
+                |_, rows| rows.iter().try_for_each(|row| write(row)),
+            )
+        }
+    };
     if let Some(b) = &bar {
         b.finish_and_clear();
     }
     result?;
-    let seconds = started.elapsed().as_secs_f64();
+    let seconds = (started.elapsed() - writing).as_secs_f64();
+    let steps = study.options.steps();
+    let run_steps = slice.len() as f64 * steps as f64;
+    if args.timing {
+        eprintln!(
+            "{}",
+            serde_json::json!({
+                "runs": slice.len(),
+                "steps_per_run": steps,
+                "run_steps": slice.len() * steps,
+                "seconds": seconds,
+                "run_steps_per_second": run_steps / seconds.max(1e-12),
+                "threads": rayon::current_num_threads(),
+                "kernel": if plan.is_some() { "batched" } else { "scalar" },
+            })
+        );
+    }
     let csv = sink.finish()?;
     if let Some(csv) = csv {
         return Ok(csv);
     }
-    let steps = study.options.steps();
-    let run_steps = slice.len() as f64 * steps as f64;
     Ok(format!(
         "{}: {} runs{} of {} steps in {:.3} s on {} threads ({:.3e} run-steps/s); wrote {}\n",
         study.loaded.model.name,
