@@ -8,10 +8,19 @@
 //! of it measured alone: the same runs without metrics (the observer `()`), the per-run setup (runs
 //! of one step), and within the setup RK4's step check, `rk4_largest_stable_dt` of each run's A, which
 //! `Simulation::new` runs for every RK4 run.
+//!
+//! Then the same sweep on the batched kernel (`qov::core::batch`, what `qov sweep --kernel auto` picks
+//! for these metrics), 8 and 4 runs per step, side by side with the scalar path: the whole sweep with
+//! each run set up as `qov sweep` sets it up, and the kernel alone on runs set up beforehand. And its
+//! bound: the multiply-adds one lane does per step (counted from the packed matrices: the dense RK4 step
+//! over [x, u, roads], the metrics' probes, the controller's measurements) against this CPU's FMA
+//! throughput, both as the data sheet gives it (2 FMA ports x 8 f64 lanes of AVX-512 per cycle) and as
+//! measured here on a chain-free FMA loop written like the kernel's lanes.
 
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
+use qov::core::batch::{Outcome, Plan, Run};
 use qov::core::control::{Law, Limits, SkyhookVariant, Suspension};
-use qov::core::evaluate::ParameterSet;
+use qov::core::evaluate::{NumericSystem, ParameterSet};
 use qov::core::integrate::rk4_largest_stable_dt;
 use qov::core::road::{Bump, Profile, RoadInput};
 use qov::core::simulate::{Integrator, Options, Simulation};
@@ -142,6 +151,116 @@ fn run_sweep(s: &Sweep, work: Work, duration: f64) -> f64 {
     total
 }
 
+/// Run `run` set up as `qov sweep` sets it up: parameters, controller, road and numeric matrices.
+fn prepare(s: &Sweep, run: usize) -> (ParameterSet, Suspension, RoadInput, NumericSystem) {
+    let v = s.runs.run_values(run);
+    let mut params = s.base.clone();
+    params.set(&s.model, "csky", v[0]).expect("csky");
+    params.set(&s.model, "ksp", v[1]).expect("ksp");
+    let values = params.values();
+    let controller = Suspension::new(
+        &s.model,
+        values,
+        Law::Skyhook {
+            gain: v[0],
+            variant: SkyhookVariant::default(),
+        },
+        Limits::default(),
+    )
+    .expect("controller");
+    let road =
+        RoadInput::for_model(&s.model, values, Profile::Bump(Bump::default())).expect("road");
+    struct Numeric;
+    impl Visitor for Numeric {
+        type Output = NumericSystem;
+        fn visit<M: StateSpace + Sync>(self, system: &M) -> NumericSystem {
+            system.numeric()
+        }
+    }
+    let numeric = with_generated("quarter-7dof", params.iter(), Numeric)
+        .expect("built-in")
+        .expect("parameters");
+    (params, controller, road, numeric)
+}
+
+fn options(duration: f64) -> Options {
+    Options {
+        dt: DT,
+        duration,
+        integrator: Integrator::Rk4,
+    }
+}
+
+/// Sums the outcomes' metrics (so the work cannot be dropped).
+fn total(outcomes: &[Outcome]) -> f64 {
+    outcomes
+        .iter()
+        .map(|o| match o {
+            Outcome::Metrics(m) => m.iter().flatten().sum(),
+            _ => f64::NAN,
+        })
+        .sum()
+}
+
+/// The whole sweep on the batched kernel, L runs per step, on every core, each run set up as
+/// `qov sweep` sets it up.
+fn run_batched<const L: usize>(s: &Sweep, plan: &Plan<'_>) -> f64 {
+    let mut sum = 0.0;
+    study::run_ordered(
+        0..s.runs.len().div_ceil(L),
+        1024 / L,
+        |b| {
+            let prepared: Vec<_> = (b * L..((b + 1) * L).min(s.runs.len()))
+                .map(|run| prepare(s, run))
+                .collect();
+            let runs: Vec<Run<'_>> = prepared
+                .iter()
+                .map(|(p, c, r, n)| Run {
+                    numeric: n,
+                    values: p.values(),
+                    controller: c,
+                    road: r,
+                })
+                .collect();
+            Ok::<_, ()>(total(&plan.run::<L>(&runs)))
+        },
+        |_, v| {
+            sum += v;
+            Ok(())
+        },
+    )
+    .expect("sweep");
+    sum
+}
+
+/// The batched kernel alone on runs set up beforehand, on every core.
+fn kernel<const L: usize>(plan: &Plan<'_>, runs: &[Run<'_>]) -> f64 {
+    use rayon::prelude::*;
+    runs.par_chunks(L * 16)
+        .map(|chunk| total(&plan.run::<L>(chunk)))
+        .sum()
+}
+
+/// Lane-FMAs per second of one thread on independent chains of `[f64; 8]` fused multiply-adds, as the
+/// kernel writes its lanes (whatever vector width the compiler picks for them).
+fn fma_throughput() -> f64 {
+    const CHAINS: usize = 12;
+    const ITERS: usize = 20_000_000;
+    let (a, b) = (black_box(0.999_999_9), black_box(1e-9));
+    let seconds = best_of(3, || {
+        let mut acc = [[1.0f64; 8]; CHAINS];
+        for _ in 0..ITERS {
+            for chain in acc.iter_mut() {
+                for x in chain.iter_mut() {
+                    *x = x.mul_add(a, b);
+                }
+            }
+        }
+        black_box(acc).iter().flatten().sum()
+    });
+    (ITERS * CHAINS * 8) as f64 / seconds
+}
+
 fn best_of(n: usize, f: impl Fn() -> f64) -> f64 {
     (0..n)
         .map(|_| {
@@ -165,6 +284,13 @@ fn bench(c: &mut Criterion) {
         "quarter-7dof 100x100 csky x ksp, 1000 steps, default metrics",
         |b| b.iter(|| run_sweep(&s, Work::Metrics, DURATION)),
     );
+    let plan = Plan::new(&s.model, &s.selection, options(DURATION)).expect("batched metrics");
+    group.bench_function("batched L=8, set up per run as qov sweep", |b| {
+        b.iter(|| run_batched::<8>(&s, &plan))
+    });
+    group.bench_function("batched L=4, set up per run as qov sweep", |b| {
+        b.iter(|| run_batched::<4>(&s, &plan))
+    });
     group.finish();
 
     let threads = rayon::current_num_threads();
@@ -194,6 +320,62 @@ fn bench(c: &mut Criterion) {
             .map(|a| rk4_largest_stable_dt(a).map_or(0.0, |l| l.largest_stable_dt))
             .sum()
     }) / matrices.len() as f64;
+    // The batched kernel, side by side with the scalar runs above.
+    let batched8 = best_of(3, || run_batched::<8>(&s, &plan));
+    let batched4 = best_of(3, || run_batched::<4>(&s, &plan));
+    let kernel_runs = 2000;
+    let prepared: Vec<_> = (0..kernel_runs).map(|run| prepare(&s, run)).collect();
+    let runs: Vec<Run<'_>> = prepared
+        .iter()
+        .map(|(p, c, r, n)| Run {
+            numeric: n,
+            values: p.values(),
+            controller: c,
+            road: r,
+        })
+        .collect();
+    let kernel_steps = kernel_runs as f64 * steps;
+    let one_step = Plan::new(&s.model, &s.selection, options(DT)).expect("batched metrics");
+    let k8 = best_of(3, || kernel::<8>(&plan, &runs));
+    let k4 = best_of(3, || kernel::<4>(&plan, &runs));
+    let k8_setup = best_of(3, || kernel::<8>(&one_step, &runs));
+    let work = plan.work(&runs[0]);
+    let fmas = work.step + work.probes + work.sensors;
+    let ghz = 3.5;
+    let peak = threads as f64 * 2.0 * 8.0 * ghz * 1e9;
+    let measured = fma_throughput() * threads as f64;
+    let steady = kernel_steps / (k8 - k8_setup).max(1e-12);
+    println!(
+        "batched kernel (qov::core::batch), same sweep: L=8 {batched8:.3} s = {:.3e} run-steps/s, L=4 {batched4:.3} s = {:.3e} run-steps/s; {:.2}x and {:.2}x the scalar path ({metrics:.3} s)",
+        run_steps / batched8,
+        run_steps / batched4,
+        metrics / batched8,
+        metrics / batched4,
+    );
+    println!(
+        "  kernel alone on {kernel_runs} runs set up beforehand: L=8 {:.3e} run-steps/s, L=4 {:.3e}; its per-batch setup (runs of one step) {:.1} us per run per thread; the step loop alone {steady:.3e} run-steps/s",
+        kernel_steps / k8,
+        kernel_steps / k4,
+        k8_setup * threads as f64 * 1e6 / kernel_runs as f64,
+    );
+    println!(
+        "  multiply-adds per lane and step: {} step ({}x{} of z's {} columns, zeros dropped) + {} probes + {} sensors = {fmas}",
+        work.step, work.states, work.width, work.width, work.probes, work.sensors
+    );
+    println!(
+        "  FMA bound on {threads} cores: data sheet {:.3e} lane-FMA/s (2 ports x 8 lanes x {ghz} GHz) = {:.3e} run-steps/s; measured {:.3e} lane-FMA/s = {:.3e} run-steps/s",
+        peak,
+        peak / fmas as f64,
+        measured,
+        measured / fmas as f64,
+    );
+    println!(
+        "  ratio to the bound: step loop {:.2}x the data-sheet bound ({:.2}x the measured one); whole sweep (L=8) {:.2}x ({:.2}x)",
+        peak / fmas as f64 / steady,
+        measured / fmas as f64 / steady,
+        peak / fmas as f64 / (run_steps / batched8),
+        measured / fmas as f64 / (run_steps / batched8),
+    );
     println!(
         "sweep: {} runs x {steps} steps = {run_steps:.0} run-steps on {threads} threads (RK4, dt = {DT} s, {DURATION} s)",
         s.runs.len()

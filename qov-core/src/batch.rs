@@ -119,32 +119,45 @@ enum Pick {
 /// The Wk filter's discretisation, its zero entries dropped.
 #[derive(Debug, Clone)]
 struct Filter {
-    rows: Vec<Vec<(usize, f64)>>,
-    input0: Vec<f64>,
-    input1: Vec<f64>,
-    c: Vec<f64>,
+    /// The filter's order m.
+    order: usize,
+    /// Its feedthrough.
     d: f64,
+    /// One step as rows over [filter state (m), previous input, input]: the m new states, then the
+    /// output from the new state (c times the state rows, plus d on the input).
+    step: DMatrix<f64>,
 }
 
 impl Filter {
     fn new(f: &WeightingFilter) -> Self {
         let (phi, input0, input1, c, d) = f.parts();
         let m = input0.len();
-        Filter {
-            rows: (0..m)
-                .map(|r| {
-                    (0..m)
-                        .map(|k| (k, phi[r * m + k]))
-                        .filter(|(_, v)| *v != 0.0)
-                        .collect()
-                })
-                .collect(),
-            input0: input0.to_vec(),
-            input1: input1.to_vec(),
-            c: c.to_vec(),
-            d,
-        }
+        let state = |r: usize, k: usize| match k {
+            k if k < m => phi[r * m + k],
+            k if k == m => input0[r],
+            _ => input1[r],
+        };
+        let step = DMatrix::from_fn(m + 1, m + 2, |r, k| {
+            if r < m {
+                state(r, k)
+            } else {
+                (0..m).map(|j| c[j] * state(j, k)).sum::<f64>() + if k == m + 1 { d } else { 0.0 }
+            }
+        });
+        Filter { order: m, d, step }
     }
+}
+
+/// max(a, b) as one vector instruction (a NaN lane is caught by the finiteness check).
+#[inline(always)]
+fn max(a: f64, b: f64) -> f64 {
+    if a > b { a } else { b }
+}
+
+/// min(a, b) as one vector instruction.
+#[inline(always)]
+fn min(a: f64, b: f64) -> f64 {
+    if a < b { a } else { b }
 }
 
 /// The road samples of a run at every step's start and middle: point 2i is step i's start, 2i + 1 its
@@ -215,48 +228,48 @@ fn fma(a: f64, b: f64, c: f64) -> f64 {
     }
 }
 
-/// Rows a block of [`Rows`] computes together: four independent chains of fused multiply-adds per lane
-/// vector, enough to cover the FMA latency.
-const BLOCK: usize = 4;
+/// The most rows a block of [`Rows`] computes together: one chain of fused multiply-adds per row and
+/// lane vector, enough independent chains to cover the FMA latency, few enough to stay in registers.
+const BLOCK: usize = 8;
 
-/// The rows of a per-lane matrix over z, in blocks of [`BLOCK`] rows, only the columns nonzero in some
-/// row of the block and some lane.
+/// The rows of a per-lane matrix over z, in blocks of at most [`BLOCK`] rows (as even as possible, so
+/// no row is padded), only the columns nonzero in some row of the block and some lane.
 #[derive(Debug, Clone)]
 struct Rows<const L: usize> {
     rows: usize,
-    blocks: Vec<(usize, usize)>,
+    /// Per block: its first row, its row count, and its range in `cols` (the coefficients of column
+    /// k of the block are `coefs[k * rows_in_block..][..rows_in_block]`).
+    blocks: Vec<(usize, usize, usize, usize)>,
     cols: Vec<usize>,
-    coefs: Vec<[[f64; L]; BLOCK]>,
+    coefs: Vec<[f64; L]>,
 }
 
 impl<const L: usize> Rows<L> {
     /// Packs lane l's matrix `lanes[l]` (all of the same shape) lane-wise.
     fn pack(lanes: [&DMatrix<f64>; L]) -> Self {
         let (rows, width) = lanes[0].shape();
+        let count = rows.div_ceil(BLOCK);
         let mut out = Rows {
             rows,
-            blocks: Vec::with_capacity(rows.div_ceil(BLOCK)),
+            blocks: Vec::with_capacity(count),
             cols: Vec::new(),
             coefs: Vec::new(),
         };
-        for r0 in (0..rows).step_by(BLOCK) {
-            let r1 = (r0 + BLOCK).min(rows);
+        let mut r0 = 0;
+        for k in 0..count {
+            // Blocks of rows / count rounded, the remainder spread over the first blocks.
+            let size = rows / count + usize::from(k < rows % count);
             let first = out.cols.len();
             for c in 0..width {
-                if (r0..r1).any(|r| lanes.iter().any(|m| m[(r, c)] != 0.0)) {
+                if (r0..r0 + size).any(|r| lanes.iter().any(|m| m[(r, c)] != 0.0)) {
                     out.cols.push(c);
-                    out.coefs.push(std::array::from_fn(|b| {
-                        std::array::from_fn(|l| {
-                            if r0 + b < r1 {
-                                lanes[l][(r0 + b, c)]
-                            } else {
-                                0.0
-                            }
-                        })
-                    }));
+                    for r in r0..r0 + size {
+                        out.coefs.push(std::array::from_fn(|l| lanes[l][(r, c)]));
+                    }
                 }
             }
-            out.blocks.push((first, out.cols.len()));
+            out.blocks.push((r0, size, first, out.cols.len()));
+            r0 += size;
         }
         out
     }
@@ -265,23 +278,59 @@ impl<const L: usize> Rows<L> {
         self.rows
     }
 
+    /// Multiply-adds per lane of one [`Rows::apply`].
+    fn fmas(&self) -> usize {
+        self.blocks
+            .iter()
+            .map(|&(_, size, s, e)| size * (e - s))
+            .sum()
+    }
+
     /// Every row times z into `out` (at least as long as the rows).
     #[inline(always)]
     fn apply(&self, z: &[[f64; L]], out: &mut [[f64; L]]) {
-        for (k, &(s, e)) in self.blocks.iter().enumerate() {
-            let mut acc = [[0.0; L]; BLOCK];
-            for (c, &j) in self.coefs[s..e].iter().zip(&self.cols[s..e]) {
-                let v = &z[j];
-                for b in 0..BLOCK {
-                    for l in 0..L {
-                        acc[b][l] = fma(c[b][l], v[l], acc[b][l]);
-                    }
-                }
+        for &(r0, size, s, e) in &self.blocks {
+            let cols = &self.cols[s..e];
+            let coefs = &self.coefs[s * size..e * size];
+            let out = &mut out[r0..r0 + size];
+            match size {
+                1 => block::<L, 1>(cols, coefs, z, out),
+                2 => block::<L, 2>(cols, coefs, z, out),
+                3 => block::<L, 3>(cols, coefs, z, out),
+                4 => block::<L, 4>(cols, coefs, z, out),
+                5 => block::<L, 5>(cols, coefs, z, out),
+                6 => block::<L, 6>(cols, coefs, z, out),
+                7 => block::<L, 7>(cols, coefs, z, out),
+                _ => block::<L, BLOCK>(cols, coefs, z, out),
             }
-            let r0 = k * BLOCK;
-            let r1 = (r0 + BLOCK).min(self.rows);
-            out[r0..r1].copy_from_slice(&acc[..r1 - r0]);
         }
+    }
+}
+
+/// One block of B rows times z: `coefs` holds B coefficients per column of `cols`. Not inlined: on its
+/// own the compiler keeps the B x L accumulators in registers, one vector load of z and B vector FMAs
+/// per column (inlined into the step loop it was measured to shuffle lanes instead).
+#[inline(never)]
+fn block<const L: usize, const B: usize>(
+    cols: &[usize],
+    coefs: &[[f64; L]],
+    z: &[[f64; L]],
+    out: &mut [[f64; L]],
+) {
+    let mut acc = [[0.0; L]; B];
+    for (c, &j) in coefs.chunks_exact(B).zip(cols) {
+        let Ok(c) = <&[[f64; L]; B]>::try_from(c) else {
+            continue;
+        };
+        let v = &z[j];
+        for b in 0..B {
+            for l in 0..L {
+                acc[b][l] = fma(c[b][l], v[l], acc[b][l]);
+            }
+        }
+    }
+    for (o, a) in out.iter_mut().zip(acc) {
+        *o = a;
     }
 }
 
@@ -390,6 +439,38 @@ fn measurement_row(m: &Measurement, lay: Layout, row: &mut [f64]) {
             row[lay.rate() + r] += c;
         }
     }
+}
+
+/// The controller's measurements as rows over z: body then wheel velocity, per actuator.
+fn sensor_matrix(controller: &Suspension, lay: Layout) -> DMatrix<f64> {
+    let width = lay.width();
+    let mut m = DMatrix::zeros(2 * lay.nu, width);
+    for (a, s) in controller.sensors().iter().enumerate() {
+        let mut body = vec![0.0; width];
+        let mut wheel = vec![0.0; width];
+        measurement_row(&s.body_velocity, lay, &mut body);
+        measurement_row(&s.wheel_velocity, lay, &mut wheel);
+        for c in 0..width {
+            m[(2 * a, c)] = body[c];
+            m[(2 * a + 1, c)] = wheel[c];
+        }
+    }
+    m
+}
+
+/// The multiply-adds one lane does per step of the batched kernel, as packed (zeros dropped).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct StepWork {
+    /// The affine step: the state's rows times [x, u, roads].
+    pub step: usize,
+    /// The metrics' probes.
+    pub probes: usize,
+    /// The controller's velocity measurements (0 for a passive run).
+    pub sensors: usize,
+    /// The state's size.
+    pub states: usize,
+    /// The width of z (state, controls, road samples).
+    pub width: usize,
 }
 
 /// Running statistics of one probe, per lane.
@@ -503,6 +584,30 @@ impl<'m> Plan<'m> {
     /// The options the runs are simulated with.
     pub fn options(&self) -> &Options {
         &self.options
+    }
+
+    /// The multiply-adds per lane and step the kernel does for `run` (its own pattern, one lane).
+    pub fn work(&self, run: &Run<'_>) -> StepWork {
+        let lay = Layout {
+            n: run.numeric.a.nrows(),
+            nu: run.numeric.bu.ncols(),
+            nr: run.numeric.bw.ncols(),
+            rk4: self.options.integrator == Integrator::Rk4,
+        };
+        let (s, _) = step_matrix(run.numeric, lay, self.options.dt);
+        let (p, _) = self.probes(run, lay);
+        let sensors = if *run.controller.law() == Law::Passive {
+            0
+        } else {
+            Rows::<1>::pack([&sensor_matrix(run.controller, lay)]).fmas()
+        };
+        StepWork {
+            step: Rows::<1>::pack([&s]).fmas(),
+            probes: Rows::<1>::pack([&p]).fmas(),
+            sensors,
+            states: lay.n,
+            width: lay.width(),
+        }
     }
 
     /// Simulates `runs` (any number, `L` at a time) and gives each its outcome, in order.
@@ -736,20 +841,7 @@ impl<'m> Plan<'m> {
         let passive = lanes.iter().all(|r| *r.controller.law() == Law::Passive);
         let sensor_mats: Vec<DMatrix<f64>> = lanes
             .iter()
-            .map(|run| {
-                let mut m = DMatrix::zeros(2 * nu, width);
-                for (a, s) in run.controller.sensors().iter().enumerate() {
-                    let mut body = vec![0.0; width];
-                    let mut wheel = vec![0.0; width];
-                    measurement_row(&s.body_velocity, lay, &mut body);
-                    measurement_row(&s.wheel_velocity, lay, &mut wheel);
-                    for c in 0..width {
-                        m[(2 * a, c)] = body[c];
-                        m[(2 * a + 1, c)] = wheel[c];
-                    }
-                }
-                m
-            })
+            .map(|run| sensor_matrix(run.controller, lay))
             .collect();
         let sensors = Rows::<L>::pack(std::array::from_fn(|l| &sensor_mats[l]));
         let gains: [Gains; L] = std::array::from_fn(|l| Gains::of(lanes[l].controller));
@@ -803,7 +895,7 @@ impl<'m> Plan<'m> {
 
         // State and trackers.
         let mut z = vec![[0.0; L]; width];
-        let mut next = vec![[0.0; L]; n];
+        let mut next = vec![[0.0; L]; width];
         let mut pv = vec![[0.0; L]; probes.len()];
         let mut sv = vec![[0.0; L]; 2 * nu];
         let mut value_stats = vec![Stats::<L>::new(); nv];
@@ -816,10 +908,11 @@ impl<'m> Plan<'m> {
         let mut lift_off = vec![[f64::NAN; L]; self.tyres.len()];
         let mut force = [0.0f64; L];
         let filter = self.comfort.as_ref().map(|(_, f)| f);
-        let fm = filter.map_or(0, |f| f.c.len());
-        let mut fx = vec![[0.0; L]; fm];
-        let mut fnext = vec![[0.0; L]; fm];
-        let mut previous = [0.0; L];
+        let filter_rows = filter.map(|f| Rows::<L>::pack([&f.step; L]));
+        let fm = filter.map_or(0, |f| f.order);
+        // The filter's z: its state, the previous input, the input; and its step's result.
+        let mut fz = vec![[0.0; L]; fm + 2];
+        let mut fout = vec![[0.0; L]; fm + 1];
         let (mut c_sum_sq, mut c_sum_4, mut c_peak) = ([0.0f64; L], [0.0f64; L], [0.0f64; L]);
         let mut finite = [true; L];
 
@@ -848,7 +941,7 @@ impl<'m> Plan<'m> {
                         if semi[l] && f * rate < 0.0 {
                             f = 0.0;
                         }
-                        u[l] = f.max(-max_force[l]).min(max_force[l]);
+                        u[l] = min(max(f, -max_force[l]), max_force[l]);
                     }
                     z[lay.u() + a] = u;
                 }
@@ -858,63 +951,49 @@ impl<'m> Plan<'m> {
             for (k, s) in value_stats.iter_mut().enumerate() {
                 let v = &pv[k];
                 for l in 0..L {
-                    s.max[l] = s.max[l].max(v[l]);
-                    s.min[l] = s.min[l].min(v[l]);
+                    s.max[l] = max(s.max[l], v[l]);
+                    s.min[l] = min(s.min[l], v[l]);
                     s.sum_sq[l] = fma(v[l], v[l], s.sum_sq[l]);
                 }
             }
             for (k, s) in acc_stats.iter_mut().enumerate() {
                 let v = &pv[nv + k];
                 for l in 0..L {
-                    s.peak[l] = s.peak[l].max(v[l].abs());
+                    s.peak[l] = max(s.peak[l], v[l].abs());
                     s.sum_sq[l] = fma(v[l], v[l], s.sum_sq[l]);
                 }
             }
             for v in &pv[nv + na..nv + na + ns] {
                 for l in 0..L {
-                    sus.max[l] = sus.max[l].max(v[l]);
-                    sus.min[l] = sus.min[l].min(v[l]);
+                    sus.max[l] = max(sus.max[l], v[l]);
+                    sus.min[l] = min(sus.min[l], v[l]);
                 }
             }
-            if let Some(f) = filter {
+            if let (Some(f), Some(rows)) = (filter, &filter_rows) {
                 let a = pv[comfort_probe];
-                if i > 0 {
-                    for (r, row) in f.rows.iter().enumerate() {
-                        let mut v = [0.0; L];
-                        for l in 0..L {
-                            v[l] = fma(f.input0[r], previous[l], f.input1[r] * a[l]);
-                        }
-                        for &(k, c) in row {
-                            for l in 0..L {
-                                v[l] = fma(c, fx[k][l], v[l]);
-                            }
-                        }
-                        fnext[r] = v;
+                let w = if i > 0 {
+                    fz[fm + 1] = a;
+                    rows.apply(&fz, &mut fout);
+                    for (x, y) in fz[..fm].iter_mut().zip(&fout) {
+                        *x = *y;
                     }
-                    std::mem::swap(&mut fx, &mut fnext);
-                }
-                previous = a;
-                let mut w = [0.0; L];
-                for l in 0..L {
-                    w[l] = f.d * a[l];
-                }
-                for (r, c) in f.c.iter().enumerate() {
-                    for l in 0..L {
-                        w[l] = fma(*c, fx[r][l], w[l]);
-                    }
-                }
+                    fout[fm]
+                } else {
+                    std::array::from_fn(|l| f.d * a[l])
+                };
+                fz[fm] = a;
                 for l in 0..L {
                     let sq = w[l] * w[l];
                     c_sum_sq[l] += sq;
                     c_sum_4[l] = fma(sq, sq, c_sum_4[l]);
-                    c_peak[l] = c_peak[l].max(w[l].abs());
+                    c_peak[l] = max(c_peak[l], w[l].abs());
                 }
             }
             if self.force {
                 for a in 0..nu {
                     let u = &z[lay.u() + a];
                     for l in 0..L {
-                        force[l] = force[l].max(u[l].abs());
+                        force[l] = max(force[l], u[l].abs());
                     }
                 }
             }
@@ -923,8 +1002,8 @@ impl<'m> Plan<'m> {
                 let st = &static_load[t];
                 let lift = &mut lift_off[t];
                 for l in 0..L {
-                    s.peak[l] = s.peak[l].max(d[l].abs());
-                    s.min[l] = s.min[l].min(d[l]);
+                    s.peak[l] = max(s.peak[l], d[l].abs());
+                    s.min[l] = min(s.min[l], d[l]);
                     s.sum_sq[l] = fma(d[l], d[l], s.sum_sq[l]);
                     if lift[l].is_nan() && st[l] + d[l] < 0.0 {
                         lift[l] = i as f64;
@@ -946,15 +1025,18 @@ impl<'m> Plan<'m> {
             } else {
                 road_point(&mut z, 2 * i + 2, lay.extra(), None);
             }
-            step.apply(&z, &mut next);
-            z[..n].copy_from_slice(&next);
+            // The step writes the new state into the other buffer, which then takes this step's
+            // end road samples (the controls are recomputed, the later samples rewritten, next step).
+            step.apply(&z, &mut next[..n]);
             if rk4 {
-                let (head, tail) = z.split_at_mut(lay.extra());
-                head[lay.w()..lay.w() + nr].copy_from_slice(&tail[2 * nr..3 * nr]);
-                head[lay.rate()..lay.rate() + nr].copy_from_slice(&tail[3 * nr..4 * nr]);
+                for ch in 0..nr {
+                    next[lay.w() + ch] = z[lay.extra() + 2 * nr + ch];
+                    next[lay.rate() + ch] = z[lay.extra() + 3 * nr + ch];
+                }
             } else {
-                road_point(&mut z, 2 * i + 2, lay.w(), Some(lay.rate()));
+                road_point(&mut next, 2 * i + 2, lay.w(), Some(lay.rate()));
             }
+            std::mem::swap(&mut z, &mut next);
             if i % 64 == 63 {
                 for x in &z[..n] {
                     for l in 0..L {

@@ -715,7 +715,7 @@ fn setup<'a>(args: &'a SweepArgs, loaded: &'a Loaded) -> Result<Study<'a>, CliEr
 }
 
 /// The `# ` lines that define the study (nothing about the shard, so every shard has the same header).
-fn comments(study: &Study<'_>, engine: &str) -> Vec<String> {
+fn comments(study: &Study<'_>, engine: &str, kernel: &str) -> Vec<String> {
     let model = &study.loaded.model;
     let mut out = vec![
         format!("model: {} ({engine} code)", model.name),
@@ -768,6 +768,14 @@ fn comments(study: &Study<'_>, engine: &str) -> Vec<String> {
         o.dt,
         o.steps() as f64 * o.dt,
         o.steps()
+    ));
+    out.push(format!(
+        "kernel: {kernel}{}",
+        if kernel == "batched" {
+            format!(" ({LANES} runs per step)")
+        } else {
+            String::new()
+        }
     ));
     if let Some(j) = study.selection.comfort_dof()
         && study.selection.names().any(|n| n.starts_with("iso2631."))
@@ -863,6 +871,16 @@ pub fn run(args: SweepArgs) -> Result<String, CliError> {
         engine = e;
     }
 
+    let plan = match args.kernel {
+        KernelArg::Scalar => None,
+        KernelArg::Auto => Plan::new(&loaded.model, &study.selection, study.options).ok(),
+        KernelArg::Batched => Some(
+            Plan::new(&loaded.model, &study.selection, study.options)
+                .map_err(|e| CliError::Invalid(format!("--kernel batched: {e}")))?,
+        ),
+    };
+    let kernel = if plan.is_some() { "batched" } else { "scalar" };
+
     let total = study.runs.len();
     let slice = shard.runs(total);
     let mut sink = match out {
@@ -872,7 +890,7 @@ pub fn run(args: SweepArgs) -> Result<String, CliError> {
     let columns: Vec<&str> = study.runs.names().chain(study.selection.names()).collect();
     sink.write(&study::csv_header(
         total,
-        &comments(&study, engine),
+        &comments(&study, engine, kernel),
         columns.iter().copied(),
     ))?;
     let bar = std::io::stderr().is_terminal().then(|| {
@@ -884,14 +902,6 @@ pub fn run(args: SweepArgs) -> Result<String, CliError> {
         }
         bar
     });
-    let plan = match args.kernel {
-        KernelArg::Scalar => None,
-        KernelArg::Auto => Plan::new(&loaded.model, &study.selection, study.options).ok(),
-        KernelArg::Batched => Some(
-            Plan::new(&loaded.model, &study.selection, study.options)
-                .map_err(|e| CliError::Invalid(format!("--kernel batched: {e}")))?,
-        ),
-    };
     // Time spent handing rows to the sink, taken out of the simulation's time.
     let mut writing = std::time::Duration::ZERO;
     let mut write = |row: &str| {
@@ -949,7 +959,7 @@ pub fn run(args: SweepArgs) -> Result<String, CliError> {
                 "seconds": seconds,
                 "run_steps_per_second": run_steps / seconds.max(1e-12),
                 "threads": rayon::current_num_threads(),
-                "kernel": if plan.is_some() { "batched" } else { "scalar" },
+                "kernel": kernel,
             })
         );
     }
@@ -958,7 +968,7 @@ pub fn run(args: SweepArgs) -> Result<String, CliError> {
         return Ok(csv);
     }
     Ok(format!(
-        "{}: {} runs{} of {} steps in {:.3} s on {} threads ({:.3e} run-steps/s); wrote {}\n",
+        "{}: {} runs{} of {} steps in {:.3} s on {} threads, {kernel} kernel ({:.3e} run-steps/s); wrote {}\n",
         study.loaded.model.name,
         slice.len(),
         if shard == Shard::WHOLE {

@@ -1,0 +1,266 @@
+//! `qov sweep --kernel`: the batched kernel (eight runs per step) gives the scalar kernel's metrics for
+//! every control law and both integrators, says which kernel ran, refuses a metric it has no batched
+//! form for (while `auto` falls back to the scalar kernel), and rejects bad values clearly.
+//!
+//! Tolerance: the two kernels take the same samples and definitions but order the arithmetic
+//! differently (one affine step per lane against four derivative evaluations, fused multiply-adds), so
+//! they agree to rounding: 1e-9 relative, with an absolute floor of 1e-12 times the column's largest
+//! magnitude for values that pass through zero.
+
+use std::process::{Command, Output, Stdio};
+
+fn qov(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_qov"))
+        .args(args)
+        .stdin(Stdio::null())
+        .output()
+        .expect("the qov binary runs")
+}
+
+fn ok(args: &[&str]) -> String {
+    let o = qov(args);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(o.status.success(), "qov {args:?} failed:\n{err}");
+    assert!(err.is_empty(), "qov {args:?} wrote to stderr:\n{err}");
+    String::from_utf8(o.stdout).unwrap()
+}
+
+/// Expects exit code `code`, nothing on stdout, no panic; returns stderr.
+fn fails_with(code: i32, args: &[&str]) -> String {
+    let o = qov(args);
+    let err = String::from_utf8(o.stderr).unwrap();
+    assert_eq!(o.status.code(), Some(code), "qov {args:?}; stderr:\n{err}");
+    assert!(!err.contains("panicked"), "{err}");
+    assert!(err.starts_with("error: "), "{err}");
+    assert!(o.stdout.is_empty(), "qov {args:?} wrote to stdout");
+    err
+}
+
+/// Header and records of a sweep CSV, comment lines skipped.
+fn table(csv: &str) -> (Vec<String>, Vec<Vec<String>>) {
+    let mut lines = csv.lines().filter(|l| !l.starts_with('#'));
+    let header = lines
+        .next()
+        .expect("a header")
+        .split(',')
+        .map(String::from)
+        .collect();
+    let rows = lines
+        .map(|l| l.split(',').map(String::from).collect())
+        .collect();
+    (header, rows)
+}
+
+/// Every metric with a batched form that quarter-7dof has (outputs, accelerations, suspension, comfort,
+/// force, tyre loads).
+const METRICS: &str = "zsp.peak,zsp.max,zsp.min,zsp.peak_to_peak,zsp.rms,zsp.peak_acceleration,\
+zsp.rms_acceleration,head_acceleration.rms,tyre_force.peak,suspension.min,suspension.max,suspension.peak,\
+suspension.range,iso2631.a_w,iso2631.crest_factor,iso2631.vdv,max_force,tyre_load.kt.static_load,\
+tyre_load.kt.max_dynamic_load,tyre_load.kt.rms_dynamic_load,tyre_load.kt.max_load_ratio,\
+tyre_load.kt.rms_load_ratio,tyre_load.kt.min_total_load,tyre_load.kt.lift_off_time";
+
+/// A 3 x 3 study (nine runs: one full batch of eight and one of a single run) with `extra` arguments.
+fn study<'a>(kernel: &'a str, extra: &[&'a str]) -> Vec<&'a str> {
+    let mut v = vec![
+        "sweep",
+        "quarter-7dof",
+        "--vary",
+        "ksp=15000:30000:3",
+        "--vary",
+        "kt=150000:250000:3",
+        "--metric",
+        METRICS,
+        "--duration",
+        "1.5",
+        "--dt",
+        "1e-3",
+        "--kernel",
+        kernel,
+    ];
+    v.extend_from_slice(extra);
+    v
+}
+
+fn assert_close(batched: &str, scalar: &str, what: &str) {
+    assert!(batched.contains("# kernel: batched"), "{what}:\n{batched}");
+    assert!(scalar.contains("# kernel: scalar"), "{what}:\n{scalar}");
+    let (h1, r1) = table(batched);
+    let (h2, r2) = table(scalar);
+    assert_eq!(h1, h2, "{what}");
+    assert_eq!(r1.len(), 9, "{what}");
+    assert_eq!(r1.len(), r2.len(), "{what}");
+    for c in 0..h1.len() {
+        let scale = r2
+            .iter()
+            .filter_map(|r| r[c].parse::<f64>().ok())
+            .fold(0.0f64, |m, v| m.max(v.abs()));
+        for (a, b) in r1.iter().zip(&r2) {
+            let (x, y) = (&a[c], &b[c]);
+            if x.is_empty() || y.is_empty() {
+                assert_eq!(x, y, "{what}: {} defined in one kernel only", h1[c]);
+                continue;
+            }
+            let (x, y): (f64, f64) = (x.parse().unwrap(), y.parse().unwrap());
+            assert!(
+                (x - y).abs() <= 1e-9 * x.abs().max(y.abs()) + 1e-12 * scale,
+                "{what}: run {}: {}: batched {x:e}, scalar {y:e}",
+                a[0],
+                h1[c]
+            );
+        }
+    }
+}
+
+#[test]
+fn the_batched_kernel_gives_the_scalar_kernels_metrics_for_every_law_and_integrator() {
+    let laws: [&[&str]; 6] = [
+        &["--controller", "passive"],
+        &["--controller", "skyhook", "--csky", "4000"],
+        &[
+            "--controller",
+            "skyhook",
+            "--variant",
+            "paper",
+            "--semi-active",
+        ],
+        &["--controller", "groundhook", "--cgnd", "3000"],
+        &["--controller", "hybrid", "--alpha", "0.3"],
+        &["--controller", "hybrid", "--max-force", "200"],
+    ];
+    for integrator in ["rk4", "zoh"] {
+        for law in laws {
+            let mut extra = vec!["--integrator", integrator];
+            extra.extend_from_slice(law);
+            let what = format!("{integrator} {law:?}");
+            let batched = ok(&study("batched", &extra));
+            let scalar = ok(&study("scalar", &extra));
+            assert_close(&batched, &scalar, &what);
+            // `auto` picks the batched kernel for these metrics, to the bit.
+            assert_eq!(ok(&study("auto", &extra)), batched, "{what}");
+        }
+    }
+    // The limits matter in these runs: 200 N caps the hybrid force the unlimited law exceeds.
+    let capped = ok(&study(
+        "batched",
+        &["--controller", "hybrid", "--max-force", "200"],
+    ));
+    let free = ok(&study("batched", &["--controller", "hybrid"]));
+    let force = |csv: &str| -> Vec<f64> {
+        let (h, rows) = table(csv);
+        let c = h.iter().position(|n| n == "max_force").unwrap();
+        rows.iter().map(|r| r[c].parse().unwrap()).collect()
+    };
+    assert!(force(&capped).iter().all(|&f| f <= 200.0), "{capped}");
+    assert!(force(&free).iter().any(|&f| f > 200.0), "{free}");
+}
+
+#[test]
+fn a_sweep_varying_the_gains_agrees_too() {
+    // The lanes differ in their controller gains, not only in their matrices.
+    for law in ["skyhook", "hybrid"] {
+        let args = |kernel| {
+            vec![
+                "sweep",
+                "quarter-7dof",
+                "--controller",
+                law,
+                "--vary",
+                "csky=1000:8000:3",
+                "--vary",
+                "alpha=0:1:3",
+                "--metric",
+                METRICS,
+                "--duration",
+                "1",
+                "--dt",
+                "1e-3",
+                "--kernel",
+                kernel,
+            ]
+        };
+        let (a, b) = (ok(&args("batched")), ok(&args("scalar")));
+        assert_close(&a, &b, law);
+    }
+}
+
+#[test]
+fn timing_prints_one_json_line_to_stderr() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("t.csv").display().to_string();
+    for kernel in ["batched", "scalar"] {
+        let o = qov(&study(kernel, &["--timing", "--out", &out]));
+        assert!(o.status.success());
+        let err = String::from_utf8(o.stderr).unwrap();
+        assert_eq!(err.lines().count(), 1, "{err}");
+        let t: serde_json::Value = serde_json::from_str(&err).unwrap();
+        assert_eq!(t["runs"], 9);
+        assert_eq!(t["steps_per_run"], 1500);
+        assert_eq!(t["run_steps"], 9 * 1500);
+        assert_eq!(t["kernel"], kernel);
+        assert!(t["threads"].as_u64().unwrap() >= 1);
+        let (s, rate) = (
+            t["seconds"].as_f64().unwrap(),
+            t["run_steps_per_second"].as_f64().unwrap(),
+        );
+        assert!(
+            s > 0.0 && (rate * s - 13500.0).abs() <= 1e-6 * 13500.0,
+            "{t}"
+        );
+        let summary = String::from_utf8(o.stdout).unwrap();
+        assert!(summary.contains(&format!("{kernel} kernel")), "{summary}");
+    }
+}
+
+#[test]
+fn a_metric_without_a_batched_form_is_refused_by_batched_and_auto_falls_back() {
+    for metric in ["zsp.settling_time", "zsp.overshoot", "iso2631.mtvv"] {
+        let list = format!("zsp.peak,{metric}");
+        let args = |kernel: &'static str| -> Vec<String> {
+            [
+                "sweep",
+                "quarter-7dof",
+                "--controller",
+                "skyhook",
+                "--vary",
+                "csky=1000:8000:2",
+                "--metric",
+                &list,
+                "--duration",
+                "1",
+                "--dt",
+                "1e-3",
+                "--kernel",
+                kernel,
+            ]
+            .map(String::from)
+            .to_vec()
+        };
+        let a = args("batched");
+        let a: Vec<&str> = a.iter().map(String::as_str).collect();
+        let e = fails_with(1, &a);
+        assert!(
+            e.contains("--kernel batched")
+                && e.contains(&format!("`{metric}` has no batched form"))
+                && e.contains("scalar kernel"),
+            "{e}"
+        );
+        let a = args("auto");
+        let a: Vec<&str> = a.iter().map(String::as_str).collect();
+        let auto = ok(&a);
+        assert!(auto.contains("# kernel: scalar"), "{auto}");
+        let s = args("scalar");
+        let s: Vec<&str> = s.iter().map(String::as_str).collect();
+        assert_eq!(auto, ok(&s));
+    }
+}
+
+#[test]
+fn bad_kernel_values_are_clear_errors() {
+    let e = fails_with(2, &study("fast", &[]));
+    assert!(
+        e.contains("invalid value 'fast'") && e.contains("auto") && e.contains("batched"),
+        "{e}"
+    );
+    let e = fails_with(2, &["sweep", "--merge", "a.csv", "--kernel", "scalar"]);
+    assert!(e.contains("cannot be used with"), "{e}");
+}
