@@ -157,7 +157,7 @@ fn the_batched_kernel_gives_the_scalar_kernels_metrics_for_every_law_and_integra
 #[test]
 fn a_sweep_varying_the_gains_agrees_too() {
     // The lanes differ in their controller gains, not only in their matrices.
-    for law in ["skyhook", "hybrid"] {
+    for (law, other) in [("skyhook", "ksp=15000:30000:3"), ("hybrid", "alpha=0:1:3")] {
         let args = |kernel| {
             vec![
                 "sweep",
@@ -167,7 +167,7 @@ fn a_sweep_varying_the_gains_agrees_too() {
                 "--vary",
                 "csky=1000:8000:3",
                 "--vary",
-                "alpha=0:1:3",
+                other,
                 "--metric",
                 METRICS,
                 "--duration",

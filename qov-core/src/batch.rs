@@ -237,9 +237,9 @@ const BLOCK: usize = 8;
 #[derive(Debug, Clone)]
 struct Rows<const L: usize> {
     rows: usize,
-    /// Per block: its first row, its row count, and its range in `cols` (the coefficients of column
-    /// k of the block are `coefs[k * rows_in_block..][..rows_in_block]`).
-    blocks: Vec<(usize, usize, usize, usize)>,
+    /// Per block: its first row, its row count, its range in `cols`, and where its coefficients start
+    /// in `coefs` (the block's row count of them per column, in the order of `cols`).
+    blocks: Vec<(usize, usize, usize, usize, usize)>,
     cols: Vec<usize>,
     coefs: Vec<[f64; L]>,
 }
@@ -259,7 +259,7 @@ impl<const L: usize> Rows<L> {
         for k in 0..count {
             // Blocks of rows / count rounded, the remainder spread over the first blocks.
             let size = rows / count + usize::from(k < rows % count);
-            let first = out.cols.len();
+            let (first, first_coef) = (out.cols.len(), out.coefs.len());
             for c in 0..width {
                 if (r0..r0 + size).any(|r| lanes.iter().any(|m| m[(r, c)] != 0.0)) {
                     out.cols.push(c);
@@ -268,7 +268,8 @@ impl<const L: usize> Rows<L> {
                     }
                 }
             }
-            out.blocks.push((r0, size, first, out.cols.len()));
+            out.blocks
+                .push((r0, size, first, out.cols.len(), first_coef));
             r0 += size;
         }
         out
@@ -282,16 +283,16 @@ impl<const L: usize> Rows<L> {
     fn fmas(&self) -> usize {
         self.blocks
             .iter()
-            .map(|&(_, size, s, e)| size * (e - s))
+            .map(|&(_, size, s, e, _)| size * (e - s))
             .sum()
     }
 
     /// Every row times z into `out` (at least as long as the rows).
     #[inline(always)]
     fn apply(&self, z: &[[f64; L]], out: &mut [[f64; L]]) {
-        for &(r0, size, s, e) in &self.blocks {
+        for &(r0, size, s, e, c) in &self.blocks {
             let cols = &self.cols[s..e];
-            let coefs = &self.coefs[s * size..e * size];
+            let coefs = &self.coefs[c..c + (e - s) * size];
             let out = &mut out[r0..r0 + size];
             match size {
                 1 => block::<L, 1>(cols, coefs, z, out),
