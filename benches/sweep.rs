@@ -325,7 +325,7 @@ fn bench(c: &mut Criterion) {
     let batched4 = best_of(3, || run_batched::<4>(&s, &plan));
     let kernel_runs = 2000;
     let prepared: Vec<_> = (0..kernel_runs).map(|run| prepare(&s, run)).collect();
-    let runs: Vec<Run<'_>> = prepared
+    let lanes: Vec<Run<'_>> = prepared
         .iter()
         .map(|(p, c, r, n)| Run {
             numeric: n,
@@ -336,11 +336,11 @@ fn bench(c: &mut Criterion) {
         .collect();
     let kernel_steps = kernel_runs as f64 * steps;
     let one_step = Plan::new(&s.model, &s.selection, options(DT)).expect("batched metrics");
-    let k8 = best_of(3, || kernel::<8>(&plan, &runs));
-    let k4 = best_of(3, || kernel::<4>(&plan, &runs));
-    let k8_setup = best_of(3, || kernel::<8>(&one_step, &runs));
-    let work = plan.work(&runs[0]);
-    let fmas = work.step + work.probes + work.sensors;
+    let k8 = best_of(3, || kernel::<8>(&plan, &lanes));
+    let k4 = best_of(3, || kernel::<4>(&plan, &lanes));
+    let k8_setup = best_of(3, || kernel::<8>(&one_step, &lanes));
+    let work = plan.work(&lanes[0]);
+    let fmas = work.step + work.probes + work.sensors + work.filter;
     let ghz = 3.5;
     let peak = threads as f64 * 2.0 * 8.0 * ghz * 1e9;
     let measured = fma_throughput() * threads as f64;
@@ -359,8 +359,8 @@ fn bench(c: &mut Criterion) {
         k8_setup * threads as f64 * 1e6 / kernel_runs as f64,
     );
     println!(
-        "  multiply-adds per lane and step: {} step ({}x{} of z's {} columns, zeros dropped) + {} probes + {} sensors = {fmas}",
-        work.step, work.states, work.width, work.width, work.probes, work.sensors
+        "  multiply-adds per lane and step: {} step ({} rows over z's {} columns, zeros dropped) + {} probes + {} sensors + {} Wk filter = {fmas}",
+        work.step, work.states, work.width, work.probes, work.sensors, work.filter
     );
     println!(
         "  FMA bound on {threads} cores: data sheet {:.3e} lane-FMA/s (2 ports x 8 lanes x {ghz} GHz) = {:.3e} run-steps/s; measured {:.3e} lane-FMA/s = {:.3e} run-steps/s",

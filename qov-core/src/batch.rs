@@ -50,6 +50,10 @@
 //! [`SimulateError`]. Setup errors (times, road channels, RK4's step limit) are the scalar path's, by the
 //! same functions.
 
+// The lane loops index several arrays by the lane on purpose: that is the form the compiler turns
+// into one vector operation per statement.
+#![allow(clippy::needless_range_loop)]
+
 use crate::control::{Law, Measurement, SkyhookVariant, Suspension};
 use crate::evaluate::NumericSystem;
 use crate::integrate::{HoldStep, RK4_SMALLEST_STABILITY_RADIUS, Rk4Step};
@@ -468,6 +472,8 @@ pub struct StepWork {
     pub probes: usize,
     /// The controller's velocity measurements (0 for a passive run).
     pub sensors: usize,
+    /// The ISO 2631 Wk filter's step and output (0 without comfort metrics).
+    pub filter: usize,
     /// The state's size.
     pub states: usize,
     /// The width of z (state, controls, road samples).
@@ -529,9 +535,10 @@ impl<'m> Plan<'m> {
                 reason,
             };
             let pick = match q {
-                Quantity::Output { statistic, .. }
-                    if matches!(statistic, Statistic::Overshoot | Statistic::SettlingTime) =>
-                {
+                Quantity::Output {
+                    statistic: Statistic::Overshoot | Statistic::SettlingTime,
+                    ..
+                } => {
                     return Err(unsupported(
                         "overshoot and settling time need the run's static response and, for outputs \
                          other than lengths, a data-dependent record of peaks",
@@ -606,6 +613,10 @@ impl<'m> Plan<'m> {
             step: Rows::<1>::pack([&s]).fmas(),
             probes: Rows::<1>::pack([&p]).fmas(),
             sensors,
+            filter: self
+                .comfort
+                .as_ref()
+                .map_or(0, |(_, f)| Rows::<1>::pack([&f.step]).fmas()),
             states: lay.n,
             width: lay.width(),
         }
@@ -676,7 +687,7 @@ impl<'m> Plan<'m> {
             // boundary: below RK4_SMALLEST_STABILITY_RADIUS every direction is stable, so the decision
             // is the scalar path's.
             if rk4
-                && !(radius * dt <= RK4_SMALLEST_STABILITY_RADIUS)
+                && (radius * dt > RK4_SMALLEST_STABILITY_RADIUS || radius.is_nan())
                 && let Err(e) = rk4_step_check(&run.numeric.a, dt)
             {
                 outcomes[k] = Some(Outcome::Failed(e));
@@ -1120,7 +1131,7 @@ impl<'m> Plan<'m> {
                             TyreStatistic::MinTotalLoad => Some(st + t.min[l]),
                             TyreStatistic::LiftOffTime => {
                                 let i = lift_off[k][l];
-                                (!i.is_nan()).then(|| i * metric_dt)
+                                (!i.is_nan()).then_some(i * metric_dt)
                             }
                         }
                     }
