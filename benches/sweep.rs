@@ -115,23 +115,8 @@ fn run_sweep(s: &Sweep, work: Work, duration: f64) -> f64 {
         0..s.runs.len(),
         1024,
         |run| {
-            let v = s.runs.run_values(run);
-            let mut params = s.base.clone();
-            params.set(&s.model, "csky", v[0])?;
-            params.set(&s.model, "ksp", v[1])?;
+            let (params, controller, road) = setup_run(s, run);
             let values = params.values();
-            let controller = Suspension::new(
-                &s.model,
-                values,
-                Law::Skyhook {
-                    gain: v[0],
-                    variant: SkyhookVariant::default(),
-                },
-                Limits::default(),
-            )
-            .expect("controller");
-            let road = RoadInput::for_model(&s.model, values, Profile::Bump(Bump::default()))
-                .expect("road");
             let job = Job {
                 s,
                 values,
@@ -151,8 +136,8 @@ fn run_sweep(s: &Sweep, work: Work, duration: f64) -> f64 {
     total
 }
 
-/// Run `run` set up as `qov sweep` sets it up: parameters, controller, road and numeric matrices.
-fn prepare(s: &Sweep, run: usize) -> (ParameterSet, Suspension, RoadInput, NumericSystem) {
+/// Run `run`'s parameters, controller and road, as `qov sweep` sets them up.
+fn setup_run(s: &Sweep, run: usize) -> (ParameterSet, Suspension, RoadInput) {
     let v = s.runs.run_values(run);
     let mut params = s.base.clone();
     params.set(&s.model, "csky", v[0]).expect("csky");
@@ -170,6 +155,12 @@ fn prepare(s: &Sweep, run: usize) -> (ParameterSet, Suspension, RoadInput, Numer
     .expect("controller");
     let road =
         RoadInput::for_model(&s.model, values, Profile::Bump(Bump::default())).expect("road");
+    (params, controller, road)
+}
+
+/// Run `run` set up as `qov sweep` sets it up: parameters, controller, road and numeric matrices.
+fn prepare(s: &Sweep, run: usize) -> (ParameterSet, Suspension, RoadInput, NumericSystem) {
+    let (params, controller, road) = setup_run(s, run);
     struct Numeric;
     impl Visitor for Numeric {
         type Output = NumericSystem;
@@ -181,6 +172,19 @@ fn prepare(s: &Sweep, run: usize) -> (ParameterSet, Suspension, RoadInput, Numer
         .expect("built-in")
         .expect("parameters");
     (params, controller, road, numeric)
+}
+
+/// The batch's view of prepared runs.
+fn as_runs(prepared: &[(ParameterSet, Suspension, RoadInput, NumericSystem)]) -> Vec<Run<'_>> {
+    prepared
+        .iter()
+        .map(|(p, c, r, n)| Run {
+            numeric: n,
+            values: p.values(),
+            controller: c,
+            road: r,
+        })
+        .collect()
 }
 
 fn options(duration: f64) -> Options {
@@ -213,16 +217,7 @@ fn run_batched<const L: usize>(s: &Sweep, plan: &Plan<'_>) -> f64 {
             let prepared: Vec<_> = (b * L..((b + 1) * L).min(s.runs.len()))
                 .map(|run| prepare(s, run))
                 .collect();
-            let runs: Vec<Run<'_>> = prepared
-                .iter()
-                .map(|(p, c, r, n)| Run {
-                    numeric: n,
-                    values: p.values(),
-                    controller: c,
-                    road: r,
-                })
-                .collect();
-            Ok::<_, ()>(total(&plan.run::<L>(&runs)))
+            Ok::<_, ()>(total(&plan.run::<L>(&as_runs(&prepared))))
         },
         |_, v| {
             sum += v;
@@ -325,15 +320,7 @@ fn bench(c: &mut Criterion) {
     let batched4 = best_of(3, || run_batched::<4>(&s, &plan));
     let kernel_runs = 2000;
     let prepared: Vec<_> = (0..kernel_runs).map(|run| prepare(&s, run)).collect();
-    let lanes: Vec<Run<'_>> = prepared
-        .iter()
-        .map(|(p, c, r, n)| Run {
-            numeric: n,
-            values: p.values(),
-            controller: c,
-            road: r,
-        })
-        .collect();
+    let lanes = as_runs(&prepared);
     let kernel_steps = kernel_runs as f64 * steps;
     let one_step = Plan::new(&s.model, &s.selection, options(DT)).expect("batched metrics");
     let k8 = best_of(3, || kernel::<8>(&plan, &lanes));
