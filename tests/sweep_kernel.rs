@@ -1,6 +1,7 @@
 //! `qov sweep --kernel`: the batched kernel (eight runs per step) gives the scalar kernel's metrics for
-//! every control law and both integrators, says which kernel ran, refuses a metric it has no batched
-//! form for (while `auto` falls back to the scalar kernel), and rejects bad values clearly.
+//! every control law and both integrators, its shards merge into the whole study byte for byte, it says
+//! which kernel ran, refuses a metric it has no batched form for (while `auto` falls back to the scalar
+//! kernel), and bad values are clear errors.
 //!
 //! Tolerance: the two kernels take the same samples and definitions but order the arithmetic
 //! differently (one affine step per lane against four derivative evaluations, fused multiply-adds), so
@@ -181,6 +182,27 @@ fn a_sweep_varying_the_gains_agrees_too() {
         let (a, b) = (ok(&args("batched")), ok(&args("scalar")));
         assert_close(&a, &b, law);
     }
+}
+
+#[test]
+fn batched_shards_merge_into_the_whole_study_byte_for_byte() {
+    // Shards group the runs into other batches of eight; a run's lanes never mix with its neighbours'.
+    let dir = tempfile::tempdir().unwrap();
+    let path = |name: &str| dir.path().join(name).display().to_string();
+    let extra = ["--controller", "skyhook"];
+    let whole = ok(&study("batched", &extra));
+    let mut files = Vec::new();
+    for k in 1..=3 {
+        let file = path(&format!("{k}.csv"));
+        let shard = format!("{k}/3");
+        let mut args = study("batched", &extra);
+        args.extend(["--shard", &shard, "--out", &file]);
+        ok(&args);
+        files.push(file);
+    }
+    let mut args = vec!["sweep", "--merge"];
+    args.extend(files.iter().map(String::as_str));
+    assert_eq!(ok(&args), whole);
 }
 
 #[test]

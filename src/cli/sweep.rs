@@ -12,7 +12,8 @@
 //! Built-in models run on the types `qov::model!` generated for them (through
 //! [`qov::models::with_generated`], the dispatcher `qov sim` uses), other `.qov` files on the run-time
 //! evaluator. Each run's road, controller and options are built by the same functions as `qov sim`'s,
-//! so a run of a sweep gives the numbers `qov sim` gives for the same settings. The engine (run list,
+//! so a run of a sweep gives the numbers `qov sim` gives for the same settings (on the batched kernel,
+//! [`qov::core::batch`], to rounding: 1e-9 relative). The engine (run list,
 //! shards, the on-the-fly metrics, the CSV and its merge) is [`qov::core::study`].
 
 use super::error::CliError;
@@ -57,12 +58,14 @@ Metrics (--metric NAME, repeatable or comma-separated; --list-metrics lists the 
                 min_total_load|lift_off_time   for every spring to a road
   Default: the sprung mass's peak and rms acceleration, suspension.min and .max, every tyre's
   rms_dynamic_load, iso2631.a_w and max_force. Each run's metrics are the numbers `qov sim` reports
-  for the same settings; an undefined value (not settled by the end, no lift-off) is an empty field.
+  for the same settings (to the bit with --kernel scalar; the batched kernel, which --kernel auto picks
+  when every metric has a batched form, agrees to 1e-9 relative); an undefined value (not settled by
+  the end, no lift-off) is an empty field.
 
 CSV (--out FILE.csv, else stdout)
   `# qov sweep`, `# runs: N` and `# ` lines that define the study (model, runs, ranges, road,
-  controller, integrator, every fixed parameter value), then the header `run,<varied>,<metrics>`,
-  then one row per run in run order. Read it with e.g. pandas.read_csv(FILE, comment='#').
+  controller, integrator, kernel, every fixed parameter value), then the header
+  `run,<varied>,<metrics>`, then one row per run in run order. Read it with e.g. pandas.read_csv(FILE, comment='#').
 
 Shards (--shard K/N) and --merge
   --shard K/N runs the K-th of N contiguous blocks of the run indices (runs floor((K-1)T/N) to
