@@ -33,7 +33,7 @@ impl std::fmt::Display for SizeMismatch {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         write!(
             f,
-            "the hold matrix {} is {}x{}, the fixed-size step needs {}x{}",
+            "the matrix {} is {}x{}, the fixed-size step needs {}x{}",
             self.matrix, self.found.0, self.found.1, self.expected.0, self.expected.1
         )
     }
@@ -152,7 +152,16 @@ impl<const N: usize, const NU: usize, const NR: usize> FixedRk4<N, NU, NR> {
 
     /// The RK4 step of numeric matrices for steps of `dt`; an error unless they have `N` states, `NU`
     /// controls and `NR` roads.
+    /// Road velocities do not enter this step, so a model with a damper ending on a road (a nonzero
+    /// Bw_rate) is refused: use [`crate::integrate::Rk4`] for it.
     pub fn from_numeric(numeric: &NumericSystem, dt: f64) -> Result<Self, SizeMismatch> {
+        if numeric.bw_rate.iter().any(|v| *v != 0.0) {
+            return Err(SizeMismatch {
+                matrix: "Bw_rate (a damper ends on a road; use integrate::Rk4, which takes road velocities)",
+                found: numeric.bw_rate.shape(),
+                expected: (numeric.bw_rate.nrows(), 0),
+            });
+        }
         let m = Rk4Step::new(numeric, dt);
         Ok(FixedRk4 {
             dt,
@@ -184,5 +193,42 @@ impl<const N: usize, const NU: usize, const NR: usize> FixedRk4<N, NU, NR> {
             add_columns(&mut inputs, columns, w);
         }
         affine_step(x, &self.p, inputs);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::evaluate::ParameterSet;
+
+    /// A mass on a spring and a damper to the road (so road velocity enters, Bw_rate nonzero).
+    const ROAD_DAMPER: &str = r#"
+model road_damper "mass on a spring and a damper to the road"
+param m = 250 kg
+param k = 16000 N/m
+param c = 900 N*s/m
+mass body dof = x mass = m
+road y
+spring k body -- y
+damper c body -- y
+output acc = acceleration(body)
+"#;
+
+    fn numeric(text: &str) -> NumericSystem {
+        let model = crate::load("road_damper", text).unwrap_or_else(|d| panic!("{}", d.render()));
+        let symbolic = crate::assemble::assemble(&model).expect("assembles");
+        NumericSystem::new(&symbolic, &ParameterSet::defaults(&model))
+    }
+
+    #[test]
+    fn the_affine_rk4_step_refuses_road_velocities_and_the_hold_takes_them() {
+        let n = numeric(ROAD_DAMPER);
+        let e = FixedRk4::<2, 0, 1>::from_numeric(&n, 1e-3).unwrap_err();
+        assert!(e.to_string().contains("Bw_rate"), "{e}");
+        // Without the damper the same sizes are accepted.
+        let no_damper = ROAD_DAMPER.replace("damper c body -- y\n", "");
+        assert!(FixedRk4::<2, 0, 1>::from_numeric(&numeric(&no_damper), 1e-3).is_ok());
+        // The hold folds the road velocity in as the slope over the step.
+        assert!(FixedHold::<2, 0, 1>::from_numeric(&n, 1e-3).is_ok());
     }
 }

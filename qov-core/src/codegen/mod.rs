@@ -786,6 +786,22 @@ pub fn generate(
         quote!()
     };
 
+    // The affine RK4 step takes no road velocities: generated only for models where none enter.
+    let rk4_affine_fn = if uses(&[&sys.bw_rate]) {
+        quote!()
+    } else {
+        quote! {
+            /// The RK4 step for steps of `dt` as one dense affine map in fixed-size arrays (the same step as
+            /// [`Self::rk4`], rounded differently); generated only for models whose road velocities do not enter.
+            pub fn rk4_affine(&self, dt: f64) -> #core::fixed_step::FixedRk4<#ns_l, #nc_l, #nr_l> {
+                match #core::fixed_step::FixedRk4::new(self, dt) {
+                    ::core::result::Result::Ok(rk4) => rk4,
+                    // The sizes are this model's own constants.
+                    ::core::result::Result::Err(e) => ::core::unreachable!("{}", e),
+                }
+            }
+        }
+    };
     let state_names = names(&sys.states);
     let control_names = names(&sys.controls);
     let road_names = names(&sys.roads);
@@ -973,15 +989,7 @@ pub fn generate(
                 }
             }
 
-            /// The RK4 step for steps of `dt` as one dense affine map in fixed-size arrays (the same step as
-            /// [`Self::rk4`], rounded differently).
-            pub fn rk4_affine(&self, dt: f64) -> #core::fixed_step::FixedRk4<#ns_l, #nc_l, #nr_l> {
-                match #core::fixed_step::FixedRk4::new(self, dt) {
-                    ::core::result::Result::Ok(rk4) => rk4,
-                    // The sizes are this model's own constants.
-                    ::core::result::Result::Err(e) => ::core::unreachable!("{}", e),
-                }
-            }
+            #rk4_affine_fn
 
             /// This system with the derivative's coefficients multiplied by `h`.
             fn scaled(&self, h: f64) -> Self {
