@@ -33,6 +33,7 @@ pub struct Rk4<S> {
     stage: S,
 }
 
+#[inline]
 fn axpy(out: &mut [f64], x: &[f64], a: f64, k: &[f64]) {
     for ((o, xi), ki) in out.iter_mut().zip(x).zip(k) {
         *o = xi + a * ki;
@@ -203,36 +204,80 @@ pub fn hold_matrices(
     }
 }
 
-/// A dense row-major matrix, small and allocation-free to apply.
+/// Coefficient matrices stored column by column, each column padded with zeros to `height` entries (the
+/// state count rounded up to a multiple of 8), so that a product is a run of full-width vector updates.
 #[derive(Debug, Clone)]
-struct Dense {
-    cols: usize,
+struct Columns {
+    height: usize,
     data: Vec<f64>,
 }
 
-impl Dense {
-    fn from(m: &DMatrix<f64>) -> Self {
-        Dense {
-            cols: m.ncols(),
-            data: (0..m.nrows())
-                .flat_map(|r| (0..m.ncols()).map(move |c| m[(r, c)]))
-                .collect(),
+impl Columns {
+    fn from(m: &DMatrix<f64>, height: usize) -> Self {
+        let mut data = vec![0.0; height * m.ncols()];
+        for (c, column) in data.chunks_exact_mut(height.max(1)).enumerate() {
+            for r in 0..m.nrows() {
+                column[r] = m[(r, c)];
+            }
+        }
+        Columns { height, data }
+    }
+}
+
+/// `acc[i] = sum_j cols[j][i] v[j]`, summed in column order starting from 0 (the order of a row-by-row
+/// dot product, so the same rounding), for columns of the constant height `P`.
+#[inline(always)]
+fn product<const P: usize>(cols: &[f64], v: &[f64]) -> [f64; P] {
+    let mut acc = [0.0; P];
+    let (cols, _) = cols.as_chunks::<P>();
+    for (col, &vj) in cols.iter().zip(v) {
+        for (a, c) in acc.iter_mut().zip(col) {
+            *a += c * vj;
         }
     }
+    acc
+}
 
-    /// out += self * v.
-    #[inline]
-    fn add_product(&self, v: &[f64], out: &mut [f64]) {
-        if self.cols == 0 {
-            return;
-        }
-        for (row, o) in self.data.chunks_exact(self.cols).zip(out.iter_mut()) {
-            let mut sum = 0.0;
-            for (k, vi) in row.iter().zip(v) {
-                sum += k * vi;
+/// `x = ((0 + phi x) + G_u u) + G_0 w0) + G_1 w1` for states padded to the constant height `P`.
+#[inline(always)]
+fn hold_step<const P: usize>(h: &HoldColumns, x: &mut [f64], u: &[f64], w0: &[f64], w1: &[f64]) {
+    let phi = product::<P>(&h.phi.data, x);
+    let controls = product::<P>(&h.controls.data, u);
+    let road0 = product::<P>(&h.road0.data, w0);
+    let road1 = product::<P>(&h.road1.data, w1);
+    for (i, xi) in x.iter_mut().enumerate() {
+        *xi = (((0.0 + phi[i]) + controls[i]) + road0[i]) + road1[i];
+    }
+}
+
+/// The four coefficient matrices of a hold step.
+#[derive(Debug, Clone)]
+struct HoldColumns {
+    phi: Columns,
+    controls: Columns,
+    road0: Columns,
+    road1: Columns,
+}
+
+/// The same as [`hold_step`] for any height, with `acc` (`4 * height` entries) as scratch.
+fn hold_step_any(h: &HoldColumns, acc: &mut [f64], x: &mut [f64], u: &[f64], w0: &[f64], w1: &[f64]) {
+    let height = h.phi.height;
+    acc.fill(0.0);
+    let parts = [
+        (&h.phi.data, &*x),
+        (&h.controls.data, u),
+        (&h.road0.data, w0),
+        (&h.road1.data, w1),
+    ];
+    for ((data, v), part) in parts.into_iter().zip(acc.chunks_exact_mut(height)) {
+        for (col, &vj) in data.chunks_exact(height).zip(v) {
+            for (a, c) in part.iter_mut().zip(col) {
+                *a += c * vj;
             }
-            *o += sum;
         }
+    }
+    for (i, xi) in x.iter_mut().enumerate() {
+        *xi = (((0.0 + acc[i]) + acc[height + i]) + acc[2 * height + i]) + acc[3 * height + i];
     }
 }
 
@@ -241,11 +286,9 @@ impl Dense {
 #[derive(Debug, Clone)]
 pub struct Hold<S> {
     dt: f64,
-    phi: Dense,
-    controls: Dense,
-    road0: Dense,
-    road1: Dense,
-    next: S,
+    columns: HoldColumns,
+    scratch: Vec<f64>,
+    _state: std::marker::PhantomData<S>,
 }
 
 impl<S: Clone + AsRef<[f64]> + AsMut<[f64]>> Hold<S> {
@@ -257,6 +300,7 @@ impl<S: Clone + AsRef<[f64]> + AsMut<[f64]>> Hold<S> {
     /// Discretises numeric matrices; `zero` is a state of the right size.
     pub fn from_numeric(numeric: &NumericSystem, zero: S, dt: f64) -> Self {
         let (n, nu, nr) = (numeric.a.nrows(), numeric.bu.ncols(), numeric.bw.ncols());
+        debug_assert_eq!(zero.as_ref().len(), n);
         // Held inputs: the controls and (when a damper ends on a road) the road velocities.
         let mut held = DMatrix::zeros(n, nu + nr);
         held.view_mut((0, 0), (n, nu)).copy_from(&numeric.bu);
@@ -267,13 +311,17 @@ impl<S: Clone + AsRef<[f64]> + AsMut<[f64]>> Hold<S> {
         let road0 = &h.gamma_foh0 - &rate;
         let road1 = &h.gamma_foh1 + &rate;
         let controls = h.gamma_zoh.view((0, 0), (n, nu)).into_owned();
+        let height = n.div_ceil(8).max(1) * 8;
         Hold {
             dt,
-            phi: Dense::from(&h.phi),
-            controls: Dense::from(&controls),
-            road0: Dense::from(&road0),
-            road1: Dense::from(&road1),
-            next: zero,
+            columns: HoldColumns {
+                phi: Columns::from(&h.phi, height),
+                controls: Columns::from(&controls, height),
+                road0: Columns::from(&road0, height),
+                road1: Columns::from(&road1, height),
+            },
+            scratch: vec![0.0; 4 * height],
+            _state: std::marker::PhantomData,
         }
     }
 
@@ -283,14 +331,18 @@ impl<S: Clone + AsRef<[f64]> + AsMut<[f64]>> Hold<S> {
     }
 
     /// Advances `x` by one step with the controls `u` held and the roads going from `w0` to `w1`.
+    #[inline]
     pub fn step(&mut self, x: &mut S, u: &[f64], w0: &[f64], w1: &[f64]) {
-        let next = self.next.as_mut();
-        next.fill(0.0);
-        self.phi.add_product(x.as_ref(), next);
-        self.controls.add_product(u, next);
-        self.road0.add_product(w0, next);
-        self.road1.add_product(w1, next);
-        x.as_mut().copy_from_slice(next);
+        let (h, x) = (&self.columns, x.as_mut());
+        match h.phi.height {
+            8 => hold_step::<8>(h, x, u, w0, w1),
+            16 => hold_step::<16>(h, x, u, w0, w1),
+            24 => hold_step::<24>(h, x, u, w0, w1),
+            32 => hold_step::<32>(h, x, u, w0, w1),
+            40 => hold_step::<40>(h, x, u, w0, w1),
+            48 => hold_step::<48>(h, x, u, w0, w1),
+            _ => hold_step_any(h, &mut self.scratch, x, u, w0, w1),
+        }
     }
 }
 

@@ -161,6 +161,11 @@ pub struct Sample<'a, S> {
 pub trait Observer<M: StateSpace> {
     /// Called for the initial state, after every step, and for the final state.
     fn observe(&mut self, model: &M, sample: &Sample<'_, M::State>);
+
+    /// Called once when [`Simulation::run`] returns, after the last sample it showed (also when the run
+    /// stops on an error); does nothing unless the observer defers work.
+    #[inline]
+    fn end(&mut self, _model: &M) {}
 }
 
 impl<M: StateSpace> Observer<M> for () {
@@ -364,14 +369,27 @@ impl<'a, M: StateSpace, C: Controller> Simulation<'a, M, C> {
         self.index += 1;
         std::mem::swap(&mut self.roads, &mut self.end_roads);
         std::mem::swap(&mut self.road_rates, &mut self.end_rates);
-        if let Some(i) = self.state.as_ref().iter().position(|v| !v.is_finite()) {
-            return Err(SimulateError::NonFinite {
-                time: self.time(),
-                state: self.state_names[i].clone(),
-                value: self.state.as_ref()[i],
-            });
+        // Branch-free over the state (vectorises); the failing state is looked up only on failure.
+        if !self
+            .state
+            .as_ref()
+            .iter()
+            .fold(true, |ok, v| ok & v.is_finite())
+        {
+            return Err(self.non_finite());
         }
         Ok(())
+    }
+
+    #[cold]
+    fn non_finite(&self) -> SimulateError {
+        let x = self.state.as_ref();
+        let i = x.iter().position(|v| !v.is_finite()).unwrap_or(0);
+        SimulateError::NonFinite {
+            time: self.time(),
+            state: self.state_names.get(i).cloned().unwrap_or_default(),
+            value: x.get(i).copied().unwrap_or(f64::NAN),
+        }
     }
 
     /// Takes one step: control forces from the current state, held over the step.
@@ -383,6 +401,12 @@ impl<'a, M: StateSpace, C: Controller> Simulation<'a, M, C> {
     /// Runs every remaining step, showing the observer each sample (the current one first, the final one
     /// last). The loop allocates nothing (unless the observer does, or the run fails).
     pub fn run<O: Observer<M>>(&mut self, observer: &mut O) -> Result<(), SimulateError> {
+        let result = self.run_steps(observer);
+        observer.end(self.model);
+        result
+    }
+
+    fn run_steps<O: Observer<M>>(&mut self, observer: &mut O) -> Result<(), SimulateError> {
         while self.index < self.steps {
             self.update_controls();
             self.emit(observer);
@@ -472,9 +496,15 @@ impl Trajectory {
 }
 
 /// An observer that records a [`Trajectory`], with its storage reserved up front.
+///
+/// In the step loop it stores only what the step produced (time, roads, road velocities, state, control
+/// forces); when the run ends ([`Observer::end`]) it derives every sample's accelerations and outputs from
+/// the stored rows in one tight pass (the same numbers as computing them per step, off the step loop).
 pub struct Recorder<M: StateSpace> {
     every: usize,
     steps: usize,
+    derived: usize,
+    state: M::State,
     derivative: M::State,
     output: M::Output,
     trajectory: Trajectory,
@@ -495,6 +525,8 @@ impl<M: StateSpace> Recorder<M> {
         Recorder {
             every,
             steps,
+            derived: 0,
+            state: model.zero_state(),
             derivative: model.zero_state(),
             output: model.zero_output(),
             trajectory: Trajectory {
@@ -514,6 +546,28 @@ impl<M: StateSpace> Recorder<M> {
         }
     }
 
+    /// Derives the accelerations and outputs of every sample stored since the last time.
+    fn derive(&mut self, model: &M) {
+        let t = &mut self.trajectory;
+        let (ns, nr, nc) = (t.state_names.len(), t.road_names.len(), t.control_names.len());
+        for i in self.derived..t.times.len() {
+            self.state
+                .as_mut()
+                .copy_from_slice(&t.states[i * ns..(i + 1) * ns]);
+            let input = Input {
+                controls: &t.controls[i * nc..(i + 1) * nc],
+                roads: &t.roads[i * nr..(i + 1) * nr],
+                road_rates: &t.road_rates[i * nr..(i + 1) * nr],
+            };
+            model.derivative(&self.state, &input, &mut self.derivative);
+            model.outputs(&self.state, &input, &mut self.output);
+            t.accelerations
+                .extend(self.derivative.as_ref().iter().skip(1).step_by(2));
+            t.outputs.extend_from_slice(self.output.as_ref());
+        }
+        self.derived = t.times.len();
+    }
+
     /// The recorded run.
     pub fn finish(self) -> Trajectory {
         self.trajectory
@@ -521,25 +575,20 @@ impl<M: StateSpace> Recorder<M> {
 }
 
 impl<M: StateSpace> Observer<M> for Recorder<M> {
-    fn observe(&mut self, model: &M, s: &Sample<'_, M::State>) {
+    #[inline]
+    fn observe(&mut self, _model: &M, s: &Sample<'_, M::State>) {
         if !s.index.is_multiple_of(self.every) && s.index != self.steps {
             return;
         }
-        let input = Input {
-            controls: s.controls,
-            roads: s.roads,
-            road_rates: s.road_rates,
-        };
-        model.derivative(s.state, &input, &mut self.derivative);
-        model.outputs(s.state, &input, &mut self.output);
         let t = &mut self.trajectory;
         t.times.push(s.time);
         t.roads.extend_from_slice(s.roads);
         t.road_rates.extend_from_slice(s.road_rates);
         t.states.extend_from_slice(s.state.as_ref());
-        t.accelerations
-            .extend(self.derivative.as_ref().iter().skip(1).step_by(2));
         t.controls.extend_from_slice(s.controls);
-        t.outputs.extend_from_slice(self.output.as_ref());
+    }
+
+    fn end(&mut self, model: &M) {
+        self.derive(model);
     }
 }

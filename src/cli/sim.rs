@@ -11,7 +11,9 @@ use qov::core::metrics::{self, Context, Metrics};
 use qov::core::road::{
     Axis, Bump, Chirp, Iso8608, Profile, RoadClass, RoadInput, Sine, Step, Table,
 };
-use qov::core::simulate::{Integrator, Options, Recorder, SimulateError, Simulation, Trajectory};
+use qov::core::simulate::{
+    Integrator, Observer, Options, Recorder, Sample, SimulateError, Simulation, Trajectory,
+};
 use qov::core::state_space::{RuntimeModel, StateSpace};
 use qov::{Model, ParameterSet, did_you_mean};
 use serde_json::{Value, json};
@@ -629,6 +631,8 @@ pub(crate) struct Outcome {
     pub(crate) trajectory: Trajectory,
     pub(crate) engine: &'static str,
     pub(crate) seconds: f64,
+    /// Of `seconds`, the end-of-run pass deriving accelerations and outputs from the stored samples.
+    pub(crate) derive_seconds: f64,
 }
 
 pub(crate) fn simulate_error(e: SimulateError) -> CliError {
@@ -644,6 +648,25 @@ pub(crate) fn simulate_error(e: SimulateError) -> CliError {
     CliError::Invalid(format!("{e}{hint}"))
 }
 
+/// The recorder, with the time its end-of-run pass (accelerations and outputs from the stored rows) takes.
+struct Timed<M: StateSpace> {
+    inner: Recorder<M>,
+    derive_seconds: f64,
+}
+
+impl<M: StateSpace> Observer<M> for Timed<M> {
+    #[inline]
+    fn observe(&mut self, model: &M, sample: &Sample<'_, M::State>) {
+        self.inner.observe(model, sample);
+    }
+
+    fn end(&mut self, model: &M) {
+        let start = std::time::Instant::now();
+        self.inner.end(model);
+        self.derive_seconds = start.elapsed().as_secs_f64();
+    }
+}
+
 /// The run on any state-space implementation: generated code or the run-time evaluator.
 fn simulate_on<M: StateSpace>(
     system: &M,
@@ -652,11 +675,15 @@ fn simulate_on<M: StateSpace>(
 ) -> Result<Outcome, CliError> {
     let mut sim = Simulation::new(system, &plan.road, plan.controller.clone(), plan.options)
         .map_err(simulate_error)?;
-    let mut recorder = Recorder::new(system, sim.steps(), plan.options.dt, 1);
+    let mut recorder = Timed {
+        inner: Recorder::new(system, sim.steps(), plan.options.dt, 1),
+        derive_seconds: 0.0,
+    };
     let start = std::time::Instant::now();
     sim.run(&mut recorder).map_err(simulate_error)?;
     let seconds = start.elapsed().as_secs_f64();
-    let trajectory = recorder.finish();
+    let derive_seconds = recorder.derive_seconds;
+    let trajectory = recorder.inner.finish();
     let numeric = system.numeric();
     let metrics = metrics::compute(
         &Context {
@@ -673,6 +700,7 @@ fn simulate_on<M: StateSpace>(
         trajectory,
         engine,
         seconds,
+        derive_seconds,
     })
 }
 
@@ -1001,6 +1029,10 @@ pub fn run(args: SimArgs) -> Result<String, CliError> {
             "steps": steps,
             "seconds": outcome.seconds,
             "ns_per_step": outcome.seconds * 1e9 / steps as f64,
+            // The step loop storing time, roads, states and forces (what a hand-written loop records),
+            // and the pass after it that derives the DOF accelerations and the outputs of every sample.
+            "loop_ns_per_step": (outcome.seconds - outcome.derive_seconds) * 1e9 / steps as f64,
+            "derive_ns_per_step": outcome.derive_seconds * 1e9 / steps as f64,
         });
     }
     let json_text = super::json::to_string(&value)?;
