@@ -625,12 +625,8 @@ impl LinearResponse {
         workspace: &mut BatchWorkspace,
         out: &mut [[Complex<f64>; LANES]],
     ) -> Result<(), FrequencyError> {
-        type Lanes = [f64; LANES];
         let n = self.n;
         let columns = self.columns(input);
-        let singular = |l: usize| FrequencyError::Singular {
-            frequency_hz: omegas[l] / (2.0 * PI),
-        };
         let BatchWorkspace {
             re,
             im,
@@ -639,73 +635,76 @@ impl LinearResponse {
             inv_re,
             inv_im,
         } = workspace;
+        let w = Lanes::new(omegas);
         for i in 0..n {
             let row = i * n;
             for j in i.saturating_sub(1)..n {
-                re[row + j] = [self.neg_h[row + j]; LANES];
-                im[row + j] = [0.0; LANES];
+                re[row + j] = Lanes::splat(self.neg_h[row + j]);
+                im[row + j] = Lanes::ZERO;
             }
-            im[row + i] = omegas;
-            x_re[i] = [columns.b[i]; LANES];
-            x_im[i] = omegas.map(|w| w * columns.b_rate[i]);
+            im[row + i] = w;
+            x_re[i] = Lanes::splat(columns.b[i]);
+            x_im[i] = w * columns.b_rate[i];
         }
+        // Every lane's pivoting and division without branches: the row swap is a select per lane, so
+        // each step is a few full-width vector operations on all the lanes.
         for k in 0..n.saturating_sub(1) {
             let (kk, bk) = (k * n + k, (k + 1) * n + k);
-            let (mut fr, mut fi): (Lanes, Lanes) = ([0.0; LANES], [0.0; LANES]);
-            for l in 0..LANES {
-                let (br, bi) = (re[bk][l], im[bk][l]);
-                if br == 0.0 && bi == 0.0 {
-                    continue;
-                }
-                if br * br + bi * bi > re[kk][l] * re[kk][l] + im[kk][l] * im[kk][l] {
-                    for j in k..n {
-                        let (a, b) = (k * n + j, (k + 1) * n + j);
-                        let (ra, rb) = (re[a][l], re[b][l]);
-                        re[a][l] = rb;
-                        re[b][l] = ra;
-                        let (ia, ib) = (im[a][l], im[b][l]);
-                        im[a][l] = ib;
-                        im[b][l] = ia;
-                    }
-                    let (xa, xb) = (x_re[k][l], x_re[k + 1][l]);
-                    x_re[k][l] = xb;
-                    x_re[k + 1][l] = xa;
-                    let (xa, xb) = (x_im[k][l], x_im[k + 1][l]);
-                    x_im[k][l] = xb;
-                    x_im[k + 1][l] = xa;
-                }
-                let f = Complex::new(re[bk][l], im[bk][l]) / Complex::new(re[kk][l], im[kk][l]);
-                fr[l] = f.re;
-                fi[l] = f.im;
-            }
-            let len = n - k - 1;
+            let below = re[bk] * re[bk] + im[bk] * im[bk];
+            let above = re[kk] * re[kk] + im[kk] * im[kk];
+            let swap = below.simd_gt(above);
             let (upper_re, lower_re) = re.split_at_mut((k + 1) * n);
             let (upper_im, lower_im) = im.split_at_mut((k + 1) * n);
-            let (pr, pi) = (&upper_re[kk + 1..][..len], &upper_im[kk + 1..][..len]);
-            let (nr, ni) = (&mut lower_re[k + 1..][..len], &mut lower_im[k + 1..][..len]);
+            let len = n - k;
+            let (pr, pi) = (&mut upper_re[kk..][..len], &mut upper_im[kk..][..len]);
+            let (nr, ni) = (&mut lower_re[k..][..len], &mut lower_im[k..][..len]);
+            let exchange = |t: &mut Lanes, b: &mut Lanes| {
+                let (tv, bv) = (*t, *b);
+                *t = swap.bitselect(bv, tv);
+                *b = swap.bitselect(tv, bv);
+            };
             for j in 0..len {
-                for l in 0..LANES {
-                    nr[j][l] -= fr[l] * pr[j][l] - fi[l] * pi[j][l];
-                    ni[j][l] -= fr[l] * pi[j][l] + fi[l] * pr[j][l];
-                }
+                exchange(&mut pr[j], &mut nr[j]);
+                exchange(&mut pi[j], &mut ni[j]);
+            }
+            {
+                let (upper, lower) = x_re.split_at_mut(k + 1);
+                exchange(&mut upper[k], &mut lower[0]);
+                let (upper, lower) = x_im.split_at_mut(k + 1);
+                exchange(&mut upper[k], &mut lower[0]);
+            }
+            // factor = b / a (zero where b is zero: nothing to eliminate, even when a is zero too).
+            let (br, bi, ar, ai) = (nr[0], ni[0], pr[0], pi[0]);
+            let norm = ar * ar + ai * ai;
+            let zero = (br.simd_eq(Lanes::ZERO)) & (bi.simd_eq(Lanes::ZERO));
+            let fr = zero.bitselect(Lanes::ZERO, (br * ar + bi * ai) / norm);
+            let fi = zero.bitselect(Lanes::ZERO, (bi * ar - br * ai) / norm);
+            for j in 1..len {
+                let (pr, pi) = (pr[j], pi[j]);
+                nr[j] -= fr * pr - fi * pi;
+                ni[j] -= fr * pi + fi * pr;
             }
             let (xr, xi) = (x_re[k], x_im[k]);
-            for l in 0..LANES {
-                x_re[k + 1][l] -= fr[l] * xr[l] - fi[l] * xi[l];
-                x_im[k + 1][l] -= fr[l] * xi[l] + fi[l] * xr[l];
-            }
+            x_re[k + 1] -= fr * xr - fi * xi;
+            x_im[k + 1] -= fr * xi + fi * xr;
         }
+        let mut singular = Lanes::ZERO.simd_ne(Lanes::ZERO);
         for i in 0..n {
             let (pr, pi) = (re[i * n + i], im[i * n + i]);
-            for l in 0..LANES {
-                let norm = pr[l] * pr[l] + pi[l] * pi[l];
-                if norm == 0.0 {
-                    return Err(singular(l));
-                }
-                inv_re[i][l] = pr[l] / norm;
-                inv_im[i][l] = -pi[l] / norm;
-            }
+            let norm = pr * pr + pi * pi;
+            singular |= norm.simd_eq(Lanes::ZERO);
+            inv_re[i] = pr / norm;
+            inv_im[i] = -pi / norm;
         }
+        let fail = |mask: Lanes| -> Result<(), FrequencyError> {
+            match mask.to_bitmask() {
+                0 => Ok(()),
+                bits => Err(FrequencyError::Singular {
+                    frequency_hz: omegas[bits.trailing_zeros() as usize] / (2.0 * PI),
+                }),
+            }
+        };
+        fail(singular)?;
         for i in (0..n).rev() {
             let row = i * n;
             let (mut sr, mut si) = (x_re[i], x_im[i]);
@@ -713,56 +712,52 @@ impl LinearResponse {
             let (ur, ui) = (&re[row + i + 1..][..len], &im[row + i + 1..][..len]);
             let (vr, vi) = (&x_re[i + 1..][..len], &x_im[i + 1..][..len]);
             for j in (0..len).rev() {
-                for l in 0..LANES {
-                    sr[l] -= ur[j][l] * vr[j][l] - ui[j][l] * vi[j][l];
-                    si[l] -= ur[j][l] * vi[j][l] + ui[j][l] * vr[j][l];
-                }
+                sr -= ur[j] * vr[j] - ui[j] * vi[j];
+                si -= ur[j] * vi[j] + ui[j] * vr[j];
             }
-            for l in 0..LANES {
-                x_re[i][l] = sr[l] * inv_re[i][l] - si[l] * inv_im[i][l];
-                x_im[i][l] = sr[l] * inv_im[i][l] + si[l] * inv_re[i][l];
-            }
+            x_re[i] = sr * inv_re[i] - si * inv_im[i];
+            x_im[i] = sr * inv_im[i] + si * inv_re[i];
         }
+        let mut finite = Lanes::ZERO.simd_eq(Lanes::ZERO);
         for (o, y) in out.iter_mut().enumerate() {
             let row = &self.c[o * n..o * n + n];
-            let mut yr: Lanes = [columns.d[o]; LANES];
-            let mut yi: Lanes = omegas.map(|w| w * columns.d_rate[o]);
-            let (vr, vi) = (&x_re[..n], &x_im[..n]);
+            let mut yr = Lanes::splat(columns.d[o]);
+            let mut yi = w * columns.d_rate[o];
             for j in 0..n {
-                for l in 0..LANES {
-                    yr[l] += row[j] * vr[j][l];
-                    yi[l] += row[j] * vi[j][l];
-                }
+                yr += x_re[j] * row[j];
+                yi += x_im[j] * row[j];
             }
+            finite &= yr.is_finite() & yi.is_finite();
+            let (yr, yi) = (yr.to_array(), yi.to_array());
             for l in 0..LANES {
-                if !yr[l].is_finite() || !yi[l].is_finite() {
-                    return Err(singular(l));
-                }
                 y[l] = Complex::new(yr[l], yi[l]);
             }
         }
-        Ok(())
+        fail(!finite)
     }
 }
 
 /// Frequencies solved together by [`LinearResponse::response_batch`] (and so by [`LinearResponse::sweep`]).
-pub const LANES: usize = 4;
+pub const LANES: usize = 8;
+
+/// The frequencies of a batch, one per lane (one AVX-512 register).
+type Lanes = wide::f64x8;
 
 /// Scratch space for [`LinearResponse::response_batch`].
 #[derive(Debug, Clone)]
 pub struct BatchWorkspace {
-    re: Vec<[f64; LANES]>,
-    im: Vec<[f64; LANES]>,
-    x_re: Vec<[f64; LANES]>,
-    x_im: Vec<[f64; LANES]>,
-    inv_re: Vec<[f64; LANES]>,
-    inv_im: Vec<[f64; LANES]>,
+    re: Vec<Lanes>,
+    im: Vec<Lanes>,
+    x_re: Vec<Lanes>,
+    x_im: Vec<Lanes>,
+    inv_re: Vec<Lanes>,
+    inv_im: Vec<Lanes>,
 }
 
 impl BatchWorkspace {
     /// Space for an `n`-state model.
     pub fn new(n: usize) -> Self {
-        let zeros = |k: usize| vec![[0.0; LANES]; k];
+        let zeros = |k: usize| vec![Lanes::ZERO; k];
         BatchWorkspace {
             re: zeros(n * n),
             im: zeros(n * n),

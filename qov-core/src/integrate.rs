@@ -311,80 +311,122 @@ impl Rk4Step {
 /// the radius on a fine grid of angles by a test).
 pub const RK4_SMALLEST_STABILITY_RADIUS: f64 = 2.5;
 
-/// Coefficient matrices stored column by column, each column padded with zeros to `height` entries (the
-/// state count rounded up to a multiple of 8), so that a product is a run of full-width vector updates.
+/// Eight f64 lanes: one AVX-512 register (two AVX2 registers), explicitly vectorised.
+type Chunk = wide::f64x8;
+
+/// A step as an affine map `x1 = M [x0; v]`, `v` the step's inputs stacked (controls, then road
+/// heights and velocities as the integrator needs them), with `M` stored column by column, each column
+/// padded with zeros to `rows` chunks of 8 entries, so that the product is a run of full-width vector
+/// multiply-adds. Allocation-free to apply.
 #[derive(Debug, Clone)]
-struct Columns {
-    height: usize,
-    data: Vec<f64>,
+struct Affine {
+    n: usize,
+    rows: usize,
+    /// The columns of `M`: the state's, then the inputs'; `rows` chunks each.
+    columns: Vec<Chunk>,
+    /// `[x0; v]` of the current step.
+    z: Vec<f64>,
+    /// Partial sums for models whose height has no fixed-size kernel.
+    scratch: Vec<Chunk>,
 }
 
-impl Columns {
-    fn from(m: &DMatrix<f64>, height: usize) -> Self {
-        let mut data = vec![0.0; height * m.ncols()];
-        for (c, column) in data.chunks_exact_mut(height.max(1)).enumerate() {
-            for r in 0..m.nrows() {
-                column[r] = m[(r, c)];
+/// Independent partial sums of the product, so that the multiply-adds of consecutive columns do not
+/// wait for each other (the chain is a quarter as long; the sums differ from a sequential dot product
+/// only by rounding).
+const PARTIAL_SUMS: usize = 4;
+
+impl Affine {
+    /// From the blocks `[phi, G_1, G_2, ...]` (each with n rows).
+    fn new(blocks: &[&DMatrix<f64>]) -> Self {
+        let n = blocks.first().map_or(0, |b| b.nrows());
+        let rows = n.div_ceil(8).max(1);
+        let count: usize = blocks.iter().map(|b| b.ncols()).sum();
+        let mut columns = vec![[0.0; 8]; rows * count];
+        let mut chunks = columns.chunks_exact_mut(rows);
+        for block in blocks {
+            for c in 0..block.ncols() {
+                if let Some(column) = chunks.next() {
+                    for r in 0..n {
+                        column[r / 8][r % 8] = block[(r, c)];
+                    }
+                }
             }
         }
-        Columns { height, data }
-    }
-}
-
-/// `acc[i] = sum_j cols[j][i] v[j]`, summed in column order starting from 0 (the order of a row-by-row
-/// dot product, so the same rounding), for columns of the constant height `P`.
-#[inline(always)]
-fn product<const P: usize>(cols: &[f64], v: &[f64]) -> [f64; P] {
-    let mut acc = [0.0; P];
-    let (cols, _) = cols.as_chunks::<P>();
-    for (col, &vj) in cols.iter().zip(v) {
-        for (a, c) in acc.iter_mut().zip(col) {
-            *a += c * vj;
+        Affine {
+            n,
+            rows,
+            columns: columns.into_iter().map(Chunk::new).collect(),
+            z: vec![0.0; count],
+            scratch: vec![Chunk::ZERO; PARTIAL_SUMS * rows],
         }
     }
-    acc
-}
 
-/// `x = ((0 + phi x) + G_u u) + G_0 w0) + G_1 w1` for states padded to the constant height `P`.
-#[inline(always)]
-fn hold_step<const P: usize>(h: &HoldColumns, x: &mut [f64], u: &[f64], w0: &[f64], w1: &[f64]) {
-    let phi = product::<P>(&h.phi.data, x);
-    let controls = product::<P>(&h.controls.data, u);
-    let road0 = product::<P>(&h.road0.data, w0);
-    let road1 = product::<P>(&h.road1.data, w1);
-    for (i, xi) in x.iter_mut().enumerate() {
-        *xi = (((0.0 + phi[i]) + controls[i]) + road0[i]) + road1[i];
+    /// The stacked vector `[x0; v]` to fill before [`Affine::apply`].
+    #[inline]
+    fn z_mut(&mut self) -> &mut [f64] {
+        &mut self.z
+    }
+
+    /// `x = M z`.
+    #[inline]
+    fn apply(&mut self, x: &mut [f64]) {
+        let (cols, z, x) = (&self.columns, &self.z, &mut x[..self.n]);
+        match self.rows {
+            1 => affine_product::<1>(cols, z, x),
+            2 => affine_product::<2>(cols, z, x),
+            3 => affine_product::<3>(cols, z, x),
+            4 => affine_product::<4>(cols, z, x),
+            5 => affine_product::<5>(cols, z, x),
+            6 => affine_product::<6>(cols, z, x),
+            rows => affine_product_any(cols, rows, z, &mut self.scratch, x),
+        }
     }
 }
 
-/// The four coefficient matrices of a hold step.
-#[derive(Debug, Clone)]
-struct HoldColumns {
-    phi: Columns,
-    controls: Columns,
-    road0: Columns,
-    road1: Columns,
-}
-
-/// The same as [`hold_step`] for any height, with `acc` (`4 * height` entries) as scratch.
-fn hold_step_any(h: &HoldColumns, acc: &mut [f64], x: &mut [f64], u: &[f64], w0: &[f64], w1: &[f64]) {
-    let height = h.phi.height;
-    acc.fill(0.0);
-    let parts = [
-        (&h.phi.data, &*x),
-        (&h.controls.data, u),
-        (&h.road0.data, w0),
-        (&h.road1.data, w1),
-    ];
-    for ((data, v), part) in parts.into_iter().zip(acc.chunks_exact_mut(height)) {
-        for (col, &vj) in data.chunks_exact(height).zip(v) {
-            for (a, c) in part.iter_mut().zip(col) {
-                *a += c * vj;
+/// `x[i] = sum_j cols[j][i] z[j]` for columns of the constant height `R` chunks, with [`PARTIAL_SUMS`]
+/// partial sums taking the columns in turn.
+#[inline(always)]
+fn affine_product<const R: usize>(cols: &[Chunk], z: &[f64], x: &mut [f64]) {
+    let (cols, _) = cols.as_chunks::<R>();
+    let mut acc = [[Chunk::ZERO; R]; PARTIAL_SUMS];
+    let full = z.len() / PARTIAL_SUMS * PARTIAL_SUMS;
+    let mut j = 0;
+    while j < full {
+        for (k, a) in acc.iter_mut().enumerate() {
+            let (c, zj) = (&cols[j + k], Chunk::splat(z[j + k]));
+            for r in 0..R {
+                a[r] = c[r].mul_add(zj, a[r]);
             }
         }
+        j += PARTIAL_SUMS;
+    }
+    for (k, a) in acc.iter_mut().enumerate().take(z.len() - full) {
+        let (c, zj) = (&cols[full + k], Chunk::splat(z[full + k]));
+        for r in 0..R {
+            a[r] = c[r].mul_add(zj, a[r]);
+        }
+    }
+    let sum: [[f64; 8]; R] =
+        std::array::from_fn(|r| ((acc[0][r] + acc[1][r]) + (acc[2][r] + acc[3][r])).to_array());
+    for (xi, si) in x.iter_mut().zip(sum.as_flattened()) {
+        *xi = *si;
+    }
+}
+
+/// [`affine_product`] for any number of chunks, with `acc` ([`PARTIAL_SUMS`] `* rows` chunks) as scratch.
+fn affine_product_any(cols: &[Chunk], rows: usize, z: &[f64], acc: &mut [Chunk], x: &mut [f64]) {
+    acc.fill(Chunk::ZERO);
+    for (j, (col, &zj)) in cols.chunks_exact(rows).zip(z).enumerate() {
+        let part = &mut acc[(j % PARTIAL_SUMS) * rows..][..rows];
+        let zj = Chunk::splat(zj);
+        for (a, c) in part.iter_mut().zip(col) {
+            *a = c.mul_add(zj, *a);
+        }
     }
     for (i, xi) in x.iter_mut().enumerate() {
-        *xi = (((0.0 + acc[i]) + acc[height + i]) + acc[2 * height + i]) + acc[3 * height + i];
+        let (r, l) = (i / 8, i % 8);
+        let part = |k: usize| acc[k * rows + r].as_array()[l];
+        *xi = (part(0) + part(1)) + (part(2) + part(3));
     }
 }
 
@@ -393,8 +435,10 @@ fn hold_step_any(h: &HoldColumns, acc: &mut [f64], x: &mut [f64], u: &[f64], w0:
 #[derive(Debug, Clone)]
 pub struct Hold<S> {
     dt: f64,
-    columns: HoldColumns,
-    scratch: Vec<f64>,
+    map: Affine,
+    /// Controls and roads: the layout of the inputs in the stacked vector.
+    nu: usize,
+    nr: usize,
     _state: std::marker::PhantomData<S>,
 }
 
@@ -406,19 +450,13 @@ impl<S: Clone + AsRef<[f64]> + AsMut<[f64]>> Hold<S> {
 
     /// Discretises numeric matrices; `zero` is a state of the right size.
     pub fn from_numeric(numeric: &NumericSystem, zero: S, dt: f64) -> Self {
-        let n = numeric.a.nrows();
-        debug_assert_eq!(zero.as_ref().len(), n);
+        debug_assert_eq!(zero.as_ref().len(), numeric.a.nrows());
         let m = HoldStep::new(numeric, dt);
-        let height = n.div_ceil(8).max(1) * 8;
         Hold {
             dt,
-            columns: HoldColumns {
-                phi: Columns::from(&m.phi, height),
-                controls: Columns::from(&m.controls, height),
-                road0: Columns::from(&m.road0, height),
-                road1: Columns::from(&m.road1, height),
-            },
-            scratch: vec![0.0; 4 * height],
+            map: Affine::new(&[&m.phi, &m.controls, &m.road0, &m.road1]),
+            nu: m.controls.ncols(),
+            nr: m.road0.ncols(),
             _state: std::marker::PhantomData,
         }
     }
@@ -431,16 +469,74 @@ impl<S: Clone + AsRef<[f64]> + AsMut<[f64]>> Hold<S> {
     /// Advances `x` by one step with the controls `u` held and the roads going from `w0` to `w1`.
     #[inline]
     pub fn step(&mut self, x: &mut S, u: &[f64], w0: &[f64], w1: &[f64]) {
-        let (h, x) = (&self.columns, x.as_mut());
-        match h.phi.height {
-            8 => hold_step::<8>(h, x, u, w0, w1),
-            16 => hold_step::<16>(h, x, u, w0, w1),
-            24 => hold_step::<24>(h, x, u, w0, w1),
-            32 => hold_step::<32>(h, x, u, w0, w1),
-            40 => hold_step::<40>(h, x, u, w0, w1),
-            48 => hold_step::<48>(h, x, u, w0, w1),
-            _ => hold_step_any(h, &mut self.scratch, x, u, w0, w1),
+        let x = x.as_mut();
+        let (n, nu, nr) = (x.len(), self.nu, self.nr);
+        let z = self.map.z_mut();
+        z[..n].copy_from_slice(x);
+        z[n..n + nu].copy_from_slice(&u[..nu]);
+        z[n + nu..n + nu + nr].copy_from_slice(&w0[..nr]);
+        z[n + nu + nr..n + nu + 2 * nr].copy_from_slice(&w1[..nr]);
+        self.map.apply(x);
+    }
+}
+
+/// The classical RK4 step of the linear model as one affine map ([`Rk4Step`]): the same step as
+/// [`Rk4::step`] (control held, roads at the step's start, middle and end), equal up to rounding, at the
+/// cost of one matrix-vector product instead of four derivative evaluations.
+#[derive(Debug, Clone)]
+pub struct Rk4Map<S> {
+    map: Affine,
+    nu: usize,
+    nr: usize,
+    /// Whether the road velocities enter (a damper ends on a road).
+    rates: bool,
+    _state: std::marker::PhantomData<S>,
+}
+
+impl<S: Clone + AsRef<[f64]> + AsMut<[f64]>> Rk4Map<S> {
+    /// The RK4 map of `model` (its A, Bu, Bw, Bw_rate at the current parameters) for steps of `dt`.
+    pub fn new<M: StateSpace<State = S>>(model: &M, dt: f64) -> Self {
+        Self::from_numeric(&model.numeric(), dt)
+    }
+
+    /// The RK4 map of numeric matrices for steps of `dt`.
+    pub fn from_numeric(numeric: &NumericSystem, dt: f64) -> Self {
+        let m = Rk4Step::new(numeric, dt);
+        let rates = numeric.bw_rate.iter().any(|&v| v != 0.0);
+        let mut blocks = vec![&m.p, &m.controls, &m.roads[0], &m.roads[1], &m.roads[2]];
+        if rates {
+            blocks.extend(&m.road_rates);
         }
+        Rk4Map {
+            map: Affine::new(&blocks),
+            nu: m.controls.ncols(),
+            nr: m.roads[0].ncols(),
+            rates,
+            _state: std::marker::PhantomData,
+        }
+    }
+
+    /// Advances `x` by one step with the controls `u` held, the roads `w` and road velocities `w_rate`
+    /// at the step's start, middle and end.
+    #[inline]
+    pub fn step(&mut self, x: &mut S, u: &[f64], w: [&[f64]; 3], w_rate: [&[f64]; 3]) {
+        let x = x.as_mut();
+        let (n, nu, nr) = (x.len(), self.nu, self.nr);
+        let z = self.map.z_mut();
+        z[..n].copy_from_slice(x);
+        z[n..n + nu].copy_from_slice(&u[..nu]);
+        let mut at = n + nu;
+        for wk in w {
+            z[at..at + nr].copy_from_slice(&wk[..nr]);
+            at += nr;
+        }
+        if self.rates {
+            for rk in w_rate {
+                z[at..at + nr].copy_from_slice(&rk[..nr]);
+                at += nr;
+            }
+        }
+        self.map.apply(x);
     }
 }
 

@@ -3,11 +3,15 @@
 //! [`Simulation`] steps any [`StateSpace`] model (generated or run-time) with a fixed step, a
 //! [`RoadInput`] and a [`Controller`]. Each step: read the road at the step's start, compute the control
 //! forces from the state (held over the step), hand the sample to an [`Observer`], advance with RK4 or
-//! the exact hold discretisation, and check that the new state is finite. Nothing in the step loop
+//! the exact hold discretisation, and check that the new state is finite. Both integrators are applied
+//! as one affine map of the state and the step's inputs ([`Rk4Map`], [`Hold`]), formed once from the
+//! model's matrices, so a step is one matrix-vector product whatever the model's implementation (the
+//! generated and the run-time model step identically; the model itself is evaluated only for the
+//! recorded accelerations and outputs). Nothing in the step loop
 //! allocates: every buffer is made by [`Simulation::new`], and [`Recorder`] reserves its storage up front.
 
 use crate::control::Controller;
-use crate::integrate::{Hold, Rk4, rk4_largest_stable_dt};
+use crate::integrate::{Hold, Rk4Map, rk4_largest_stable_dt};
 use crate::road::RoadInput;
 use crate::state_space::{Input, StateSpace};
 
@@ -216,7 +220,7 @@ impl<M: StateSpace> Observer<M> for () {
 }
 
 enum Stepper<S> {
-    Rk4(Rk4<S>),
+    Rk4(Rk4Map<S>),
     Hold(Hold<S>),
 }
 
@@ -260,7 +264,7 @@ impl<'a, M: StateSpace, C: Controller> Simulation<'a, M, C> {
         let stepper = match options.integrator {
             Integrator::Rk4 => {
                 rk4_step_check(&model.numeric().a, options.dt)?;
-                Stepper::Rk4(Rk4::new(model))
+                Stepper::Rk4(Rk4Map::new(model, options.dt))
             }
             Integrator::Zoh => Stepper::Hold(Hold::new(model, options.dt)),
         };
@@ -355,22 +359,12 @@ impl<'a, M: StateSpace, C: Controller> Simulation<'a, M, C> {
             Stepper::Rk4(rk4) => {
                 self.road
                     .sample(t + 0.5 * dt, &mut self.mid_roads, &mut self.mid_rates);
-                let start = Input {
-                    controls: &self.controls,
-                    roads: &self.roads,
-                    road_rates: &self.road_rates,
-                };
-                let mid = Input {
-                    controls: &self.controls,
-                    roads: &self.mid_roads,
-                    road_rates: &self.mid_rates,
-                };
-                let end = Input {
-                    controls: &self.controls,
-                    roads: &self.end_roads,
-                    road_rates: &self.end_rates,
-                };
-                rk4.step(self.model, &mut self.state, [&start, &mid, &end], dt);
+                rk4.step(
+                    &mut self.state,
+                    &self.controls,
+                    [&self.roads, &self.mid_roads, &self.end_roads],
+                    [&self.road_rates, &self.mid_rates, &self.end_rates],
+                );
             }
             Stepper::Hold(hold) => {
                 hold.step(
@@ -518,6 +512,8 @@ impl Trajectory {
 pub struct Recorder<M: StateSpace> {
     every: usize,
     steps: usize,
+    /// The index of the next sample to record (a multiple of `every`: no division per sample).
+    next: usize,
     derived: usize,
     state: M::State,
     derivative: M::State,
@@ -540,6 +536,7 @@ impl<M: StateSpace> Recorder<M> {
         Recorder {
             every,
             steps,
+            next: 0,
             derived: 0,
             state: model.zero_state(),
             derivative: model.zero_state(),
@@ -592,9 +589,17 @@ impl<M: StateSpace> Recorder<M> {
 impl<M: StateSpace> Observer<M> for Recorder<M> {
     #[inline]
     fn observe(&mut self, _model: &M, s: &Sample<'_, M::State>) {
-        if !s.index.is_multiple_of(self.every) && s.index != self.steps {
-            return;
+        if s.index != self.next && s.index != self.steps {
+            if s.index < self.next {
+                return;
+            }
+            // Samples were skipped (the run was stepped by hand first): realign to the multiples.
+            self.next = s.index.next_multiple_of(self.every);
+            if s.index != self.next {
+                return;
+            }
         }
+        self.next = s.index + self.every;
         let t = &mut self.trajectory;
         t.times.push(s.time);
         t.roads.extend_from_slice(s.roads);

@@ -59,7 +59,7 @@
 use crate::control::Controller;
 use crate::evaluate::NumericSystem;
 use crate::frequency::{OutputRow, Transmissibility, phase_deg};
-use crate::integrate::{Hold, Rk4, rk4_largest_stable_dt};
+use crate::integrate::{Hold, Rk4Map, rk4_largest_stable_dt};
 use crate::model::Model;
 use crate::road::{Profile, RoadError, RoadInput};
 use crate::simulate::Integrator;
@@ -545,7 +545,7 @@ impl SineRoad {
 }
 
 enum Stepper<S> {
-    Rk4(Rk4<S>),
+    Rk4(Rk4Map<S>),
     Hold(Hold<S>),
 }
 
@@ -685,7 +685,7 @@ fn one<M: StateSpace, C: Controller>(
     let dt = period / steps as f64;
     let road = SineRoad::new(o.amplitude, frequency_hz, steps, shared.delays);
     let mut stepper = match o.integrator {
-        Integrator::Rk4 => Stepper::Rk4(Rk4::new(system)),
+        Integrator::Rk4 => Stepper::Rk4(Rk4Map::from_numeric(&shared.numeric, dt)),
         Integrator::Zoh => {
             Stepper::Hold(Hold::from_numeric(&shared.numeric, system.zero_state(), dt))
         }
@@ -714,22 +714,12 @@ fn one<M: StateSpace, C: Controller>(
         match &mut stepper {
             Stepper::Rk4(rk4) => {
                 road.sample(step, 1, &mut w_mid, &mut w_mid_rate);
-                let a = Input {
-                    controls: &u,
-                    roads: &w,
-                    road_rates: &w_rate,
-                };
-                let b = Input {
-                    controls: &u,
-                    roads: &w_mid,
-                    road_rates: &w_mid_rate,
-                };
-                let c = Input {
-                    controls: &u,
-                    roads: &w_end,
-                    road_rates: &w_end_rate,
-                };
-                rk4.step(system, x, [&a, &b, &c], dt);
+                rk4.step(
+                    x,
+                    &u,
+                    [&w, &w_mid, &w_end],
+                    [&w_rate, &w_mid_rate, &w_end_rate],
+                );
             }
             Stepper::Hold(hold) => hold.step(x, &u, &w, &w_end),
         }

@@ -233,6 +233,40 @@ fn hessenberg_response_equals_a_dense_solve_for_every_builtin() {
 }
 
 #[test]
+fn batched_sweep_equals_a_dense_solve_for_every_builtin() {
+    // `sweep` solves LANES frequencies at once with branch-free pivoting; 203 log-spaced frequencies
+    // (a short last batch) from 0.1 to 100 Hz, each output against the dense complex LU within the same
+    // normwise 1e-10 as the one-at-a-time solve above.
+    let frequencies: Vec<f64> = (0..203)
+        .map(|k| 0.1 * 1000f64.powf(k as f64 / 202.0))
+        .collect();
+    for (path, text) in builtin_files() {
+        let sys = system(&path, &text, &[]);
+        let response = LinearResponse::new(&sys).unwrap();
+        for input in 0..sys.controls.len() + sys.roads.len() {
+            let channel = if input < sys.controls.len() {
+                InputChannel::Control(input)
+            } else {
+                InputChannel::Road(input - sys.controls.len())
+            };
+            let swept = response.sweep(channel, &frequencies).unwrap();
+            for (i, &f) in frequencies.iter().enumerate() {
+                let reference = dense(&sys, input, 2.0 * PI * f);
+                for (o, (b, scale)) in reference.iter().enumerate() {
+                    let a = swept.output(&sys.outputs[o]).unwrap()[i];
+                    let e = (a - b).norm() / b.norm().max(*scale);
+                    assert!(
+                        e < 1e-10,
+                        "{path}: output {} at {f} Hz: {a} vs {b} ({e:e})",
+                        sys.outputs[o]
+                    );
+                }
+            }
+        }
+    }
+}
+
+#[test]
 fn seat_to_head_is_the_ratio_of_two_responses() {
     let sys = system(
         "quarter-7dof.qov",
