@@ -1,7 +1,7 @@
 //! Linear frequency response of quarter-7dof at 2000 frequencies: the Hessenberg-reduced O(n^2) solve per
 //! frequency (`qov_core::frequency::LinearResponse`) against a dense complex LU of (jw I - A) per frequency,
 //! the O(n^3) baseline a user would write with nalgebra. All compute every output (15) for the road input;
-//! `hessenberg` solves one frequency at a time (`response_into`), `hessenberg_batched` four at once (`sweep`,
+//! `hessenberg` solves one frequency at a time (`response_into`), `hessenberg_batched` eight at once (`sweep`,
 //! result vectors included).
 //! Prints ns per frequency of each and their ratio, measured in the same run.
 //!

@@ -1,32 +1,29 @@
-"""qov against Python on the same simulation: 10 s of quarter-7dof, classical skyhook at csky = 5000 Ns/m
-(qov's default variant), over the paper's 3 cm raised-cosine bump (t0 = 0.5 s, T = 0.25 s), dt = 1e-4 s.
+"""qov against the tools a user would otherwise pick, the same work timed in one run on this machine, printed
+as ONE markdown table of medians and ratios with the machine it ran on (CPU model and cores from
+/proc/cpuinfo). The rows (issue 8):
 
-- qov: `qov sim ... --format json --timing` runs the generated code (RK4, force held over each step,
-  every sample recorded); the hidden --timing flag reports the step loop's own wall time, so process
-  start-up, model loading and the metrics are not counted.
-- numpy: the same RK4 loop, force held over each step, road at t, t + dt/2, t + dt, states recorded
-  into a preallocated array; A, Bu, Bw are qov's own (`qov ss quarter-7dof --format json`).
-- scipy: solve_ivp (RK45) with max_step = dt and the output on the same 1e-4 s grid; its controller is
-  evaluated inside the right-hand side (continuous switching), as a user of solve_ivp would write it.
-  Also, for reference, solve_ivp choosing its own steps (rtol = 1e-6, atol = 1e-9, max_step = 10 ms);
-  its ns/step is still per qov step (total time / 100 000), i.e. per simulated 0.1 ms.
+1. quarter-7dof, 10 s at dt = 1e-4 over the paper's 3 cm raised-cosine bump (t0 = 0.5 s, T = 0.25 s),
+   passive: `qov sim --integrator zoh` (the exact discretisation with the road interpolated linearly, every
+   sample recorded, outputs derived) against `scipy.signal.lsim` and python-control's `forced_response` on the
+   same A, Bw, C, Dw (both also discretise exactly with a linearly interpolated input and return every
+   output). ns per step.
+2. The same with classical skyhook, csky = 5000 Ns/m: `qov sim` (RK4, force held over each step, every
+   sample recorded) against a numpy RK4 loop of the same algorithm (states recorded into a preallocated
+   array) and `scipy.integrate.solve_ivp` (RK45, max_step = dt, output on the same grid, the controller in
+   the right-hand side). ns per step.
+3. Linear transmissibility, 2000 log-spaced frequencies 0.1-100 Hz, every output (15) to the road:
+   `qov freq --points 2000 --timing` against python-control's `frequency_response`. ns per frequency.
+4. The controller-in-the-loop skyhook sine sweep, 400 log-spaced frequencies 0.1-20 Hz: `qov freq
+   --controller skyhook --timing` on all cores against a numpy loop of the same algorithm on every 50th
+   frequency (8 of the 400), its time scaled by 400/8. Wall seconds.
+5. A 10 000-run sweep (csky x ksp, 100 x 100, 1 s at dt = 1e-3, skyhook): run-steps per second, from
+   `qov sweep ... --timing` (one JSON line on stderr) or, where the binary has no --timing, the whole
+   command's wall time (said so in the row).
 
-Prints ns per (qov) step and each Python variant's ratio to qov, and the chassis displacement peak of each
-so that it is visible they computed the same thing.
-
-Then the frequency domain, also measured in this run:
-
-- Linear response at 2000 log-spaced frequencies (0.1-100 Hz), every output (15) to the road: qov's
-  Hessenberg-reduced solve (`qov freq --points 2000 --timing`, the sweep's own wall time) against
-  python-control's `frequency_response` on the same A, Bw, C, Dw (`control.ss`; without slycot it solves
-  each frequency with numpy). ns per frequency (qov's one-off reduction of A, about 10 us, is not counted,
-  nor python-control's `ss`) and the ratio; the largest relative difference of |zsp/zr|.
-- The controller-in-the-loop sine sweep, 400 log-spaced frequencies 0.1-20 Hz, classical skyhook
-  csky = 5000 Ns/m (`qov freq --controller skyhook --timing`, on all cores and with RAYON_NUM_THREADS=1),
-  against a Python loop of the same algorithm (numpy RK4, N = max(200, ceil(T / 1e-4)) steps a period,
-  force held over each step, the Poincare map checked for periods 1-12, tolerance 1e-6, read-off over the
-  orbit's periods) on every 50th frequency of the same grid (8 frequencies from 0.1 Hz up), its time scaled
-  to 400 by 400/8; also its time per step against qov's. The subset's |zsp/zr| against qov's.
+qov's times are the command's own timing of the work (`--timing`), not process start-up or model loading;
+medians of 5 runs (the Python ones of 3, solve_ivp and the sine-sweep subset of 1). The qov simulation rows
+also give the step loop alone (`loop_ns_per_step`, without the end-of-run pass that derives accelerations
+and outputs). After the table, the checks that the tools computed the same thing.
 """
 
 import json
@@ -36,9 +33,12 @@ import time
 
 import math
 import os
+import statistics
 
 import control
 import numpy as np
+import scipy
+from scipy import signal
 from scipy.integrate import solve_ivp
 
 QOV = sys.argv[1] if len(sys.argv) > 1 else "target/release/qov"
@@ -99,46 +99,75 @@ def scipy_fixed():
     return solve_ivp(rhs, (0.0, DURATION), np.zeros(A.shape[0]), method="RK45", max_step=DT, t_eval=grid)
 
 
-def scipy_adaptive():
-    grid = np.linspace(0.0, DURATION, STEPS + 1)
-    # max_step = 10 ms so that the step cannot jump over the 0.25 s bump.
-    return solve_ivp(rhs, (0.0, DURATION), np.zeros(A.shape[0]), method="RK45", t_eval=grid,
-                     rtol=1e-6, atol=1e-9, max_step=1e-2)
-
-
-def best_of(f, repeat):
-    best, result = float("inf"), None
+def timed(f, repeat):
+    """The median wall time of `repeat` calls of f, and the last result."""
+    times, result = [], None
     for _ in range(repeat):
         start = time.perf_counter()
         result = f()
-        best = min(best, time.perf_counter() - start)
-    return best, result
+        times.append(time.perf_counter() - start)
+    return statistics.median(times), result
 
 
-def main():
-    runs = [qov("sim", "quarter-7dof", "--road", "bump", "--controller", "skyhook", "--variant", "classical",
-                "--csky", str(CSKY), "--duration", str(DURATION), "--dt", str(DT), "--format", "json",
-                "--timing") for _ in range(5)]
-    q = min(runs, key=lambda r: r["timing"]["ns_per_step"])
-    q_ns = q["timing"]["ns_per_step"]
+def median_run(args, key, repeat=5, env=None):
+    """The run of `qov *args` with the median of key(run)."""
+    runs = sorted((qov(*args, env=env) for _ in range(repeat)), key=key)
+    return runs[len(runs) // 2]
+
+
+SIM = ["sim", "quarter-7dof", "--road", "bump", "--duration", str(DURATION), "--dt", str(DT), "--format",
+       "json", "--timing"]
+ROWS = []
+CHECKS = []
+
+
+def row(work, qov_text, peer, peer_text, ratio, target):
+    ROWS.append((work, qov_text, peer, peer_text, ratio, target))
+
+
+def bump_input():
+    t = np.linspace(0.0, DURATION, STEPS + 1)
+    u = np.where((t >= T0) & (t <= T0 + T), 0.5 * H * (1.0 - np.cos(2.0 * np.pi * (t - T0) / T)), 0.0)
+    return t, u
+
+
+def passive():
+    q = median_run(SIM + ["--integrator", "zoh"], lambda r: r["timing"]["ns_per_step"])
+    q_ns, q_loop = q["timing"]["ns_per_step"], q["timing"].get("loop_ns_per_step")
+    t, u = bump_input()
+    system = (A, BW.reshape(-1, 1), C, DW.reshape(-1, 1))
+    t_lsim, (_, y_lsim, _) = timed(lambda: signal.lsim(system, u, t), 5)
+    pc = control.ss(*system)
+    t_fr, r_fr = timed(lambda: control.forced_response(pc, t, u), 5)
+    work = "10 s quarter-7dof, passive, dt 1e-4, every step recorded"
+    loop = f" (loop {q_loop:.0f})" if q_loop is not None else ""
+    q_text = f"{q_ns:.0f} ns/step{loop}"
+    for peer, seconds in [("scipy.signal.lsim", t_lsim), ("python-control forced_response", t_fr)]:
+        ns = seconds * 1e9 / STEPS
+        row(work, q_text, peer, f"{ns:,.0f} ns/step", f"{ns / q_ns:,.0f}x", ">= 50x")
+    zsp = OUTPUTS.index("zsp")
+    CHECKS.append(f"passive zsp peak: qov {q['metrics']['zsp']['peak']:.8f} m, lsim "
+                  f"{np.abs(y_lsim[:, zsp]).max():.8f} m, forced_response "
+                  f"{np.abs(np.asarray(r_fr.outputs)[zsp]).max():.8f} m")
+
+
+def skyhook_rows():
+    q = median_run(SIM + ["--controller", "skyhook", "--variant", "classical", "--csky", str(CSKY)],
+                   lambda r: r["timing"]["ns_per_step"])
+    q_ns, q_loop = q["timing"]["ns_per_step"], q["timing"].get("loop_ns_per_step")
     q_peak = q["metrics"]["zsp"]["peak"]
-
-    t_np, x_np = best_of(numpy_rk4, 2)
-    t_fixed, s_fixed = best_of(scipy_fixed, 1)
-    t_adapt, s_adapt = best_of(scipy_adaptive, 1)
-
-    rows = [
-        ("qov (generated, RK4, recording)", q_ns, q_peak, STEPS),
-        ("numpy RK4 loop", t_np * 1e9 / STEPS, np.abs(x_np[:, ZSP]).max(), STEPS),
-        ("scipy solve_ivp RK45, max_step = dt", t_fixed * 1e9 / STEPS, np.abs(s_fixed.y[ZSP]).max(), s_fixed.nfev),
-        ("scipy solve_ivp RK45, own steps", t_adapt * 1e9 / STEPS, np.abs(s_adapt.y[ZSP]).max(), s_adapt.nfev),
-    ]
-    print(f"10 s quarter-7dof, classical skyhook csky = {CSKY:g} Ns/m, 3 cm bump, dt = {DT:g} s ({STEPS} steps)")
-    print(f"{'':40} {'ns/step':>12} {'x qov':>10} {'zsp peak (m)':>14} {'steps/f-evals':>14}")
-    for name, ns, peak, work in rows:
-        print(f"{name:40} {ns:12.1f} {ns / q_ns:10.1f} {peak:14.8f} {work:14d}")
-    print(f"(numpy vs qov zsp peak: {abs(rows[1][2] - q_peak):.2e} m apart; scipy's controller switches "
-          f"continuously, qov's and numpy's once per step)")
+    t_np, x_np = timed(numpy_rk4, 3)
+    t_fixed, s_fixed = timed(scipy_fixed, 1)
+    work = "the same with skyhook (csky 5000), RK4"
+    loop = f" (loop {q_loop:.0f})" if q_loop is not None else ""
+    q_text = f"{q_ns:.0f} ns/step{loop}"
+    for peer, seconds, target in [("numpy RK4 loop", t_np, ">= 300x"),
+                                  ("scipy solve_ivp RK45, max_step = dt", t_fixed, ">= 1000x")]:
+        ns = seconds * 1e9 / STEPS
+        row(work, q_text, peer, f"{ns:,.0f} ns/step", f"{ns / q_ns:,.0f}x", target)
+    CHECKS.append(f"skyhook zsp peak: qov {q_peak:.8f} m, numpy {np.abs(x_np[:, ZSP]).max():.8f} m, "
+                  f"solve_ivp {np.abs(s_fixed.y[ZSP]).max():.8f} m ({s_fixed.nfev} f-evals; its controller "
+                  f"switches continuously, qov's and numpy's once per step)")
 
 
 C = np.array(ss["C"])
@@ -149,30 +178,21 @@ OUTPUTS = ss["outputs"]
 def linear_response():
     """qov against python-control: 2000 frequencies, every output's response to the road."""
     points = 2000
-    runs = [qov("freq", "quarter-7dof", "--from", "0.1", "--to", "100", "--points", str(points),
-                "--format", "json", "--timing") for _ in range(5)]
-    q = min(runs, key=lambda r: r["timing"]["passive"]["ns_per_frequency"])
+    q = median_run(["freq", "quarter-7dof", "--from", "0.1", "--to", "100", "--points", str(points),
+                    "--format", "json", "--timing"], lambda r: r["timing"]["passive"]["ns_per_frequency"])
     q_ns = q["timing"]["passive"]["ns_per_frequency"]
-    freqs = np.array(q["frequency_hz"])
-    omega = 2.0 * np.pi * freqs
+    omega = 2.0 * np.pi * np.array(q["frequency_hz"])
     system = control.ss(A, BW.reshape(-1, 1), C, DW.reshape(-1, 1))
-    best, response = float("inf"), None
-    for _ in range(5):
-        start = time.perf_counter()
-        response = control.frequency_response(system, omega)
-        best = min(best, time.perf_counter() - start)
-    pc_ns = best * 1e9 / points
+    seconds, response = timed(lambda: control.frequency_response(system, omega), 5)
+    pc_ns = seconds * 1e9 / points
     data = response.frdata if hasattr(response, "frdata") else response.fresp
     mag = np.abs(np.asarray(data)).reshape(len(OUTPUTS), points)
-    zsp = OUTPUTS.index("zsp")
     q_zsp = np.array(q["transmissibility"]["zsp"])
-    worst = float(np.max(np.abs(mag[zsp] - q_zsp) / q_zsp))
-    print()
-    print(f"linear frequency response, quarter-7dof, {points} frequencies 0.1-100 Hz, {len(OUTPUTS)} outputs")
-    print(f"{'':44} {'ns/frequency':>14} {'x qov':>10}")
-    print(f"{'qov (Hessenberg, 4 frequencies per batch)':44} {q_ns:14.1f} {1.0:10.1f}")
-    print(f"{'python-control ' + control.__version__ + ' frequency_response':44} {pc_ns:14.1f} {pc_ns / q_ns:10.1f}")
-    print(f"(largest relative difference of |zsp/zr|: {worst:.1e})")
+    worst = float(np.max(np.abs(mag[OUTPUTS.index("zsp")] - q_zsp) / q_zsp))
+    row(f"linear transmissibility, 2000 frequencies, {len(OUTPUTS)} outputs", f"{q_ns:.0f} ns/frequency",
+        f"python-control {control.__version__} frequency_response", f"{pc_ns:,.0f} ns/frequency",
+        f"{pc_ns / q_ns:,.0f}x", ">= 50x")
+    CHECKS.append(f"transmissibility: largest relative difference of |zsp/zr| to python-control {worst:.1e}")
 
 
 def sine_sweep_point(f, amplitude=0.015, max_dt=1e-4, min_steps=200, tol=1e-6, multiples=12,
@@ -248,12 +268,8 @@ ZSP_OUT = OUTPUTS.index("zsp")
 def sine_sweep():
     grid = qov("freq", "quarter-7dof", "--format", "json")["frequency_hz"]
     subset = grid[::50]
-    all_cores = [qov("freq", "quarter-7dof", "--controller", "skyhook", "--format", "json", "--timing")
-                 for _ in range(3)]
-    q = min(all_cores, key=lambda r: r["timing"]["skyhook"]["seconds"])["timing"]["skyhook"]
-    env = dict(os.environ, RAYON_NUM_THREADS="1")
-    one = qov("freq", "quarter-7dof", "--controller", "skyhook", "--format", "json", "--timing",
-              env=env)["timing"]["skyhook"]
+    q = median_run(["freq", "quarter-7dof", "--controller", "skyhook", "--format", "json", "--timing"],
+                   lambda r: r["timing"]["skyhook"]["seconds"], repeat=3)["timing"]["skyhook"]
     q_subset = qov("freq", "quarter-7dof", "--controller", "skyhook", "--at", ",".join(map(str, subset)),
                    "--format", "json", "--timing")
     start = time.perf_counter()
@@ -263,23 +279,71 @@ def sine_sweep():
     py_400 = py * len(grid) / len(subset)
     q_zsp = q_subset["transmissibility"]["zsp"]
     worst = max(abs(r - z) / z for (r, _), z in zip(results, q_zsp))
-    q_ns_step = one["seconds"] * 1e9 / one["steps"]
-    py_ns_step = py * 1e9 / py_steps
+    row("400-point skyhook sine sweep (controller in the loop)",
+        f"{q['seconds']:.2f} s on {q['threads']} threads ({q['steps'] / 1e6:.1f} M steps)",
+        f"the same algorithm as a numpy loop ({len(subset)} frequencies x {len(grid) // len(subset)})",
+        f"{py_400:,.0f} s", f"{py_400 / q['seconds']:,.0f}x", "")
+    CHECKS.append(f"sine sweep: python {py:.1f} s on {len(subset)} frequencies ({py_steps / 1e6:.2f} M steps); "
+                  f"largest relative difference of |zsp/zr| to qov on them {worst:.1e}")
+
+
+def sweep():
+    """10 000 runs, csky x ksp: run-steps per second, from --timing where the binary has it."""
+    args = [QOV, "sweep", "quarter-7dof", "--controller", "skyhook", "--vary", "csky=1000:8000:100",
+            "--vary", "ksp=15000:30000:100", "--duration", "1", "--dt", "1e-3", "--out", os.devnull]
+    runs = []
+    for _ in range(3):
+        start = time.perf_counter()
+        done = subprocess.run(args + ["--timing"], capture_output=True, text=True)
+        wall = time.perf_counter() - start
+        if done.returncode != 0:
+            break
+        line = [x for x in done.stderr.splitlines() if x.startswith("{")][-1]
+        runs.append(json.loads(line))
+    if runs:
+        r = sorted(runs, key=lambda r: r["run_steps_per_second"])[len(runs) // 2]
+        text = (f"{r['run_steps_per_second']:.2e} run-steps/s ({r['runs']} runs x {r['steps_per_run']} steps, "
+                f"{r['seconds']:.3f} s, {r['threads']} threads, kernel {r['kernel']})")
+    else:
+        walls = []
+        for _ in range(3):
+            start = time.perf_counter()
+            subprocess.run(args, check=True, capture_output=True)
+            walls.append(time.perf_counter() - start)
+        wall = statistics.median(walls)
+        text = (f"{10_000 * 1000 / wall:.2e} run-steps/s (whole command's wall time {wall:.2f} s: this "
+                f"binary has no `sweep --timing`)")
+    row("`qov sweep`, 10 000 runs csky x ksp, 1 s at dt 1e-3", text, "", "", "", ">= 1e8 run-steps/s")
+
+
+def machine():
+    model, cores = "unknown CPU", 0
+    with open("/proc/cpuinfo") as f:
+        for line in f:
+            if line.startswith("model name") and model == "unknown CPU":
+                model = line.split(":", 1)[1].strip()
+            if line.startswith("processor"):
+                cores += 1
+    return f"{model}, {cores} cores (logical, /proc/cpuinfo)"
+
+
+def print_table():
+    print(f"Machine: {machine()}; numpy {np.__version__}, scipy {scipy.__version__}, python-control "
+          f"{control.__version__}, Python {sys.version.split()[0]}.")
     print()
-    print(f"controller-in-the-loop sine sweep, quarter-7dof, classical skyhook csky = {CSKY:g} Ns/m, "
-          f"400 frequencies 0.1-20 Hz")
-    print(f"{'':52} {'wall s':>9} {'x qov':>8} {'ns/step':>9}")
-    label = f"qov, {q['threads']} threads ({q['steps'] / 1e6:.1f} M steps)"
-    print(f"{label:52} {q['seconds']:9.2f} {1.0:8.1f} {q['seconds'] * 1e9 / q['steps'] * q['threads']:9.1f}")
-    print(f"{'qov, 1 thread':52} {one['seconds']:9.2f} {one['seconds'] / q['seconds']:8.1f} {q_ns_step:9.1f}")
-    print(f"{'numpy RK4 loop, 8 of the 400 frequencies x 50':52} {py_400:9.1f} {py_400 / q['seconds']:8.1f} "
-          f"{py_ns_step:9.1f}")
-    print(f"(python on the subset: {py:.1f} s, {py_steps / 1e6:.2f} M steps; qov on the same subset "
-          f"{q_subset['timing']['skyhook']['steps'] / 1e6:.2f} M steps; per step python/qov 1 thread = "
-          f"{py_ns_step / q_ns_step:.0f}x; largest relative difference of |zsp/zr| on the subset {worst:.1e})")
+    print("| work | qov | peer | peer's time | ratio | target |")
+    print("|---|---|---|---|---|---|")
+    for r in ROWS:
+        print("| " + " | ".join(r) + " |")
+    print()
+    for c in CHECKS:
+        print(f"- {c}")
 
 
 if __name__ == "__main__":
-    main()
+    passive()
+    skyhook_rows()
     linear_response()
     sine_sweep()
+    sweep()
+    print_table()

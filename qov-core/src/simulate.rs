@@ -561,7 +561,11 @@ impl<M: StateSpace> Recorder<M> {
     /// Derives the accelerations and outputs of every sample stored since the last time.
     fn derive(&mut self, model: &M) {
         let t = &mut self.trajectory;
-        let (ns, nr, nc) = (t.state_names.len(), t.road_names.len(), t.control_names.len());
+        let (ns, nr, nc) = (
+            t.state_names.len(),
+            t.road_names.len(),
+            t.control_names.len(),
+        );
         for i in self.derived..t.times.len() {
             self.state
                 .as_mut()

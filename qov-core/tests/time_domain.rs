@@ -8,7 +8,9 @@
 
 use qov_core::control::{Controller, Law, Limits, Passive, SkyhookVariant, Suspension};
 use qov_core::evaluate::ParameterSet;
-use qov_core::integrate::{Rk4, rk4_largest_stable_dt, rk4_stability_radius};
+use qov_core::integrate::{
+    Hold, HoldStep, Rk4, Rk4Map, rk4_largest_stable_dt, rk4_stability_radius,
+};
 use qov_core::road::{Profile, RoadInput, Sine, Step};
 use qov_core::simulate::{Integrator, Options, Recorder, SimulateError, Simulation, Trajectory};
 use qov_core::state_space::{Input, RuntimeModel, StateSpace};
@@ -458,4 +460,57 @@ fn a_non_finite_state_stops_the_run_naming_time_and_state() {
         }
         assert!(err.to_string().contains("t = 0.101"), "{err}");
     }
+}
+
+#[test]
+fn the_rk4_map_is_the_staged_rk4_step_and_the_hold_is_its_matrices() {
+    // The two-DOF chain has a damper to the road, so the road velocities enter too. Inputs vary every
+    // step (a force and a road that are not constant): the affine RK4 map against the four-stage step,
+    // and the exact hold against its matrices applied with nalgebra, for 2000 steps.
+    let (_, rt) = build(TWO_DOF);
+    let numeric = rt.numeric();
+    let dt = 1e-3;
+    let mut staged = Rk4::new(&rt);
+    let mut map = Rk4Map::from_numeric(&numeric, dt);
+    let mut hold = Hold::from_numeric(&numeric, rt.zero_state(), dt);
+    let m = HoldStep::new(&numeric, dt);
+    let (mut xa, mut xb, mut xh) = (rt.zero_state(), rt.zero_state(), rt.zero_state());
+    let road = |t: f64| (0.01 * (7.0 * t).sin(), 0.07 * (7.0 * t).cos());
+    let (mut largest, mut worst_rk4, mut worst_hold) = (0.0_f64, 0.0_f64, 0.0_f64);
+    for i in 0..2000 {
+        let t = i as f64 * dt;
+        let u = [100.0 * (0.37 * i as f64).sin()];
+        let at = [road(t), road(t + 0.5 * dt), road(t + dt)];
+        let w = at.map(|(h, _)| [h]);
+        let r = at.map(|(_, v)| [v]);
+        let input = |k: usize| Input {
+            controls: &u,
+            roads: &w[k],
+            road_rates: &r[k],
+        };
+        staged.step(&rt, &mut xa, [&input(0), &input(1), &input(2)], dt);
+        map.step(&mut xb, &u, [&w[0], &w[1], &w[2]], [&r[0], &r[1], &r[2]]);
+        let before = nalgebra::DVector::from_column_slice(&xh);
+        let expected = &m.phi * before
+            + &m.controls * nalgebra::DVector::from_column_slice(&u)
+            + &m.road0 * nalgebra::DVector::from_column_slice(&w[0])
+            + &m.road1 * nalgebra::DVector::from_column_slice(&w[2]);
+        hold.step(&mut xh, &u, &w[0], &w[2]);
+        for j in 0..xa.len() {
+            largest = largest.max(xa[j].abs()).max(xh[j].abs());
+            worst_rk4 = worst_rk4.max((xa[j] - xb[j]).abs());
+            worst_hold = worst_hold.max((xh[j] - expected[j]).abs());
+        }
+        // The hold's matrices are compared step by step from the same state.
+        xh.copy_from_slice(expected.as_slice());
+    }
+    assert!(largest > 1e-4, "the inputs moved the model: {largest}");
+    assert!(
+        worst_rk4 <= 1e-12 * largest,
+        "RK4 map vs stages {worst_rk4:e} of {largest:e}"
+    );
+    assert!(
+        worst_hold <= 1e-14 * largest,
+        "hold vs its matrices {worst_hold:e} of {largest:e}"
+    );
 }
