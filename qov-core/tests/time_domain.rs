@@ -496,10 +496,10 @@ fn the_rk4_map_is_the_staged_rk4_step_and_the_hold_is_its_matrices() {
             + &m.road0 * nalgebra::DVector::from_column_slice(&w[0])
             + &m.road1 * nalgebra::DVector::from_column_slice(&w[2]);
         hold.step(&mut xh, &u, &w[0], &w[2]);
-        for j in 0..xa.len() {
-            largest = largest.max(xa[j].abs()).max(xh[j].abs());
-            worst_rk4 = worst_rk4.max((xa[j] - xb[j]).abs());
-            worst_hold = worst_hold.max((xh[j] - expected[j]).abs());
+        for (((a, b), h), e) in xa.iter().zip(&xb).zip(&xh).zip(expected.iter()) {
+            largest = largest.max(a.abs()).max(h.abs());
+            worst_rk4 = worst_rk4.max((a - b).abs());
+            worst_hold = worst_hold.max((h - e).abs());
         }
         // The hold's matrices are compared step by step from the same state.
         xh.copy_from_slice(expected.as_slice());
