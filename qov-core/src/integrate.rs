@@ -361,10 +361,17 @@ impl Affine {
         }
     }
 
-    /// The stacked vector `[x0; v]` to fill before [`Affine::apply`].
+    /// `x = M [x; parts...]`: the state and then the inputs, part after part, stacked into `z`.
     #[inline]
-    fn z_mut(&mut self) -> &mut [f64] {
-        &mut self.z
+    fn step(&mut self, x: &mut [f64], parts: &[&[f64]]) {
+        let n = x.len();
+        self.z[..n].copy_from_slice(x);
+        let mut at = n;
+        for part in parts {
+            self.z[at..at + part.len()].copy_from_slice(part);
+            at += part.len();
+        }
+        self.apply(x);
     }
 
     /// `x = M z`.
@@ -469,14 +476,8 @@ impl<S: Clone + AsRef<[f64]> + AsMut<[f64]>> Hold<S> {
     /// Advances `x` by one step with the controls `u` held and the roads going from `w0` to `w1`.
     #[inline]
     pub fn step(&mut self, x: &mut S, u: &[f64], w0: &[f64], w1: &[f64]) {
-        let x = x.as_mut();
-        let (n, nu, nr) = (x.len(), self.nu, self.nr);
-        let z = self.map.z_mut();
-        z[..n].copy_from_slice(x);
-        z[n..n + nu].copy_from_slice(&u[..nu]);
-        z[n + nu..n + nu + nr].copy_from_slice(&w0[..nr]);
-        z[n + nu + nr..n + nu + 2 * nr].copy_from_slice(&w1[..nr]);
-        self.map.apply(x);
+        let (nu, nr) = (self.nu, self.nr);
+        self.map.step(x.as_mut(), &[&u[..nu], &w0[..nr], &w1[..nr]]);
     }
 }
 
@@ -520,23 +521,15 @@ impl<S: Clone + AsRef<[f64]> + AsMut<[f64]>> Rk4Map<S> {
     /// at the step's start, middle and end.
     #[inline]
     pub fn step(&mut self, x: &mut S, u: &[f64], w: [&[f64]; 3], w_rate: [&[f64]; 3]) {
-        let x = x.as_mut();
-        let (n, nu, nr) = (x.len(), self.nu, self.nr);
-        let z = self.map.z_mut();
-        z[..n].copy_from_slice(x);
-        z[n..n + nu].copy_from_slice(&u[..nu]);
-        let mut at = n + nu;
-        for wk in w {
-            z[at..at + nr].copy_from_slice(&wk[..nr]);
-            at += nr;
-        }
+        let (nu, nr) = (self.nu, self.nr);
+        let (u, w0, w1, w2) = (&u[..nu], &w[0][..nr], &w[1][..nr], &w[2][..nr]);
         if self.rates {
-            for rk in w_rate {
-                z[at..at + nr].copy_from_slice(&rk[..nr]);
-                at += nr;
-            }
+            let r = w_rate.map(|r| &r[..nr]);
+            self.map
+                .step(x.as_mut(), &[u, w0, w1, w2, r[0], r[1], r[2]]);
+        } else {
+            self.map.step(x.as_mut(), &[u, w0, w1, w2]);
         }
-        self.map.apply(x);
     }
 }
 
