@@ -563,6 +563,31 @@ mod tests {
     }
 
     #[test]
+    fn fixed_and_any_height_products_are_the_dense_product() {
+        // 13 states (two chunks, three padding rows) and 5 inputs in two parts: the fixed-size kernel
+        // and the general one against nalgebra's product of [phi G] [x; v].
+        let (n, m) = (13, 5);
+        let phi = DMatrix::from_fn(n, n, |i, j| ((i * 7 + j * 3) % 11) as f64 - 5.0);
+        let g = DMatrix::from_fn(n, m, |i, j| (i + 2 * j) as f64 * 0.1 - 0.4);
+        let mut map = Affine::new(&[&phi, &g]);
+        let x0: Vec<f64> = (0..n).map(|i| (i as f64 + 0.5).sin()).collect();
+        let v: Vec<f64> = (0..m).map(|j| (j as f64).cos()).collect();
+        let expected = &phi * nalgebra::DVector::from_column_slice(&x0)
+            + &g * nalgebra::DVector::from_column_slice(&v);
+        let mut fixed = x0.clone();
+        map.step(&mut fixed, &[&v[..2], &v[2..]]);
+        let mut any = x0.clone();
+        map.z[..n].copy_from_slice(&x0);
+        map.z[n..].copy_from_slice(&v);
+        affine_product_any(&map.columns, map.rows, &map.z, &mut map.scratch, &mut any);
+        for ((f, a), e) in fixed.iter().zip(&any).zip(expected.iter()) {
+            let scale = e.abs().max(1.0);
+            assert!((f - e).abs() <= 1e-13 * scale, "fixed {f} vs {e}");
+            assert!((a - e).abs() <= 1e-13 * scale, "any {a} vs {e}");
+        }
+    }
+
+    #[test]
     fn hold_matrices_of_a_scalar_system() {
         // x' = -a x + f, f ramping from f0 to f1: the closed forms of the two hold integrals.
         let (a, dt) = (3.0, 0.2);
