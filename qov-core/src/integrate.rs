@@ -33,6 +33,7 @@ pub struct Rk4<S> {
     stage: S,
 }
 
+#[inline]
 fn axpy(out: &mut [f64], x: &[f64], a: f64, k: &[f64]) {
     for ((o, xi), ki) in out.iter_mut().zip(x).zip(k) {
         *o = xi + a * ki;
@@ -310,36 +311,129 @@ impl Rk4Step {
 /// the radius on a fine grid of angles by a test).
 pub const RK4_SMALLEST_STABILITY_RADIUS: f64 = 2.5;
 
-/// A dense row-major matrix, small and allocation-free to apply.
+/// Eight f64 lanes: one AVX-512 register (two AVX2 registers), explicitly vectorised.
+type Chunk = wide::f64x8;
+
+/// A step as an affine map `x1 = M [x0; v]`, `v` the step's inputs stacked (controls, then road
+/// heights and velocities as the integrator needs them), with `M` stored column by column, each column
+/// padded with zeros to `rows` chunks of 8 entries, so that the product is a run of full-width vector
+/// multiply-adds. Allocation-free to apply.
 #[derive(Debug, Clone)]
-struct Dense {
-    cols: usize,
-    data: Vec<f64>,
+struct Affine {
+    n: usize,
+    rows: usize,
+    /// The columns of `M`: the state's, then the inputs'; `rows` chunks each.
+    columns: Vec<Chunk>,
+    /// `[x0; v]` of the current step.
+    z: Vec<f64>,
+    /// Partial sums for models whose height has no fixed-size kernel.
+    scratch: Vec<Chunk>,
 }
 
-impl Dense {
-    fn from(m: &DMatrix<f64>) -> Self {
-        Dense {
-            cols: m.ncols(),
-            data: (0..m.nrows())
-                .flat_map(|r| (0..m.ncols()).map(move |c| m[(r, c)]))
-                .collect(),
+/// Independent partial sums of the product, so that the multiply-adds of consecutive columns do not
+/// wait for each other (the chain is a quarter as long; the sums differ from a sequential dot product
+/// only by rounding).
+const PARTIAL_SUMS: usize = 4;
+
+impl Affine {
+    /// From the blocks `[phi, G_1, G_2, ...]` (each with n rows).
+    fn new(blocks: &[&DMatrix<f64>]) -> Self {
+        let n = blocks.first().map_or(0, |b| b.nrows());
+        let rows = n.div_ceil(8).max(1);
+        let count: usize = blocks.iter().map(|b| b.ncols()).sum();
+        let mut columns = vec![[0.0; 8]; rows * count];
+        let mut chunks = columns.chunks_exact_mut(rows);
+        for block in blocks {
+            for c in 0..block.ncols() {
+                if let Some(column) = chunks.next() {
+                    for r in 0..n {
+                        column[r / 8][r % 8] = block[(r, c)];
+                    }
+                }
+            }
+        }
+        Affine {
+            n,
+            rows,
+            columns: columns.into_iter().map(Chunk::new).collect(),
+            z: vec![0.0; count],
+            scratch: vec![Chunk::ZERO; PARTIAL_SUMS * rows],
         }
     }
 
-    /// out += self * v.
+    /// `x = M [x; parts...]`: the state and then the inputs, part after part, stacked into `z`.
     #[inline]
-    fn add_product(&self, v: &[f64], out: &mut [f64]) {
-        if self.cols == 0 {
-            return;
+    fn step(&mut self, x: &mut [f64], parts: &[&[f64]]) {
+        let n = x.len();
+        self.z[..n].copy_from_slice(x);
+        let mut at = n;
+        for part in parts {
+            self.z[at..at + part.len()].copy_from_slice(part);
+            at += part.len();
         }
-        for (row, o) in self.data.chunks_exact(self.cols).zip(out.iter_mut()) {
-            let mut sum = 0.0;
-            for (k, vi) in row.iter().zip(v) {
-                sum += k * vi;
+        self.apply(x);
+    }
+
+    /// `x = M z`.
+    #[inline]
+    fn apply(&mut self, x: &mut [f64]) {
+        let (cols, z, x) = (&self.columns, &self.z, &mut x[..self.n]);
+        match self.rows {
+            1 => affine_product::<1>(cols, z, x),
+            2 => affine_product::<2>(cols, z, x),
+            3 => affine_product::<3>(cols, z, x),
+            4 => affine_product::<4>(cols, z, x),
+            5 => affine_product::<5>(cols, z, x),
+            6 => affine_product::<6>(cols, z, x),
+            rows => affine_product_any(cols, rows, z, &mut self.scratch, x),
+        }
+    }
+}
+
+/// `x[i] = sum_j cols[j][i] z[j]` for columns of the constant height `R` chunks, with [`PARTIAL_SUMS`]
+/// partial sums taking the columns in turn.
+#[inline(always)]
+fn affine_product<const R: usize>(cols: &[Chunk], z: &[f64], x: &mut [f64]) {
+    let (cols, _) = cols.as_chunks::<R>();
+    let mut acc = [[Chunk::ZERO; R]; PARTIAL_SUMS];
+    let full = z.len() / PARTIAL_SUMS * PARTIAL_SUMS;
+    let mut j = 0;
+    while j < full {
+        for (k, a) in acc.iter_mut().enumerate() {
+            let (c, zj) = (&cols[j + k], Chunk::splat(z[j + k]));
+            for r in 0..R {
+                a[r] = c[r].mul_add(zj, a[r]);
             }
-            *o += sum;
         }
+        j += PARTIAL_SUMS;
+    }
+    for (k, a) in acc.iter_mut().enumerate().take(z.len() - full) {
+        let (c, zj) = (&cols[full + k], Chunk::splat(z[full + k]));
+        for r in 0..R {
+            a[r] = c[r].mul_add(zj, a[r]);
+        }
+    }
+    let sum: [[f64; 8]; R] =
+        std::array::from_fn(|r| ((acc[0][r] + acc[1][r]) + (acc[2][r] + acc[3][r])).to_array());
+    for (xi, si) in x.iter_mut().zip(sum.as_flattened()) {
+        *xi = *si;
+    }
+}
+
+/// [`affine_product`] for any number of chunks, with `acc` ([`PARTIAL_SUMS`] `* rows` chunks) as scratch.
+fn affine_product_any(cols: &[Chunk], rows: usize, z: &[f64], acc: &mut [Chunk], x: &mut [f64]) {
+    acc.fill(Chunk::ZERO);
+    for (j, (col, &zj)) in cols.chunks_exact(rows).zip(z).enumerate() {
+        let part = &mut acc[(j % PARTIAL_SUMS) * rows..][..rows];
+        let zj = Chunk::splat(zj);
+        for (a, c) in part.iter_mut().zip(col) {
+            *a = c.mul_add(zj, *a);
+        }
+    }
+    for (i, xi) in x.iter_mut().enumerate() {
+        let (r, l) = (i / 8, i % 8);
+        let part = |k: usize| acc[k * rows + r].as_array()[l];
+        *xi = (part(0) + part(1)) + (part(2) + part(3));
     }
 }
 
@@ -348,11 +442,11 @@ impl Dense {
 #[derive(Debug, Clone)]
 pub struct Hold<S> {
     dt: f64,
-    phi: Dense,
-    controls: Dense,
-    road0: Dense,
-    road1: Dense,
-    next: S,
+    map: Affine,
+    /// Controls and roads: the layout of the inputs in the stacked vector.
+    nu: usize,
+    nr: usize,
+    _state: std::marker::PhantomData<S>,
 }
 
 impl<S: Clone + AsRef<[f64]> + AsMut<[f64]>> Hold<S> {
@@ -363,14 +457,14 @@ impl<S: Clone + AsRef<[f64]> + AsMut<[f64]>> Hold<S> {
 
     /// Discretises numeric matrices; `zero` is a state of the right size.
     pub fn from_numeric(numeric: &NumericSystem, zero: S, dt: f64) -> Self {
+        debug_assert_eq!(zero.as_ref().len(), numeric.a.nrows());
         let m = HoldStep::new(numeric, dt);
         Hold {
             dt,
-            phi: Dense::from(&m.phi),
-            controls: Dense::from(&m.controls),
-            road0: Dense::from(&m.road0),
-            road1: Dense::from(&m.road1),
-            next: zero,
+            map: Affine::new(&[&m.phi, &m.controls, &m.road0, &m.road1]),
+            nu: m.controls.ncols(),
+            nr: m.road0.ncols(),
+            _state: std::marker::PhantomData,
         }
     }
 
@@ -380,14 +474,62 @@ impl<S: Clone + AsRef<[f64]> + AsMut<[f64]>> Hold<S> {
     }
 
     /// Advances `x` by one step with the controls `u` held and the roads going from `w0` to `w1`.
+    #[inline]
     pub fn step(&mut self, x: &mut S, u: &[f64], w0: &[f64], w1: &[f64]) {
-        let next = self.next.as_mut();
-        next.fill(0.0);
-        self.phi.add_product(x.as_ref(), next);
-        self.controls.add_product(u, next);
-        self.road0.add_product(w0, next);
-        self.road1.add_product(w1, next);
-        x.as_mut().copy_from_slice(next);
+        let (nu, nr) = (self.nu, self.nr);
+        self.map.step(x.as_mut(), &[&u[..nu], &w0[..nr], &w1[..nr]]);
+    }
+}
+
+/// The classical RK4 step of the linear model as one affine map ([`Rk4Step`]): the same step as
+/// [`Rk4::step`] (control held, roads at the step's start, middle and end), equal up to rounding, at the
+/// cost of one matrix-vector product instead of four derivative evaluations.
+#[derive(Debug, Clone)]
+pub struct Rk4Map<S> {
+    map: Affine,
+    nu: usize,
+    nr: usize,
+    /// Whether the road velocities enter (a damper ends on a road).
+    rates: bool,
+    _state: std::marker::PhantomData<S>,
+}
+
+impl<S: Clone + AsRef<[f64]> + AsMut<[f64]>> Rk4Map<S> {
+    /// The RK4 map of `model` (its A, Bu, Bw, Bw_rate at the current parameters) for steps of `dt`.
+    pub fn new<M: StateSpace<State = S>>(model: &M, dt: f64) -> Self {
+        Self::from_numeric(&model.numeric(), dt)
+    }
+
+    /// The RK4 map of numeric matrices for steps of `dt`.
+    pub fn from_numeric(numeric: &NumericSystem, dt: f64) -> Self {
+        let m = Rk4Step::new(numeric, dt);
+        let rates = numeric.bw_rate.iter().any(|&v| v != 0.0);
+        let mut blocks = vec![&m.p, &m.controls, &m.roads[0], &m.roads[1], &m.roads[2]];
+        if rates {
+            blocks.extend(&m.road_rates);
+        }
+        Rk4Map {
+            map: Affine::new(&blocks),
+            nu: m.controls.ncols(),
+            nr: m.roads[0].ncols(),
+            rates,
+            _state: std::marker::PhantomData,
+        }
+    }
+
+    /// Advances `x` by one step with the controls `u` held, the roads `w` and road velocities `w_rate`
+    /// at the step's start, middle and end.
+    #[inline]
+    pub fn step(&mut self, x: &mut S, u: &[f64], w: [&[f64]; 3], w_rate: [&[f64]; 3]) {
+        let (nu, nr) = (self.nu, self.nr);
+        let (u, w0, w1, w2) = (&u[..nu], &w[0][..nr], &w[1][..nr], &w[2][..nr]);
+        if self.rates {
+            let r = w_rate.map(|r| &r[..nr]);
+            self.map
+                .step(x.as_mut(), &[u, w0, w1, w2, r[0], r[1], r[2]]);
+        } else {
+            self.map.step(x.as_mut(), &[u, w0, w1, w2]);
+        }
     }
 }
 
@@ -418,6 +560,31 @@ mod tests {
             }
         }
         assert!(smallest > RK4_SMALLEST_STABILITY_RADIUS, "{smallest}");
+    }
+
+    #[test]
+    fn fixed_and_any_height_products_are_the_dense_product() {
+        // 13 states (two chunks, three padding rows) and 5 inputs in two parts: the fixed-size kernel
+        // and the general one against nalgebra's product of [phi G] [x; v].
+        let (n, m) = (13, 5);
+        let phi = DMatrix::from_fn(n, n, |i, j| ((i * 7 + j * 3) % 11) as f64 - 5.0);
+        let g = DMatrix::from_fn(n, m, |i, j| (i + 2 * j) as f64 * 0.1 - 0.4);
+        let mut map = Affine::new(&[&phi, &g]);
+        let x0: Vec<f64> = (0..n).map(|i| (i as f64 + 0.5).sin()).collect();
+        let v: Vec<f64> = (0..m).map(|j| (j as f64).cos()).collect();
+        let expected = &phi * nalgebra::DVector::from_column_slice(&x0)
+            + &g * nalgebra::DVector::from_column_slice(&v);
+        let mut fixed = x0.clone();
+        map.step(&mut fixed, &[&v[..2], &v[2..]]);
+        let mut any = x0.clone();
+        map.z[..n].copy_from_slice(&x0);
+        map.z[n..].copy_from_slice(&v);
+        affine_product_any(&map.columns, map.rows, &map.z, &mut map.scratch, &mut any);
+        for ((f, a), e) in fixed.iter().zip(&any).zip(expected.iter()) {
+            let scale = e.abs().max(1.0);
+            assert!((f - e).abs() <= 1e-13 * scale, "fixed {f} vs {e}");
+            assert!((a - e).abs() <= 1e-13 * scale, "any {a} vs {e}");
+        }
     }
 
     #[test]
