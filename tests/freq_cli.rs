@@ -4,38 +4,9 @@
 use serde_json::Value;
 use std::f64::consts::PI;
 use std::path::Path;
-use std::process::{Command, Output, Stdio};
 
-fn qov(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_qov"))
-        .args(args)
-        .stdin(Stdio::null())
-        .output()
-        .expect("the qov binary runs")
-}
-
-fn ok(args: &[&str]) -> String {
-    let o = qov(args);
-    let err = String::from_utf8_lossy(&o.stderr);
-    assert!(o.status.success(), "qov {args:?} failed:\n{err}");
-    assert!(err.is_empty(), "qov {args:?} wrote to stderr:\n{err}");
-    String::from_utf8(o.stdout).unwrap()
-}
-
-/// Expects exit code 1, nothing on stdout, no panic; returns stderr.
-fn fails(args: &[&str]) -> String {
-    let o = qov(args);
-    let err = String::from_utf8(o.stderr).unwrap();
-    assert_eq!(o.status.code(), Some(1), "qov {args:?}: {err}");
-    assert!(!err.contains("panicked"), "{err}");
-    assert!(o.stdout.is_empty(), "qov {args:?} wrote to stdout");
-    assert!(err.starts_with("error: "), "{err}");
-    err
-}
-
-fn json(args: &[&str]) -> Value {
-    serde_json::from_str(&ok(args)).unwrap_or_else(|e| panic!("qov {args:?}: not JSON: {e}"))
-}
+mod common;
+use common::{fails, json, ok, qov};
 
 fn numbers(v: &Value) -> Vec<f64> {
     v.as_array()

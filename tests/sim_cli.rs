@@ -2,49 +2,10 @@
 //! the output folder, roads, the parameter file's controller table, and bad input.
 
 use serde_json::Value;
-use std::path::{Path, PathBuf};
-use std::process::{Command, Output, Stdio};
+use std::path::PathBuf;
 
-fn qov(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_qov"))
-        .args(args)
-        .stdin(Stdio::null())
-        .output()
-        .expect("the qov binary runs")
-}
-
-fn ok(args: &[&str]) -> String {
-    let o = qov(args);
-    let err = String::from_utf8_lossy(&o.stderr);
-    assert!(o.status.success(), "qov {args:?} failed:\n{err}");
-    assert!(err.is_empty(), "qov {args:?} wrote to stderr:\n{err}");
-    String::from_utf8(o.stdout).unwrap()
-}
-
-fn json(args: &[&str]) -> Value {
-    serde_json::from_str(&ok(args)).unwrap_or_else(|e| panic!("qov {args:?} is not JSON: {e}"))
-}
-
-/// Expects exit code `code`, nothing on stdout, no panic; returns stderr.
-fn fails_with(code: i32, args: &[&str]) -> String {
-    let o = qov(args);
-    let err = String::from_utf8(o.stderr).unwrap();
-    assert_eq!(o.status.code(), Some(code), "qov {args:?}; stderr:\n{err}");
-    assert!(!err.contains("panicked"), "{err}");
-    assert!(
-        o.stdout.is_empty(),
-        "qov {args:?} wrote to stdout on failure"
-    );
-    err
-}
-
-fn model_file(name: &str) -> String {
-    Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("models")
-        .join(format!("{name}.qov"))
-        .display()
-        .to_string()
-}
+mod common;
+use common::{fails_with, json, model_file, ok};
 
 const SKYHOOK: [&str; 11] = [
     "--road",

@@ -5,60 +5,10 @@
 
 use serde_json::Value;
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output, Stdio};
 use std::time::{Duration, Instant};
 
-fn qov(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_qov"))
-        .args(args)
-        .stdin(Stdio::null())
-        .output()
-        .expect("the qov binary runs")
-}
-
-fn ok(args: &[&str]) -> String {
-    let o = qov(args);
-    let err = String::from_utf8_lossy(&o.stderr);
-    assert!(o.status.success(), "qov {args:?} failed:\n{err}");
-    assert!(err.is_empty(), "qov {args:?} wrote to stderr:\n{err}");
-    String::from_utf8(o.stdout).unwrap()
-}
-
-/// Expects exit code 1, nothing on stdout, no panic; returns stderr.
-fn fails(args: &[&str]) -> String {
-    let o = qov(args);
-    let err = String::from_utf8(o.stderr).unwrap();
-    assert_eq!(o.status.code(), Some(1), "qov {args:?}; stderr:\n{err}");
-    assert!(!err.contains("panicked"), "{err}");
-    assert!(err.starts_with("error: "), "{err}");
-    assert!(
-        o.stdout.is_empty(),
-        "qov {args:?} wrote to stdout on failure"
-    );
-    err
-}
-
-/// The rows of a sweep CSV: header names and the records, comment lines skipped.
-fn table(csv: &str) -> (Vec<String>, Vec<Vec<String>>) {
-    let mut lines = csv.lines().filter(|l| !l.starts_with('#'));
-    let header = lines
-        .next()
-        .expect("a header")
-        .split(',')
-        .map(String::from)
-        .collect();
-    let rows = lines
-        .map(|l| l.split(',').map(String::from).collect())
-        .collect();
-    (header, rows)
-}
-
-fn column(header: &[String], name: &str) -> usize {
-    header
-        .iter()
-        .position(|h| h == name)
-        .unwrap_or_else(|| panic!("no column {name} in {header:?}"))
-}
+mod common;
+use common::{column, fails, model_file, ok, qov, table};
 
 const SHORT: [&str; 4] = ["--duration", "1", "--dt", "1e-3"];
 
@@ -254,14 +204,6 @@ fn a_sweep_over_csky_reproduces_qov_sim() {
             );
         }
     }
-}
-
-fn model_file(name: &str) -> String {
-    Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("models")
-        .join(format!("{name}.qov"))
-        .display()
-        .to_string()
 }
 
 #[test]

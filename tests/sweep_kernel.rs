@@ -8,49 +8,8 @@
 //! they agree to rounding: 1e-9 relative, with an absolute floor of 1e-12 times the column's largest
 //! magnitude for values that pass through zero.
 
-use std::process::{Command, Output, Stdio};
-
-fn qov(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_qov"))
-        .args(args)
-        .stdin(Stdio::null())
-        .output()
-        .expect("the qov binary runs")
-}
-
-fn ok(args: &[&str]) -> String {
-    let o = qov(args);
-    let err = String::from_utf8_lossy(&o.stderr);
-    assert!(o.status.success(), "qov {args:?} failed:\n{err}");
-    assert!(err.is_empty(), "qov {args:?} wrote to stderr:\n{err}");
-    String::from_utf8(o.stdout).unwrap()
-}
-
-/// Expects exit code `code`, nothing on stdout, no panic; returns stderr.
-fn fails_with(code: i32, args: &[&str]) -> String {
-    let o = qov(args);
-    let err = String::from_utf8(o.stderr).unwrap();
-    assert_eq!(o.status.code(), Some(code), "qov {args:?}; stderr:\n{err}");
-    assert!(!err.contains("panicked"), "{err}");
-    assert!(err.starts_with("error: "), "{err}");
-    assert!(o.stdout.is_empty(), "qov {args:?} wrote to stdout");
-    err
-}
-
-/// Header and records of a sweep CSV, comment lines skipped.
-fn table(csv: &str) -> (Vec<String>, Vec<Vec<String>>) {
-    let mut lines = csv.lines().filter(|l| !l.starts_with('#'));
-    let header = lines
-        .next()
-        .expect("a header")
-        .split(',')
-        .map(String::from)
-        .collect();
-    let rows = lines
-        .map(|l| l.split(',').map(String::from).collect())
-        .collect();
-    (header, rows)
-}
+mod common;
+use common::{fails_with, ok, qov, table};
 
 /// Every metric with a batched form that quarter-7dof has (outputs, accelerations, suspension, comfort,
 /// force, tyre loads).
