@@ -114,6 +114,68 @@ fn the_batched_kernel_gives_the_scalar_kernels_metrics_for_every_law_and_integra
     assert!(force(&free).iter().any(|&f| f > 200.0), "{free}");
 }
 
+/// A quarter car whose tyre has damping: the road velocity enters the dynamics (Bw_rate), the tyre load
+/// and the suspension, paths that quarter-7dof (springs only to the road) never takes.
+const ROAD_DAMPER: &str = "
+model road_damper \"a quarter car whose tyre has damping\"
+param ms = 300 kg
+param mu = 40 kg
+param ks = 20000 N/m
+param cs = 1500 N*s/m
+param kt = 180000 N/m
+param ct = 300 N*s/m
+mass body  dof = zs mass = ms
+mass wheel dof = zu mass = mu
+road zr
+spring ks body -- wheel
+damper cs body -- wheel
+spring kt wheel -- zr
+damper ct wheel -- zr
+actuator f body -- wheel
+";
+
+#[test]
+fn a_damper_on_the_road_agrees_too() {
+    let dir = tempfile::tempdir().unwrap();
+    let file = dir.path().join("road_damper.qov");
+    std::fs::write(&file, ROAD_DAMPER).unwrap();
+    let file = file.display().to_string();
+    for integrator in ["rk4", "zoh"] {
+        for law in [
+            &["--controller", "passive"][..],
+            &["--controller", "skyhook", "--csky", "3000"],
+        ] {
+            let args = |kernel| {
+                let mut v = vec![
+                    "sweep",
+                    file.as_str(),
+                    "--vary",
+                    "ct=100:500:3",
+                    "--vary",
+                    "ks=15000:25000:3",
+                    "--metric",
+                    "zs.peak_acceleration,zs.rms_acceleration,suspension.min,suspension.max,\
+tyre_load.kt.rms_dynamic_load,tyre_load.kt.max_dynamic_load,iso2631.a_w,max_force",
+                    "--road",
+                    "bump",
+                    "--duration",
+                    "1",
+                    "--dt",
+                    "1e-3",
+                    "--integrator",
+                    integrator,
+                    "--kernel",
+                    kernel,
+                ];
+                v.extend_from_slice(law);
+                v
+            };
+            let what = format!("road damper, {integrator} {law:?}");
+            assert_close(&ok(&args("batched")), &ok(&args("scalar")), &what);
+        }
+    }
+}
+
 #[test]
 fn a_sweep_varying_the_gains_agrees_too() {
     // The lanes differ in their controller gains, not only in their matrices.

@@ -624,6 +624,7 @@ impl<'m> Plan<'m> {
 
     /// Simulates `runs` (any number, `L` at a time) and gives each its outcome, in order.
     pub fn run<const L: usize>(&self, runs: &[Run<'_>]) -> Vec<Outcome> {
+        const { assert!(L > 0, "a batch needs at least one lane") };
         let mut out = Vec::with_capacity(runs.len());
         for chunk in runs.chunks(L.max(1)) {
             out.extend(self.batch::<L>(chunk));
@@ -699,7 +700,7 @@ impl<'m> Plan<'m> {
         if live.is_empty() {
             return outcomes.into_iter().map(|o| o.expect("failed")).collect();
         }
-        // Lane l runs live[l]; the lanes beyond are copies of the first, their results dropped.
+        // Lane l runs live[l]; the lanes beyond are copies of the last live run, their results dropped.
         let map: [usize; L] = std::array::from_fn(|l| live[l.min(live.len() - 1)]);
         let lane_steps: [&DMatrix<f64>; L] =
             std::array::from_fn(|l| steps_of[map[l]].as_ref().expect("live"));

@@ -615,8 +615,8 @@ impl LinearResponse {
     }
 
     /// [`LinearResponse::response_into`] for [`LANES`] frequencies at once: the same operations, each on
-    /// `[f64; LANES]`, so that the frequencies' independent dependency chains overlap and the lanes
-    /// vectorise (a single frequency's solve is latency-bound: each elimination step waits for a division).
+    /// a `wide::f64x8` of the lanes, so that the frequencies' independent dependency chains overlap
+    /// (a single frequency's solve is latency-bound: each elimination step waits for a division).
     /// `out[output][lane]`.
     pub fn response_batch(
         &self,

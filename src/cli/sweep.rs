@@ -59,8 +59,8 @@ Metrics (--metric NAME, repeatable or comma-separated; --list-metrics lists the 
   Default: the sprung mass's peak and rms acceleration, suspension.min and .max, every tyre's
   rms_dynamic_load, iso2631.a_w and max_force. Each run's metrics are the numbers `qov sim` reports
   for the same settings (to the bit with --kernel scalar; the batched kernel, which --kernel auto picks
-  when every metric has a batched form, agrees to 1e-9 relative); an undefined value (not settled by
-  the end, no lift-off) is an empty field.
+  when every metric has a batched form, agrees to 1e-9 relative, and a time such as lift_off_time to
+  within one step); an undefined value (not settled by the end, no lift-off) is an empty field.
 
 CSV (--out FILE.csv, else stdout)
   `# qov sweep`, `# runs: N` and `# ` lines that define the study (model, runs, ranges, road,
