@@ -584,8 +584,14 @@ impl<M: StateSpace> Recorder<M> {
         self.derived = t.times.len();
     }
 
-    /// The recorded run.
+    /// The recorded run. Its accelerations and outputs are derived in [`Observer::end`], which
+    /// [`Simulation::run`] calls; a caller feeding [`Observer::observe`] by hand calls `end` first.
     pub fn finish(self) -> Trajectory {
+        debug_assert_eq!(
+            self.derived,
+            self.trajectory.times.len(),
+            "Recorder::finish before Observer::end: accelerations and outputs not derived"
+        );
         self.trajectory
     }
 }
