@@ -228,7 +228,28 @@ output acc = acceleration(body)
         // Without the damper the same sizes are accepted.
         let no_damper = ROAD_DAMPER.replace("damper c body -- y\n", "");
         assert!(FixedRk4::<2, 0, 1>::from_numeric(&numeric(&no_damper), 1e-3).is_ok());
-        // The hold folds the road velocity in as the slope over the step.
-        assert!(FixedHold::<2, 0, 1>::from_numeric(&n, 1e-3).is_ok());
+        // The hold folds the road velocity in as the slope over the step: the same steps as
+        // integrate::Hold (an independent product of the same matrices) to rounding, 1e-13 of the scale.
+        let dt = 1e-3;
+        let fixed = FixedHold::<2, 0, 1>::from_numeric(&n, dt).unwrap();
+        let mut general = crate::integrate::Hold::from_numeric(&n, [0.0; 2], dt);
+        let (mut a, mut b) = ([0.0; 2], [0.0; 2]);
+        let road = |k: usize| 0.02 * (k as f64 * dt * 40.0).sin();
+        for k in 0..500 {
+            fixed.step(&mut a, &[], &[road(k)], &[road(k + 1)]);
+            general.step(&mut b, &[], &[road(k)], &[road(k + 1)]);
+        }
+        let scale = b.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+        assert!(scale > 1e-3, "the road moved the mass: {b:?}");
+        for (p, q) in a.iter().zip(&b) {
+            assert!((p - q).abs() <= 1e-13 * scale, "{p} vs {q}");
+        }
+        // Without the damper term the states differ: the velocity path matters in this model.
+        let mut c = [0.0; 2];
+        let spring_only = FixedHold::<2, 0, 1>::from_numeric(&numeric(&no_damper), dt).unwrap();
+        for k in 0..500 {
+            spring_only.step(&mut c, &[], &[road(k)], &[road(k + 1)]);
+        }
+        assert!((c[1] - a[1]).abs() > 1e-3 * scale, "{c:?} vs {a:?}");
     }
 }
