@@ -460,3 +460,34 @@ fn a_merge_refuses_shards_that_do_not_make_the_study() {
     let o = qov(&["sweep", "quarter-7dof", "--merge", &a, &b]);
     assert_eq!(o.status.code(), Some(2));
 }
+
+/// An --out that is a FIFO (like /dev/null, not a regular file) is refused before any work and left as
+/// it was: writing beside it and renaming into place would replace it with a regular file.
+#[test]
+fn an_out_that_is_not_a_regular_file_is_refused_and_left_alone() {
+    let dir = tempfile::tempdir().unwrap();
+    let fifo = dir.path().join("pipe");
+    let made = std::process::Command::new("mkfifo")
+        .arg(&fifo)
+        .status()
+        .expect("mkfifo runs");
+    assert!(made.success());
+    let out = fifo.display().to_string();
+    for args in [
+        vec![
+            "sweep",
+            "quarter-7dof",
+            "--vary",
+            "ksp=15000:30000:2",
+            "--out",
+            &out,
+        ],
+        vec!["export", "quarter-2dof", "--to", "python", "--out", &out],
+    ] {
+        let err = fails(&args);
+        assert!(err.contains("not a regular file"), "{err}");
+        use std::os::unix::fs::FileTypeExt;
+        let kind = std::fs::symlink_metadata(&fifo).unwrap().file_type();
+        assert!(kind.is_fifo(), "{args:?} replaced the FIFO");
+    }
+}

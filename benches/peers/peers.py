@@ -34,6 +34,7 @@ import time
 import math
 import os
 import statistics
+import tempfile
 
 import control
 import numpy as np
@@ -290,7 +291,7 @@ def sine_sweep():
 def sweep():
     """10 000 runs, csky x ksp: run-steps per second, from --timing where the binary has it."""
     args = [QOV, "sweep", "quarter-7dof", "--controller", "skyhook", "--vary", "csky=1000:8000:100",
-            "--vary", "ksp=15000:30000:100", "--duration", "1", "--dt", "1e-3", "--out", os.devnull]
+            "--vary", "ksp=15000:30000:100", "--duration", "1", "--dt", "1e-3", "--out", os.path.join(tempfile.mkdtemp(), "sweep.csv")]
     runs = []
     for _ in range(3):
         start = time.perf_counter()

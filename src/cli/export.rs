@@ -137,6 +137,7 @@ struct Pending {
 
 impl Pending {
     fn new(target: &Path) -> Result<Pending, CliError> {
+        super::check_replaceable(target, "--out")?;
         let error = |source| CliError::Write {
             path: target.display().to_string(),
             source,

@@ -187,6 +187,7 @@ struct OutFile {
 
 impl OutFile {
     fn open(path: &Path) -> Result<Self, CliError> {
+        super::check_replaceable(path, "--out")?;
         if path.is_dir() {
             return Err(CliError::Invalid(format!(
                 "--out `{}` is a folder; give a file name, e.g. `{}`",
