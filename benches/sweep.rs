@@ -14,11 +14,11 @@
 //! each run set up as `qov sweep` sets it up, and the kernel alone on runs set up beforehand. And its
 //! bound: the multiply-adds one lane does per step (counted from the packed matrices: the dense RK4 step
 //! over [x, u, roads], the metrics' probes, the controller's measurements) against this CPU's FMA
-//! throughput, both as the data sheet gives it (2 FMA ports x 8 f64 lanes of AVX-512 per cycle) and as
+//! throughput, both as the data sheet gives it (2 FMA ports x 4 f64 lanes of AVX2 per cycle, 8 with AVX-512) and as
 //! measured here on a chain-free FMA loop written like the kernel's lanes.
 
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
-use qov::core::batch::{Outcome, Plan, Run};
+use qov::core::batch::{Lane, Outcome, Plan, Run, Setup};
 use qov::core::control::{Law, Limits, SkyhookVariant, Suspension};
 use qov::core::evaluate::{NumericSystem, ParameterSet};
 use qov::core::integrate::rk4_largest_stable_dt;
@@ -236,10 +236,22 @@ fn kernel<const L: usize>(plan: &Plan<'_>, runs: &[Run<'_>]) -> f64 {
         .sum()
 }
 
+/// The kernel alone on lanes whose setups are shared as `qov sweep` shares them: the runs of one
+/// stiffness (they differ in csky only) take one [`Setup`], so a batch's lanes share its matrices.
+fn kernel_shared<const L: usize>(plan: &Plan<'_>, lanes: &[Lane<'_>]) -> f64 {
+    use rayon::prelude::*;
+    lanes
+        .par_chunks(L * 16)
+        .map(|chunk| total(&plan.run_lanes::<L>(chunk)))
+        .sum()
+}
+
 /// Lane-FMAs per second of one thread on independent chains of `[f64; 8]` fused multiply-adds, as the
-/// kernel writes its lanes (whatever vector width the compiler picks for them).
+/// kernel writes its lanes (whatever vector width the compiler picks for them). Six chains: twelve
+/// AVX2 accumulators, enough to cover the FMA latency and few enough to stay in the sixteen registers
+/// (twelve chains spill and measured half the rate).
 fn fma_throughput() -> f64 {
-    const CHAINS: usize = 12;
+    const CHAINS: usize = 6;
     const ITERS: usize = 20_000_000;
     let (a, b) = (black_box(0.999_999_9), black_box(1e-9));
     let seconds = best_of(3, || {
@@ -326,10 +338,31 @@ fn bench(c: &mut Criterion) {
     let k8 = best_of(3, || kernel::<8>(&plan, &lanes));
     let k4 = best_of(3, || kernel::<4>(&plan, &lanes));
     let k8_setup = best_of(3, || kernel::<8>(&one_step, &lanes));
+    // The same runs ordered as qov sweep batches them: by stiffness (the second range), each
+    // stiffness's setup built once.
+    let mut by_ksp: Vec<usize> = (0..kernel_runs).collect();
+    by_ksp.sort_by_key(|&k| (k % 100, k / 100));
+    let setups: Vec<Setup> = (0..100.min(kernel_runs))
+        .map(|k| {
+            let (p, _, _, n) = &prepared[k];
+            plan.setup(n, p.values()).expect("setup")
+        })
+        .collect();
+    let shared: Vec<Lane<'_>> = by_ksp
+        .iter()
+        .map(|&k| Lane {
+            setup: &setups[k % 100],
+            controller: &prepared[k].1,
+            road: &prepared[k].2,
+        })
+        .collect();
+    let k8_shared = best_of(3, || kernel_shared::<8>(&plan, &shared));
     let work = plan.work(&lanes[0]);
     let fmas = work.step + work.probes + work.sensors + work.filter;
     let ghz = 3.5;
-    let peak = threads as f64 * 2.0 * 8.0 * ghz * 1e9;
+    // f64 lanes per FMA instruction: 8 with AVX-512, else 4 (AVX2).
+    let width = if cfg!(target_feature = "avx512f") { 8.0 } else { 4.0 };
+    let peak = threads as f64 * 2.0 * width * ghz * 1e9;
     let measured = fma_throughput() * threads as f64;
     let steady = kernel_steps / (k8 - k8_setup).max(1e-12);
     println!(
@@ -350,7 +383,11 @@ fn bench(c: &mut Criterion) {
         work.step, work.states, work.width, work.probes, work.sensors, work.filter
     );
     println!(
-        "  FMA bound on {threads} cores: data sheet {:.3e} lane-FMA/s (2 ports x 8 lanes x {ghz} GHz) = {:.3e} run-steps/s; measured {:.3e} lane-FMA/s = {:.3e} run-steps/s",
+        "  kernel alone on the same runs batched as qov sweep batches them (lanes sharing their setup): L=8 {:.3e} run-steps/s",
+        kernel_steps / k8_shared,
+    );
+    println!(
+        "  FMA bound on {threads} cores: data sheet {:.3e} lane-FMA/s (2 ports x {width} lanes x {ghz} GHz) = {:.3e} run-steps/s; measured {:.3e} lane-FMA/s = {:.3e} run-steps/s",
         peak,
         peak / fmas as f64,
         measured,

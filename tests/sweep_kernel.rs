@@ -47,7 +47,7 @@ fn assert_close(batched: &str, scalar: &str, what: &str) {
     let (h1, r1) = table(batched);
     let (h2, r2) = table(scalar);
     assert_eq!(h1, h2, "{what}");
-    assert_eq!(r1.len(), 9, "{what}");
+    assert!(r1.len() >= 9, "{what}");
     assert_eq!(r1.len(), r2.len(), "{what}");
     for c in 0..h1.len() {
         let scale = r2
@@ -178,8 +178,14 @@ tyre_load.kt.rms_dynamic_load,tyre_load.kt.max_dynamic_load,iso2631.a_w,max_forc
 
 #[test]
 fn a_sweep_varying_the_gains_agrees_too() {
-    // The lanes differ in their controller gains, not only in their matrices.
-    for (law, other) in [("skyhook", "ksp=15000:30000:3"), ("hybrid", "alpha=0:1:3")] {
+    // The lanes differ in their controller gains, not only in their matrices. With ten gains per
+    // stiffness, each stiffness's runs fill a batch of eight lanes that share their matrices, and the
+    // two left over go into a batch of mixed stiffnesses.
+    for (law, gains, other) in [
+        ("skyhook", "csky=1000:8000:3", "ksp=15000:30000:3"),
+        ("hybrid", "csky=1000:8000:3", "alpha=0:1:3"),
+        ("skyhook", "csky=1000:8000:10", "ksp=15000:30000:2"),
+    ] {
         let args = |kernel| {
             vec![
                 "sweep",
@@ -187,7 +193,7 @@ fn a_sweep_varying_the_gains_agrees_too() {
                 "--controller",
                 law,
                 "--vary",
-                "csky=1000:8000:3",
+                gains,
                 "--vary",
                 other,
                 "--metric",
@@ -210,20 +216,38 @@ fn batched_shards_merge_into_the_whole_study_byte_for_byte() {
     // Shards group the runs into other batches of eight; a run's lanes never mix with its neighbours'.
     let dir = tempfile::tempdir().unwrap();
     let path = |name: &str| dir.path().join(name).display().to_string();
-    let extra = ["--controller", "skyhook"];
-    let whole = ok(&study("batched", &extra));
-    let mut files = Vec::new();
-    for k in 1..=3 {
-        let file = path(&format!("{k}.csv"));
-        let shard = format!("{k}/3");
-        let mut args = study("batched", &extra);
-        args.extend(["--shard", &shard, "--out", &file]);
-        ok(&args);
-        files.push(file);
+    // The second study's shards also split the groups of runs that share their matrices.
+    let gains: Vec<&str> = vec![
+        "sweep",
+        "quarter-7dof",
+        "--controller",
+        "skyhook",
+        "--vary",
+        "csky=1000:8000:10",
+        "--vary",
+        "ksp=15000:30000:2",
+        "--duration",
+        "0.5",
+        "--dt",
+        "1e-3",
+        "--kernel",
+        "batched",
+    ];
+    for (name, base) in [("grid", study("batched", &["--controller", "skyhook"])), ("gains", gains)] {
+        let whole = ok(&base);
+        let mut files = Vec::new();
+        for k in 1..=3 {
+            let file = path(&format!("{name}-{k}.csv"));
+            let shard = format!("{k}/3");
+            let mut args = base.clone();
+            args.extend(["--shard", &shard, "--out", &file]);
+            ok(&args);
+            files.push(file);
+        }
+        let mut args = vec!["sweep", "--merge"];
+        args.extend(files.iter().map(String::as_str));
+        assert_eq!(ok(&args), whole, "{name}");
     }
-    let mut args = vec!["sweep", "--merge"];
-    args.extend(files.iter().map(String::as_str));
-    assert_eq!(ok(&args), whole);
 }
 
 #[test]

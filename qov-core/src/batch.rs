@@ -97,6 +97,29 @@ pub struct Run<'a> {
     pub road: &'a RoadInput,
 }
 
+/// The part of a run's setup that depends only on its parameter values: the step matrix (checked
+/// against RK4's stability limit) and the metrics' probes. Runs that share parameters (a sweep over
+/// controller gains, say) share one, which the batch then packs with one coefficient for all lanes.
+#[derive(Debug, Clone)]
+pub struct Setup {
+    lay: Layout,
+    step: DMatrix<f64>,
+    probes: DMatrix<f64>,
+    /// The tyres' static loads (`None` when the stiffness matrix is singular).
+    statics: Option<Vec<f64>>,
+}
+
+/// One lane of a batch: a run whose parameter setup is done.
+#[derive(Debug, Clone, Copy)]
+pub struct Lane<'a> {
+    /// The run's parameter setup ([`Plan::setup`]).
+    pub setup: &'a Setup,
+    /// The run's controller.
+    pub controller: &'a Suspension,
+    /// The run's road.
+    pub road: &'a RoadInput,
+}
+
 /// What one run of a batch gave.
 #[derive(Debug, Clone, PartialEq)]
 pub enum Outcome {
@@ -232,43 +255,103 @@ fn fma(a: f64, b: f64, c: f64) -> f64 {
     }
 }
 
-/// The most rows a block of [`Rows`] computes together: one chain of fused multiply-adds per row and
-/// lane vector, enough independent chains to cover the FMA latency, few enough to stay in registers.
+/// One entry of z (or of a matrix) for every lane, aligned to a cache line: a vector load of it never
+/// straddles two lines (`Vec` alone aligns to 16 bytes, which splits every other AVX2 load of a row).
+#[derive(Debug, Clone, Copy, PartialEq)]
+#[repr(C, align(64))]
+struct Lanes<const L: usize>([f64; L]);
+
+impl<const L: usize> std::ops::Deref for Lanes<L> {
+    type Target = [f64; L];
+    #[inline(always)]
+    fn deref(&self) -> &[f64; L] {
+        &self.0
+    }
+}
+
+impl<const L: usize> std::ops::DerefMut for Lanes<L> {
+    #[inline(always)]
+    fn deref_mut(&mut self) -> &mut [f64; L] {
+        &mut self.0
+    }
+}
+
+/// The most rows a block of [`Rows`] computes together when the lanes' coefficients differ: one chain
+/// of fused multiply-adds per row and lane vector, enough independent chains to cover the FMA latency,
+/// few enough to stay in registers (the coefficients are memory operands).
 const BLOCK: usize = 8;
 
-/// The rows of a per-lane matrix over z, in blocks of at most [`BLOCK`] rows (as even as possible, so
-/// no row is padded), only the columns nonzero in some row of the block and some lane.
+/// The most rows a block computes together when every lane has the same coefficients: each coefficient
+/// is broadcast into a register of its own, so one row fewer than [`BLOCK`] keeps the accumulators, the
+/// column of z and the coefficient in the sixteen AVX2 registers (measured: 6 beat 7 and 8).
+const BLOCK_UNIFORM: usize = 6;
+
+/// A block's fixed cost in [`Rows`], in multiply-adds: the call, the loop and the stores of its rows.
+const BLOCK_COST: usize = 6;
+
+/// The rows of a per-lane matrix over z, in blocks of consecutive rows (at most [`BLOCK`], grown while
+/// the rows share their columns), only the columns nonzero in some row of the block and some lane. When every
+/// lane's matrix is the same (the lanes of one parameter set), one coefficient per entry instead of
+/// one per lane: half the memory traffic of the step.
 #[derive(Debug, Clone)]
 struct Rows<const L: usize> {
     rows: usize,
     /// Per block: its first row, its row count, its range in `cols`, and where its coefficients start
-    /// in `coefs` (the block's row count of them per column, in the order of `cols`).
+    /// in `coefs` (or `uniform`): the block's row count of them per column, in the order of `cols`.
     blocks: Vec<(usize, usize, usize, usize, usize)>,
     cols: Vec<usize>,
-    coefs: Vec<[f64; L]>,
+    coefs: Vec<Lanes<L>>,
+    /// The coefficients when every lane has the same matrix (then `coefs` is empty).
+    uniform: Option<Vec<f64>>,
 }
 
 impl<const L: usize> Rows<L> {
     /// Packs lane l's matrix `lanes[l]` (all of the same shape) lane-wise.
     fn pack(lanes: [&DMatrix<f64>; L]) -> Self {
+        let same = lanes
+            .iter()
+            .all(|m| std::ptr::eq(*m, lanes[0]) || *m == lanes[0]);
         let (rows, width) = lanes[0].shape();
-        let count = rows.div_ceil(BLOCK);
+        let limit = if same { BLOCK_UNIFORM } else { BLOCK };
+        let pattern = |r: usize| -> Vec<bool> {
+            (0..width)
+                .map(|c| lanes.iter().any(|m| m[(r, c)] != 0.0))
+                .collect()
+        };
+        let count = |p: &[bool]| p.iter().filter(|&&b| b).count();
         let mut out = Rows {
             rows,
-            blocks: Vec::with_capacity(count),
+            blocks: Vec::new(),
             cols: Vec::new(),
             coefs: Vec::new(),
+            uniform: same.then(Vec::new),
         };
         let mut r0 = 0;
-        for k in 0..count {
-            // Blocks of rows / count rounded, the remainder spread over the first blocks.
-            let size = rows / count + usize::from(k < rows % count);
-            let (first, first_coef) = (out.cols.len(), out.coefs.len());
-            for c in 0..width {
-                if (r0..r0 + size).any(|r| lanes.iter().any(|m| m[(r, c)] != 0.0)) {
-                    out.cols.push(c);
-                    for r in r0..r0 + size {
-                        out.coefs.push(std::array::from_fn(|l| lanes[l][(r, c)]));
+        while r0 < rows {
+            // Grow the block while a row shares enough of its columns: the multiply-adds of the
+            // block with the row (every row of a block runs over all of the block's columns) must be
+            // fewer than those of the two apart plus a block's fixed cost.
+            let mut union = pattern(r0);
+            let mut size = 1;
+            while r0 + size < rows && size < limit {
+                let next = pattern(r0 + size);
+                let merged: Vec<bool> = union.iter().zip(&next).map(|(a, b)| *a || *b).collect();
+                if (size + 1) * count(&merged) >= size * count(&union) + count(&next) + BLOCK_COST {
+                    break;
+                }
+                union = merged;
+                size += 1;
+            }
+            let first = out.cols.len();
+            let first_coef = out.uniform.as_ref().map_or(out.coefs.len(), Vec::len);
+            for c in (0..width).filter(|&c| union[c]) {
+                out.cols.push(c);
+                for r in r0..r0 + size {
+                    match &mut out.uniform {
+                        Some(u) => u.push(lanes[0][(r, c)]),
+                        None => out
+                            .coefs
+                            .push(Lanes(std::array::from_fn(|l| lanes[l][(r, c)]))),
                     }
                 }
             }
@@ -293,11 +376,24 @@ impl<const L: usize> Rows<L> {
 
     /// Every row times z into `out` (at least as long as the rows).
     #[inline(always)]
-    fn apply(&self, z: &[[f64; L]], out: &mut [[f64; L]]) {
+    fn apply(&self, z: &[Lanes<L>], out: &mut [Lanes<L>]) {
         for &(r0, size, s, e, c) in &self.blocks {
             let cols = &self.cols[s..e];
-            let coefs = &self.coefs[c..c + (e - s) * size];
             let out = &mut out[r0..r0 + size];
+            let n = (e - s) * size;
+            if let Some(u) = &self.uniform {
+                let coefs = &u[c..c + n];
+                match size {
+                    1 => block_uniform::<L, 1>(cols, coefs, z, out),
+                    2 => block_uniform::<L, 2>(cols, coefs, z, out),
+                    3 => block_uniform::<L, 3>(cols, coefs, z, out),
+                    4 => block_uniform::<L, 4>(cols, coefs, z, out),
+                    5 => block_uniform::<L, 5>(cols, coefs, z, out),
+                    _ => block_uniform::<L, BLOCK_UNIFORM>(cols, coefs, z, out),
+                }
+                continue;
+            }
+            let coefs = &self.coefs[c..c + n];
             match size {
                 1 => block::<L, 1>(cols, coefs, z, out),
                 2 => block::<L, 2>(cols, coefs, z, out),
@@ -318,13 +414,13 @@ impl<const L: usize> Rows<L> {
 #[inline(never)]
 fn block<const L: usize, const B: usize>(
     cols: &[usize],
-    coefs: &[[f64; L]],
-    z: &[[f64; L]],
-    out: &mut [[f64; L]],
+    coefs: &[Lanes<L>],
+    z: &[Lanes<L>],
+    out: &mut [Lanes<L>],
 ) {
     let mut acc = [[0.0; L]; B];
     for (c, &j) in coefs.chunks_exact(B).zip(cols) {
-        let Ok(c) = <&[[f64; L]; B]>::try_from(c) else {
+        let Ok(c) = <&[Lanes<L>; B]>::try_from(c) else {
             continue;
         };
         let v = &z[j];
@@ -335,13 +431,38 @@ fn block<const L: usize, const B: usize>(
         }
     }
     for (o, a) in out.iter_mut().zip(acc) {
-        *o = a;
+        o.0 = a;
+    }
+}
+
+/// [`block`] with one coefficient for every lane (broadcast).
+#[inline(never)]
+fn block_uniform<const L: usize, const B: usize>(
+    cols: &[usize],
+    coefs: &[f64],
+    z: &[Lanes<L>],
+    out: &mut [Lanes<L>],
+) {
+    let mut acc = [[0.0; L]; B];
+    for (c, &j) in coefs.chunks_exact(B).zip(cols) {
+        let Ok(c) = <&[f64; B]>::try_from(c) else {
+            continue;
+        };
+        let v = &z[j];
+        for b in 0..B {
+            for l in 0..L {
+                acc[b][l] = fma(c[b], v[l], acc[b][l]);
+            }
+        }
+    }
+    for (o, a) in out.iter_mut().zip(acc) {
+        o.0 = a;
     }
 }
 
 /// The column layout of z: x, u, the roads and road velocities at the sample, then the step's later
 /// road samples (ZOH: the roads at the end; RK4: roads and velocities at the middle, then at the end).
-#[derive(Debug, Clone, Copy)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
 struct Layout {
     n: usize,
     nu: usize,
@@ -596,14 +717,9 @@ impl<'m> Plan<'m> {
 
     /// The multiply-adds per lane and step the kernel does for `run` (its own pattern, one lane).
     pub fn work(&self, run: &Run<'_>) -> StepWork {
-        let lay = Layout {
-            n: run.numeric.a.nrows(),
-            nu: run.numeric.bu.ncols(),
-            nr: run.numeric.bw.ncols(),
-            rk4: self.options.integrator == Integrator::Rk4,
-        };
+        let lay = self.layout(run.numeric);
         let (s, _) = step_matrix(run.numeric, lay, self.options.dt);
-        let (p, _) = self.probes(run, lay);
+        let (p, _) = self.probes(run.numeric, run.values, lay);
         let sensors = if *run.controller.law() == Law::Passive {
             0
         } else {
@@ -622,11 +738,82 @@ impl<'m> Plan<'m> {
         }
     }
 
-    /// Simulates `runs` (any number, `L` at a time) and gives each its outcome, in order.
+    fn layout(&self, numeric: &NumericSystem) -> Layout {
+        Layout {
+            n: numeric.a.nrows(),
+            nu: numeric.bu.ncols(),
+            nr: numeric.bw.ncols(),
+            rk4: self.options.integrator == Integrator::Rk4,
+        }
+    }
+
+    /// The setup of runs with parameter values `values` and their numeric matrices `numeric`: the step
+    /// matrix, RK4's step check (the scalar path's error if the step is beyond RK4's limit) and the
+    /// probes. Build it once per parameter set and share it among the lanes that have it.
+    pub fn setup(&self, numeric: &NumericSystem, values: &[f64]) -> Result<Setup, SimulateError> {
+        self.options.checked_steps()?;
+        let dt = self.options.dt;
+        let lay = self.layout(numeric);
+        let (step, radius) = step_matrix(numeric, lay, dt);
+        // RK4's check needs A's eigenvalues only when |lambda| dt could reach the stability region's
+        // boundary: below RK4_SMALLEST_STABILITY_RADIUS every direction is stable, so the decision
+        // is the scalar path's.
+        if lay.rk4 && (radius * dt > RK4_SMALLEST_STABILITY_RADIUS || radius.is_nan()) {
+            rk4_step_check(&numeric.a, dt)?;
+        }
+        let (probes, statics) = self.probes(numeric, values, lay);
+        Ok(Setup {
+            lay,
+            step,
+            probes,
+            statics,
+        })
+    }
+
+    /// Simulates `runs` (any number, `L` at a time) and gives each its outcome, in order; each run is
+    /// set up on its own ([`Plan::setup`]).
     pub fn run<const L: usize>(&self, runs: &[Run<'_>]) -> Vec<Outcome> {
         const { assert!(L > 0, "a batch needs at least one lane") };
-        let mut out = Vec::with_capacity(runs.len());
-        for chunk in runs.chunks(L.max(1)) {
+        // The scalar path's checks, in its order: the road's channels, then the step.
+        let setups: Vec<Result<Setup, SimulateError>> = runs
+            .iter()
+            .map(|r| {
+                let expected = r.numeric.bw.ncols();
+                if r.road.channels() != expected {
+                    return Err(SimulateError::RoadChannels {
+                        expected,
+                        found: r.road.channels(),
+                    });
+                }
+                self.setup(r.numeric, r.values)
+            })
+            .collect();
+        let lanes: Vec<Lane<'_>> = runs
+            .iter()
+            .zip(&setups)
+            .filter_map(|(r, s)| {
+                Some(Lane {
+                    setup: s.as_ref().ok()?,
+                    controller: r.controller,
+                    road: r.road,
+                })
+            })
+            .collect();
+        let mut done = self.run_lanes::<L>(&lanes).into_iter();
+        setups
+            .into_iter()
+            .map(|s| match s {
+                Ok(_) => done.next().unwrap_or(Outcome::NonFinite),
+                Err(e) => Outcome::Failed(e),
+            })
+            .collect()
+    }
+
+    /// Simulates set-up `lanes` (any number, `L` at a time) and gives each its outcome, in order.
+    pub fn run_lanes<const L: usize>(&self, lanes: &[Lane<'_>]) -> Vec<Outcome> {
+        const { assert!(L > 0, "a batch needs at least one lane") };
+        let mut out = Vec::with_capacity(lanes.len());
+        for chunk in lanes.chunks(L.max(1)) {
             out.extend(self.batch::<L>(chunk));
         }
         out
@@ -645,67 +832,35 @@ impl<'m> Plan<'m> {
         }
     }
 
-    /// Up to L runs as one batch.
-    fn batch<const L: usize>(&self, runs: &[Run<'_>]) -> Vec<Outcome> {
+    /// Up to L set-up lanes as one batch.
+    fn batch<const L: usize>(&self, runs: &[Lane<'_>]) -> Vec<Outcome> {
         let steps = match self.options.checked_steps() {
             Ok(s) => s,
             Err(e) => return runs.iter().map(|_| Outcome::Failed(e.clone())).collect(),
         };
-        let dt = self.options.dt;
-        let rk4 = self.options.integrator == Integrator::Rk4;
         let Some(first) = runs.first() else {
             return Vec::new();
         };
-        let lay = Layout {
-            n: first.numeric.a.nrows(),
-            nu: first.numeric.bu.ncols(),
-            nr: first.numeric.bw.ncols(),
-            rk4,
-        };
-        // Setup checks and step matrices, lane by lane (the scalar path's checks, in its order).
+        let lay = first.setup.lay;
         let mut outcomes: Vec<Option<Outcome>> = vec![None; runs.len()];
-        let mut steps_of: Vec<Option<DMatrix<f64>>> = vec![None; runs.len()];
         for (k, run) in runs.iter().enumerate() {
-            let shape = (
-                run.numeric.a.nrows(),
-                run.numeric.bu.ncols(),
-                run.numeric.bw.ncols(),
-            );
-            if run.road.channels() != shape.2 {
+            if run.road.channels() != run.setup.lay.nr {
                 outcomes[k] = Some(Outcome::Failed(SimulateError::RoadChannels {
-                    expected: shape.2,
+                    expected: run.setup.lay.nr,
                     found: run.road.channels(),
                 }));
-                continue;
-            }
-            if shape != (lay.n, lay.nu, lay.nr) || run.controller.sensors().len() != lay.nu {
+            } else if run.setup.lay != lay || run.controller.sensors().len() != lay.nu {
                 // Not one study; cannot happen from the sweep. Leave it to the scalar path.
                 outcomes[k] = Some(Outcome::NonFinite);
-                continue;
             }
-            let (s, radius) = step_matrix(run.numeric, lay, dt);
-            // RK4's check needs A's eigenvalues only when |lambda| dt could reach the stability region's
-            // boundary: below RK4_SMALLEST_STABILITY_RADIUS every direction is stable, so the decision
-            // is the scalar path's.
-            if rk4
-                && (radius * dt > RK4_SMALLEST_STABILITY_RADIUS || radius.is_nan())
-                && let Err(e) = rk4_step_check(&run.numeric.a, dt)
-            {
-                outcomes[k] = Some(Outcome::Failed(e));
-                continue;
-            }
-            steps_of[k] = Some(s);
         }
-        let live: Vec<usize> = (0..runs.len()).filter(|&k| steps_of[k].is_some()).collect();
+        let live: Vec<usize> = (0..runs.len()).filter(|&k| outcomes[k].is_none()).collect();
         if live.is_empty() {
             return outcomes.into_iter().map(|o| o.expect("failed")).collect();
         }
         // Lane l runs live[l]; the lanes beyond are copies of the last live run, their results dropped.
-        let map: [usize; L] = std::array::from_fn(|l| live[l.min(live.len() - 1)]);
-        let lane_steps: [&DMatrix<f64>; L] =
-            std::array::from_fn(|l| steps_of[map[l]].as_ref().expect("live"));
-        let lanes: [Run<'_>; L] = std::array::from_fn(|l| runs[map[l]]);
-        let metrics = self.simulate::<L>(&lanes, lane_steps, lay, steps);
+        let lanes: [Lane<'_>; L] = std::array::from_fn(|l| runs[live[l.min(live.len() - 1)]]);
+        let metrics = self.simulate::<L>(&lanes, lay, steps);
         for (l, &k) in live.iter().enumerate() {
             outcomes[k] = Some(metrics[l].clone());
         }
@@ -717,10 +872,13 @@ impl<'m> Plan<'m> {
 
     /// The probes of a lane: rows over z (see the plan's lists for their order), and the tyres' static
     /// loads (`None` when the stiffness matrix is singular).
-    fn probes(&self, run: &Run<'_>, lay: Layout) -> (DMatrix<f64>, Option<Vec<f64>>) {
+    fn probes(
+        &self,
+        num: &NumericSystem,
+        values: &[f64],
+        lay: Layout,
+    ) -> (DMatrix<f64>, Option<Vec<f64>>) {
         let model = self.model;
-        let num = run.numeric;
-        let values = run.values;
         let width = lay.width();
         let mut rows: Vec<Vec<f64>> = Vec::new();
         // [A | Bu | Bw | Bw_rate] row i, scaled, added to `row`.
@@ -823,8 +981,7 @@ impl<'m> Plan<'m> {
     /// Simulates L lanes (all set up) and reduces their metrics.
     fn simulate<const L: usize>(
         &self,
-        lanes: &[Run<'_>; L],
-        step_matrices: [&DMatrix<f64>; L],
+        lanes: &[Lane<'_>; L],
         lay: Layout,
         steps: usize,
     ) -> [Outcome; L] {
@@ -832,16 +989,9 @@ impl<'m> Plan<'m> {
         let rk4 = lay.rk4;
         let (n, nu, nr) = (lay.n, lay.nu, lay.nr);
         let width = lay.width();
-        let step = Rows::<L>::pack(step_matrices);
-        // Probes.
-        let mut probe_mats = Vec::with_capacity(L);
-        let mut statics: Vec<Option<Vec<f64>>> = Vec::with_capacity(L);
-        for run in lanes.iter() {
-            let (m, s) = self.probes(run, lay);
-            probe_mats.push(m);
-            statics.push(s);
-        }
-        let probes = Rows::<L>::pack(std::array::from_fn(|l| &probe_mats[l]));
+        let step = Rows::<L>::pack(std::array::from_fn(|l| &lanes[l].setup.step));
+        let probes = Rows::<L>::pack(std::array::from_fn(|l| &lanes[l].setup.probes));
+        let statics: [&Option<Vec<f64>>; L] = std::array::from_fn(|l| &lanes[l].setup.statics);
         let (nv, na) = (self.values.len(), self.accelerations.len());
         let ns = if self.suspension {
             probes.len() - nv - na - usize::from(self.comfort.is_some()) - self.tyres.len()
@@ -875,12 +1025,12 @@ impl<'m> Plan<'m> {
         let mut heights = vec![0.0; nr];
         let mut rates = vec![0.0; nr];
         // Writes road point k into z's columns at `hcol` (heights) and `rcol` (velocities, if any).
-        let mut road_point = |z: &mut [[f64; L]], k: usize, hcol: usize, rcol: Option<usize>| {
+        let mut road_point = |z: &mut [Lanes<L>], k: usize, hcol: usize, rcol: Option<usize>| {
             if let Some(t) = table {
                 for ch in 0..nr {
-                    z[hcol + ch] = [t.heights[k * nr + ch]; L];
+                    z[hcol + ch] = Lanes([t.heights[k * nr + ch]; L]);
                     if let Some(rc) = rcol {
-                        z[rc + ch] = [t.rates[k * nr + ch]; L];
+                        z[rc + ch] = Lanes([t.rates[k * nr + ch]; L]);
                     }
                 }
             } else if shared {
@@ -888,9 +1038,9 @@ impl<'m> Plan<'m> {
                     .road
                     .sample(point_time(k, dt), &mut heights, &mut rates);
                 for ch in 0..nr {
-                    z[hcol + ch] = [heights[ch]; L];
+                    z[hcol + ch] = Lanes([heights[ch]; L]);
                     if let Some(rc) = rcol {
-                        z[rc + ch] = [rates[ch]; L];
+                        z[rc + ch] = Lanes([rates[ch]; L]);
                     }
                 }
             } else {
@@ -907,10 +1057,10 @@ impl<'m> Plan<'m> {
         };
 
         // State and trackers.
-        let mut z = vec![[0.0; L]; width];
-        let mut next = vec![[0.0; L]; width];
-        let mut pv = vec![[0.0; L]; probes.len()];
-        let mut sv = vec![[0.0; L]; 2 * nu];
+        let mut z = vec![Lanes([0.0; L]); width];
+        let mut next = vec![Lanes([0.0; L]); width];
+        let mut pv = vec![Lanes([0.0; L]); probes.len()];
+        let mut sv = vec![Lanes([0.0; L]); 2 * nu];
         let mut value_stats = vec![Stats::<L>::new(); nv];
         let mut acc_stats = vec![Stats::<L>::new(); na];
         let mut sus = Stats::<L>::new();
@@ -918,14 +1068,14 @@ impl<'m> Plan<'m> {
         let static_load: Vec<[f64; L]> = (0..self.tyres.len())
             .map(|t| std::array::from_fn(|l| statics[l].as_ref().map_or(f64::INFINITY, |s| s[t])))
             .collect();
-        let mut lift_off = vec![[f64::NAN; L]; self.tyres.len()];
+        let mut lift_off = vec![[f64::INFINITY; L]; self.tyres.len()];
         let mut force = [0.0f64; L];
         let filter = self.comfort.as_ref().map(|(_, f)| f);
         let filter_rows = filter.map(|f| Rows::<L>::pack([&f.step; L]));
         let fm = filter.map_or(0, |f| f.order);
         // The filter's z: its state, the previous input, the input; and its step's result.
-        let mut fz = vec![[0.0; L]; fm + 2];
-        let mut fout = vec![[0.0; L]; fm + 1];
+        let mut fz = vec![Lanes([0.0; L]); fm + 2];
+        let mut fout = vec![Lanes([0.0; L]); fm + 1];
         let (mut c_sum_sq, mut c_sum_4, mut c_peak) = ([0.0f64; L], [0.0f64; L], [0.0f64; L]);
         let mut finite = [true; L];
 
@@ -956,7 +1106,7 @@ impl<'m> Plan<'m> {
                         }
                         u[l] = min(max(f, -max_force[l]), max_force[l]);
                     }
-                    z[lay.u() + a] = u;
+                    z[lay.u() + a] = Lanes(u);
                 }
             }
             // Metrics of this sample.
@@ -990,7 +1140,7 @@ impl<'m> Plan<'m> {
                     for (x, y) in fz[..fm].iter_mut().zip(&fout) {
                         *x = *y;
                     }
-                    fout[fm]
+                    fout[fm].0
                 } else {
                     std::array::from_fn(|l| f.d * a[l])
                 };
@@ -1010,6 +1160,7 @@ impl<'m> Plan<'m> {
                     }
                 }
             }
+            let now = i as f64;
             for (t, s) in tyre_stats.iter_mut().enumerate() {
                 let d = &pv[tyre_probe + t];
                 let st = &static_load[t];
@@ -1018,9 +1169,9 @@ impl<'m> Plan<'m> {
                     s.peak[l] = max(s.peak[l], d[l].abs());
                     s.min[l] = min(s.min[l], d[l]);
                     s.sum_sq[l] = fma(d[l], d[l], s.sum_sq[l]);
-                    if lift[l].is_nan() && st[l] + d[l] < 0.0 {
-                        lift[l] = i as f64;
-                    }
+                    // The first sample with a negative total load (samples count up), as a select.
+                    let at = if st[l] + d[l] < 0.0 { now } else { f64::INFINITY };
+                    lift[l] = min(lift[l], at);
                 }
             }
             if i == steps {
@@ -1132,7 +1283,7 @@ impl<'m> Plan<'m> {
                             TyreStatistic::MinTotalLoad => Some(st + t.min[l]),
                             TyreStatistic::LiftOffTime => {
                                 let i = lift_off[k][l];
-                                (!i.is_nan()).then_some(i * metric_dt)
+                                i.is_finite().then_some(i * metric_dt)
                             }
                         }
                     }
@@ -1141,5 +1292,60 @@ impl<'m> Plan<'m> {
                 .collect();
             Outcome::Metrics(values)
         })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The rows times z, densely, lane by lane.
+    fn dense<const L: usize>(m: [&DMatrix<f64>; L], z: &[Lanes<L>]) -> Vec<[f64; L]> {
+        (0..m[0].nrows())
+            .map(|r| {
+                std::array::from_fn(|l| (0..m[l].ncols()).map(|c| m[l][(r, c)] * z[c][l]).sum())
+            })
+            .collect()
+    }
+
+    fn check<const L: usize>(m: [&DMatrix<f64>; L], uniform: bool) -> Rows<L> {
+        let width = m[0].ncols();
+        let z: Vec<Lanes<L>> = (0..width)
+            .map(|c| Lanes(std::array::from_fn(|l| 0.5 + c as f64 * 0.25 - l as f64 * 0.125)))
+            .collect();
+        let rows = Rows::<L>::pack(m);
+        assert_eq!(rows.uniform.is_some(), uniform);
+        let mut out = vec![Lanes([f64::NAN; L]); rows.len()];
+        rows.apply(&z, &mut out);
+        for (r, (got, want)) in out.iter().zip(dense(m, &z)).enumerate() {
+            for l in 0..L {
+                assert!((got[l] - want[l]).abs() <= 1e-12 * want[l].abs().max(1.0), "row {r}");
+            }
+        }
+        rows
+    }
+
+    #[test]
+    fn rows_pack_shared_and_per_lane_matrices_and_multiply_alike() {
+        // A block-diagonal pattern (pairs of rows with their own columns) and a dense last row.
+        let m = DMatrix::from_fn(9, 10, |r, c| {
+            let pair = r < 8 && (c / 2 == r / 2 || c >= 8);
+            if pair || r == 8 {
+                1.0 + r as f64 + 0.1 * c as f64
+            } else {
+                0.0
+            }
+        });
+        let shared = check::<4>([&m; 4], true);
+        // The pairs stay apart: 4 blocks of 2 rows over 4 columns, and the dense row alone.
+        assert_eq!(shared.fmas(), 4 * 2 * 4 + 10);
+        let other = m.map(|v| 2.0 * v);
+        let per_lane = check::<4>([&m, &other, &m, &m], false);
+        assert_eq!(per_lane.fmas(), shared.fmas());
+        // Dense rows share every column: blocks of the most rows.
+        let full = DMatrix::from_fn(14, 21, |r, c| (r * 21 + c) as f64 + 1.0);
+        let dense_rows = check::<8>([&full; 8], true);
+        assert_eq!(dense_rows.blocks.len(), 14usize.div_ceil(BLOCK_UNIFORM));
+        assert_eq!(dense_rows.fmas(), 14 * 21);
     }
 }

@@ -116,8 +116,91 @@ impl Weighting {
         out
     }
 
-    /// The weighting as a continuous state space x' = A x + B a, y = C x + D a (two states per section).
+    /// The weighting as a continuous state space x' = A x + B a, y = C x + D a (two states per section):
+    /// its partial fractions (A block diagonal, one 2 x 2 block per complex pole pair and one entry per
+    /// real pole, so the discretised filter has a quarter of the cascade's coupling terms), or, where
+    /// two poles coincide, the cascade of the sections.
     pub fn state_space(&self) -> (DMatrix<f64>, DMatrix<f64>, DMatrix<f64>, f64) {
+        self.partial_fractions()
+            .unwrap_or_else(|| self.cascade_state_space())
+    }
+
+    /// The poles of the sections' denominators s^2 + a1 s + a0, the upper one of each complex pair first.
+    fn poles(&self) -> Vec<Complex<f64>> {
+        let mut poles = Vec::new();
+        for s in self.sections() {
+            let (a1, a0) = (s.a[0], s.a[1]);
+            let disc = a1 * a1 - 4.0 * a0;
+            if disc < 0.0 {
+                let p = Complex::new(-0.5 * a1, 0.5 * (-disc).sqrt());
+                poles.extend([p, p.conj()]);
+            } else {
+                // The larger root without cancellation, the other from the product a0.
+                let big = -0.5 * (a1 + a1.signum() * disc.sqrt());
+                let other = if big != 0.0 { a0 / big } else { 0.0 };
+                poles.extend([Complex::new(big, 0.0), Complex::new(other, 0.0)]);
+            }
+        }
+        poles
+    }
+
+    /// H(s) = D + sum of r_i / (s - p_i) over distinct poles, realised with real coefficients; `None`
+    /// where two poles (nearly) coincide.
+    fn partial_fractions(&self) -> Option<(DMatrix<f64>, DMatrix<f64>, DMatrix<f64>, f64)> {
+        let sections = self.sections();
+        let poles = self.poles();
+        let n = poles.len();
+        let scale = poles.iter().map(|p| p.norm()).fold(0.0, f64::max);
+        for i in 0..n {
+            for j in 0..i {
+                if (poles[i] - poles[j]).norm() <= 1e-9 * scale {
+                    return None;
+                }
+            }
+        }
+        let numerator = |s: Complex<f64>| {
+            sections
+                .iter()
+                .map(|q| (s * q.b[0] + q.b[1]) * s + q.b[2])
+                .product::<Complex<f64>>()
+                * self.gain
+        };
+        let residue = |i: usize| {
+            let p = poles[i];
+            let others: Complex<f64> = (0..n).filter(|&j| j != i).map(|j| p - poles[j]).product();
+            numerator(p) / others
+        };
+        let d = sections.iter().map(|q| q.b[0]).product::<f64>() * self.gain;
+        let (mut a, mut b, mut c) = (
+            DMatrix::zeros(n, n),
+            DMatrix::zeros(n, 1),
+            DMatrix::zeros(1, n),
+        );
+        let mut i = 0;
+        while i < n {
+            let (p, r) = (poles[i], residue(i));
+            if p.im != 0.0 {
+                // r/(s - p) + conj(r)/(s - conj(p)) = (2 Re r s - 2 Re(r conj p)) / (s^2 - 2 Re p s + |p|^2),
+                // in companion form: x1' = x2, x2' = -|p|^2 x1 + 2 Re p x2 + a.
+                a[(i, i + 1)] = 1.0;
+                a[(i + 1, i)] = -p.norm_sqr();
+                a[(i + 1, i + 1)] = 2.0 * p.re;
+                b[(i + 1, 0)] = 1.0;
+                c[(0, i)] = -2.0 * (r * p.conj()).re;
+                c[(0, i + 1)] = 2.0 * r.re;
+                i += 2;
+            } else {
+                a[(i, i)] = p.re;
+                b[(i, 0)] = 1.0;
+                c[(0, i)] = r.re;
+                i += 1;
+            }
+        }
+        Some((a, b, c, d))
+    }
+
+    /// The weighting as the cascade of its sections (each section's input the previous one's output).
+    fn cascade_state_space(&self) -> (DMatrix<f64>, DMatrix<f64>, DMatrix<f64>, f64) {
         let sections = self.sections();
         let n = 2 * sections.len();
         let mut a = DMatrix::zeros(n, n);
@@ -147,6 +230,32 @@ impl Weighting {
     }
 }
 
+/// The diagonal blocks of a square matrix: the finest split into consecutive index ranges with no
+/// entry coupling two of them (one range when the matrix is not block diagonal).
+fn diagonal_blocks(a: &DMatrix<f64>) -> Vec<std::ops::Range<usize>> {
+    let n = a.nrows();
+    let mut blocks = Vec::new();
+    let mut start = 0;
+    while start < n {
+        let mut end = start + 1;
+        let mut k = start;
+        while k < end {
+            for j in 0..n {
+                if a[(k, j)] != 0.0 || a[(j, k)] != 0.0 {
+                    if j < start {
+                        return vec![0..n];
+                    }
+                    end = end.max(j + 1);
+                }
+            }
+            k += 1;
+        }
+        blocks.push(start..end);
+        start = end;
+    }
+    blocks
+}
+
 /// The weighting filter discretised for one sample interval; feed it samples one at a time.
 #[derive(Debug, Clone)]
 pub struct WeightingFilter {
@@ -165,16 +274,32 @@ impl WeightingFilter {
     pub fn new(weighting: &Weighting, dt: f64) -> Self {
         let (a, b, c, d) = weighting.state_space();
         let n = a.nrows();
-        let h = hold_matrices(&a, &DMatrix::zeros(n, 0), &b, dt);
+        // Each diagonal block on its own, so that the zeros between blocks stay exact zeros (the
+        // discretisation of the whole matrix leaves rounding noise there).
+        let mut phi = DMatrix::zeros(n, n);
+        let mut gamma0 = DMatrix::zeros(n, 1);
+        let mut gamma1 = DMatrix::zeros(n, 1);
+        for block in diagonal_blocks(&a) {
+            let (i, m) = (block.start, block.len());
+            let h = hold_matrices(
+                &a.view((i, i), (m, m)).into_owned(),
+                &DMatrix::zeros(m, 0),
+                &b.view((i, 0), (m, 1)).into_owned(),
+                dt,
+            );
+            phi.view_mut((i, i), (m, m)).copy_from(&h.phi);
+            gamma0.view_mut((i, 0), (m, 1)).copy_from(&h.gamma_foh0);
+            gamma1.view_mut((i, 0), (m, 1)).copy_from(&h.gamma_foh1);
+        }
         let row_major = |m: &DMatrix<f64>| -> Vec<f64> {
             (0..m.nrows())
                 .flat_map(|r| (0..m.ncols()).map(move |col| m[(r, col)]))
                 .collect()
         };
         WeightingFilter {
-            phi: row_major(&h.phi),
-            input0: h.gamma_foh0.column(0).iter().copied().collect(),
-            input1: h.gamma_foh1.column(0).iter().copied().collect(),
+            phi: row_major(&phi),
+            input0: gamma0.column(0).iter().copied().collect(),
+            input1: gamma1.column(0).iter().copied().collect(),
             c: c.row(0).iter().copied().collect(),
             d,
             x: vec![0.0; n],
@@ -429,7 +554,66 @@ mod tests {
 
     #[test]
     fn the_state_space_is_the_same_filter() {
-        let (a, b, c, d) = WK.state_space();
+        let parallel = WK.partial_fractions().expect("Wk's poles are distinct");
+        for (a, b, c, d) in [parallel, WK.cascade_state_space()] {
+            check_state_space(&a, &b, &c, d);
+        }
+        // The partial fractions are block diagonal: one 2 x 2 block per pole pair.
+        let (a, ..) = WK.state_space();
+        for i in 0..a.nrows() {
+            for j in 0..a.ncols() {
+                assert!(i / 2 == j / 2 || a[(i, j)] == 0.0, "A[{i}, {j}] = {}", a[(i, j)]);
+            }
+        }
+        // A weighting with a repeated pole falls back to the cascade.
+        let repeated = Weighting {
+            f2: 0.4,
+            q2: WK.q1,
+            transition: None,
+            step: None,
+            ..WK
+        };
+        assert!(repeated.partial_fractions().is_none());
+        let (a, b, c, d) = repeated.state_space();
+        check_state_space_of(&repeated, &a, &b, &c, d);
+    }
+
+    #[test]
+    fn diagonal_blocks_split_only_where_nothing_couples() {
+        let mut a = DMatrix::<f64>::zeros(5, 5);
+        a[(0, 1)] = 1.0;
+        a[(2, 2)] = -1.0;
+        a[(4, 3)] = 2.0;
+        assert_eq!(diagonal_blocks(&a), vec![0..2, 2..3, 3..5]);
+        a[(3, 0)] = 1.0;
+        assert_eq!(diagonal_blocks(&a), vec![0..5]);
+        // The filter discretised block by block is the filter discretised whole.
+        let dt = 1e-3;
+        let (a, b, _, _) = WK.state_space();
+        let whole = hold_matrices(&a, &DMatrix::zeros(a.nrows(), 0), &b, dt);
+        let f = WeightingFilter::new(&WK, dt);
+        let (phi, input0, input1, _, _) = f.parts();
+        let n = a.nrows();
+        for r in 0..n {
+            for k in 0..n {
+                assert!((phi[r * n + k] - whole.phi[(r, k)]).abs() < 1e-12, "phi[{r}, {k}]");
+            }
+            assert!((input0[r] - whole.gamma_foh0[(r, 0)]).abs() < 1e-12 * 1e3);
+            assert!((input1[r] - whole.gamma_foh1[(r, 0)]).abs() < 1e-12 * 1e3);
+        }
+    }
+
+    fn check_state_space(a: &DMatrix<f64>, b: &DMatrix<f64>, c: &DMatrix<f64>, d: f64) {
+        check_state_space_of(&WK, a, b, c, d);
+    }
+
+    fn check_state_space_of(
+        w: &Weighting,
+        a: &DMatrix<f64>,
+        b: &DMatrix<f64>,
+        c: &DMatrix<f64>,
+        d: f64,
+    ) {
         for f in [0.3, 1.0, 5.0, 20.0, 150.0] {
             let s = Complex::new(0.0, 2.0 * PI * f);
             let n = a.nrows();
@@ -440,8 +624,9 @@ mod tests {
                 .expect("regular");
             let h = (c.map(|v| Complex::new(v, 0.0)) * x)[(0, 0)] + d;
             assert!(
-                (h - WK.response(f)).norm() < 1e-9 * WK.factor(f).max(1e-3),
-                "{f} Hz"
+                (h - w.response(f)).norm() < 1e-9 * w.factor(f).max(1e-3),
+                "{f} Hz: {h} vs {}",
+                w.response(f)
             );
         }
     }

@@ -487,3 +487,28 @@ fn hold_propagator_is_hold_step() {
         }
     }
 }
+
+#[test]
+fn lanes_sharing_their_parameters_agree_with_the_scalar_path() {
+    // Only the controller gain differs from lane to lane (as in a sweep over csky), so every lane has
+    // the same step and probe matrices and the batch packs one coefficient for all of them.
+    for (text, options) in [
+        (QUARTER_7DOF, rk4(1e-3)),
+        (QUARTER_7DOF, zoh(1e-3)),
+        (FULL_CAR_PASSENGER, rk4(1e-3)),
+    ] {
+        let n = check::<8>(&Case {
+            text,
+            law: skyhook(SkyhookVariant::Classical),
+            limits: LIMITS,
+            options,
+            profile: Profile::Bump(Bump::default()),
+            right: None,
+            perturb: &["no parameter has this name"],
+            spread: 0.0,
+            runs: 13,
+            seed: 8,
+        });
+        assert!(n > 13 * 20, "{n}");
+    }
+}

@@ -20,7 +20,7 @@ use super::error::CliError;
 use super::load::{self, Loaded, Origin};
 use super::sim::{self, ControllerFile, ControllerKind, IntegratorArg, SimArgs};
 use qov::ParameterSet;
-use qov::core::batch::{LANES, Outcome, Plan, Run};
+use qov::core::batch::{LANES, Lane, Outcome, Plan, Setup};
 use qov::core::control::{Law, Suspension};
 use qov::core::evaluate::NumericSystem;
 use qov::core::model::Role;
@@ -30,7 +30,22 @@ use qov::core::state_space::{RuntimeModel, StateSpace};
 use qov::core::study::{self, Design, Range, RunList, Selection, Shard};
 use std::io::{IsTerminal, Write as _};
 use std::path::{Path, PathBuf};
+use std::sync::{Arc, Mutex};
 use std::time::Instant;
+
+/// The runs the batched path sets up, batches and writes at a time (its memory bound).
+const WINDOW: usize = 4096;
+
+/// The most parameter setups [`SetupCache`] keeps before it starts over.
+const SETUP_CACHE: usize = 8192;
+
+/// The batched path's parameter setups by parameter values (their bits), shared by the windows of a
+/// sweep; `None` where the setup failed (such runs go to the scalar path, which gives the error).
+type SetupCache = Mutex<std::collections::HashMap<Vec<u64>, Option<Arc<Setup>>>>;
+
+fn poisoned() -> CliError {
+    CliError::Invalid("a sweep worker panicked".into())
+}
 
 const SWEEP_HELP: &str = "\
 What can be varied (--vary NAME=START:STOP:COUNT, repeatable)
@@ -413,42 +428,129 @@ impl Study<'_> {
         }
     }
 
-    /// The CSV rows of runs `runs` on the batched kernel. A run the batch cannot finish (its setup
-    /// fails, or its state stops being finite) runs on the scalar path, which gives its error.
+    /// The CSV rows of runs `runs`, in order, on the batched kernel, on every core. Runs with the same
+    /// parameter values (they differ in controller settings) share one [`Setup`], from `cache` or built
+    /// once, and are batched together, so a batch's lanes share its matrices; the runs left over go
+    /// into mixed batches. A run's result does not depend on its lane's neighbours. A run the batch
+    /// cannot finish (its setup fails, or its state stops being finite) runs on the scalar path, which
+    /// gives its error.
     fn rows_batched(
         &self,
         plan: &Plan<'_>,
+        cache: &SetupCache,
         runs: std::ops::Range<usize>,
     ) -> Result<Vec<String>, CliError> {
-        let prepared: Vec<(usize, Vec<f64>, Option<_>)> = runs
+        use rayon::prelude::*;
+        type Prepared = (Vec<f64>, Option<(ParameterSet, Suspension, RoadInput)>);
+        let prepared: Vec<Prepared> = runs
+            .clone()
+            .into_par_iter()
             .map(|run| {
                 let values = self.runs.run_values(run);
-                let ready = self.prepare(&values).ok().and_then(|(p, c, r)| {
-                    let numeric = self.numeric(&p)?;
-                    Some((p, c, r, numeric))
+                let ready = self.prepare(&values).ok();
+                (values, ready)
+            })
+            .collect();
+        // The setup depends on the parameters the model's equations use, not on controller gains kept
+        // beside the model (role `Unused`).
+        let params = &self.loaded.model.parameters;
+        let key = |p: &ParameterSet| {
+            params
+                .iter()
+                .zip(p.values())
+                .filter(|(d, _)| d.role != Role::Unused)
+                .map(|(_, v)| v.to_bits())
+                .collect::<Vec<u64>>()
+        };
+        // Runs by parameter set, in order of first appearance; the setups this window still needs.
+        let mut groups: Vec<(Vec<u64>, Vec<usize>)> = Vec::new();
+        let mut group_of: std::collections::HashMap<Vec<u64>, usize> = Default::default();
+        for (k, (_, ready)) in prepared.iter().enumerate() {
+            if let Some((p, _, _)) = ready {
+                let key = key(p);
+                let g = *group_of.entry(key.clone()).or_insert_with(|| {
+                    groups.push((key, Vec::new()));
+                    groups.len() - 1
                 });
-                (run, values, ready)
+                groups[g].1.push(k);
+            }
+        }
+        let missing: Vec<usize> = {
+            let known = cache.lock().map_err(|_| poisoned())?;
+            (0..groups.len())
+                .filter(|&g| !known.contains_key(&groups[g].0))
+                .collect()
+        };
+        let built: Vec<(Vec<u64>, Option<Arc<Setup>>)> = missing
+            .par_iter()
+            .map(|&g| {
+                let (key, members) = &groups[g];
+                let (p, _, _) = prepared[members[0]].1.as_ref().expect("grouped runs are ready");
+                let setup = self
+                    .numeric(p)
+                    .and_then(|numeric| plan.setup(&numeric, p.values()).ok())
+                    .map(Arc::new);
+                (key.clone(), setup)
             })
             .collect();
-        let batch: Vec<Run<'_>> = prepared
-            .iter()
-            .filter_map(|(_, _, ready)| ready.as_ref())
-            .map(|(p, c, r, numeric)| Run {
-                numeric,
-                values: p.values(),
-                controller: c,
-                road: r,
+        let setups: Vec<Option<Arc<Setup>>> = {
+            let mut known = cache.lock().map_err(|_| poisoned())?;
+            if known.len() + built.len() > SETUP_CACHE {
+                known.clear();
+            }
+            let mut fresh: std::collections::HashMap<Vec<u64>, Option<Arc<Setup>>> =
+                built.into_iter().collect();
+            let setups = groups
+                .iter()
+                .map(|(key, _)| match fresh.get(key) {
+                    Some(s) => s.clone(),
+                    None => known.get(key).cloned().flatten(),
+                })
+                .collect();
+            known.extend(fresh.drain());
+            setups
+        };
+        // Batches: each parameter set's runs in lanes of LANES, then the rest of every set mixed.
+        let mut batches: Vec<Vec<(usize, usize)>> = Vec::new();
+        let mut rest: Vec<(usize, usize)> = Vec::new();
+        for (g, (_, members)) in groups.iter().enumerate() {
+            if setups[g].is_none() {
+                continue;
+            }
+            let mut chunks = members.chunks_exact(LANES);
+            batches.extend(chunks.by_ref().map(|c| c.iter().map(|&k| (g, k)).collect()));
+            rest.extend(chunks.remainder().iter().map(|&k| (g, k)));
+        }
+        batches.extend(rest.chunks(LANES).map(<[_]>::to_vec));
+        let done: Vec<Vec<(usize, Outcome)>> = batches
+            .par_iter()
+            .map(|batch| {
+                let lanes: Vec<Lane<'_>> = batch
+                    .iter()
+                    .map(|&(g, k)| {
+                        let (_, controller, road) = prepared[k].1.as_ref().expect("ready");
+                        Lane {
+                            setup: setups[g].as_deref().expect("set up"),
+                            controller,
+                            road,
+                        }
+                    })
+                    .collect();
+                let outcomes = plan.run_lanes::<LANES>(&lanes);
+                batch.iter().map(|&(_, k)| k).zip(outcomes).collect()
             })
             .collect();
-        let mut outcomes = plan.run::<LANES>(&batch).into_iter();
-        prepared
-            .iter()
-            .map(|(run, values, ready)| {
-                let outcome = ready.as_ref().and_then(|_| outcomes.next());
-                match outcome {
-                    Some(Outcome::Metrics(m)) => Ok(study::csv_row(*run, values, &m)),
-                    _ => self.row(*run),
-                }
+        let mut outcomes: Vec<Option<Outcome>> = vec![None; prepared.len()];
+        for (k, o) in done.into_iter().flatten() {
+            outcomes[k] = Some(o);
+        }
+        runs.zip(prepared)
+            .zip(outcomes)
+            .collect::<Vec<_>>()
+            .into_par_iter()
+            .map(|((run, (values, _)), outcome)| match outcome {
+                Some(Outcome::Metrics(m)) => Ok(study::csv_row(run, &values, &m)),
+                _ => self.row(run),
             })
             .collect()
     }
@@ -929,21 +1031,20 @@ pub fn run(args: SweepArgs) -> Result<String, CliError> {
             |_, row| write(&row),
         ),
         Some(plan) => {
-            let batches = slice.len().div_ceil(LANES);
-            study::run_ordered(
-                0..batches,
-                1024 / LANES,
-                |b| {
-                    let start = slice.start + b * LANES;
-                    let end = (start + LANES).min(slice.end);
-                    let rows = study.rows_batched(plan, start..end);
-                    if let Some(bar) = &bar {
-                        bar.inc((end - start) as u64);
-                    }
-                    rows
-                },
-                |_, rows| rows.iter().try_for_each(|row| write(row)),
-            )
+            let cache = SetupCache::default();
+            let mut result = Ok(());
+            let mut start = slice.start;
+            while start < slice.end && result.is_ok() {
+                let end = (start + WINDOW).min(slice.end);
+                result = study
+                    .rows_batched(plan, &cache, start..end)
+                    .and_then(|rows| rows.iter().try_for_each(|row| write(row)));
+                if let Some(bar) = &bar {
+                    bar.inc((end - start) as u64);
+                }
+                start = end;
+            }
+            result
         }
     };
     if let Some(b) = &bar {
