@@ -361,7 +361,11 @@ fn bench(c: &mut Criterion) {
     let fmas = work.step + work.probes + work.sensors + work.filter;
     let ghz = 3.5;
     // f64 lanes per FMA instruction: 8 with AVX-512, else 4 (AVX2).
-    let width = if cfg!(target_feature = "avx512f") { 8.0 } else { 4.0 };
+    let width = if cfg!(target_feature = "avx512f") {
+        8.0
+    } else {
+        4.0
+    };
     let peak = threads as f64 * 2.0 * width * ghz * 1e9;
     let measured = fma_throughput() * threads as f64;
     let steady = kernel_steps / (k8 - k8_setup).max(1e-12);

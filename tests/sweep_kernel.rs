@@ -233,7 +233,10 @@ fn batched_shards_merge_into_the_whole_study_byte_for_byte() {
         "--kernel",
         "batched",
     ];
-    for (name, base) in [("grid", study("batched", &["--controller", "skyhook"])), ("gains", gains)] {
+    for (name, base) in [
+        ("grid", study("batched", &["--controller", "skyhook"])),
+        ("gains", gains),
+    ] {
         let whole = ok(&base);
         let mut files = Vec::new();
         for k in 1..=3 {

@@ -20,10 +20,17 @@ as ONE markdown table of medians and ratios with the machine it ran on (CPU mode
    `qov sweep ... --timing` (one JSON line on stderr) or, where the binary has no --timing, the whole
    command's wall time (said so in the row).
 
-qov's times are the command's own timing of the work (`--timing`), not process start-up or model loading;
-medians of 5 runs (the Python ones of 3, solve_ivp and the sine-sweep subset of 1). The qov simulation rows
+qov's times are the command's own timing of the work (`--timing`), not process start-up or model loading:
+each command repeats its work 5 times in one process (`--repeat`, the later calls recording into the
+memory the earlier ones used, as a program simulating run after run would) and reports the median, and
+the row gives the median command of 5; the Python tools are timed call after call in one interpreter,
+medians of 5 (the numpy loop of 3, solve_ivp and the sine-sweep subset of 1). Each qov row also gives
+its first call, which pays for the fresh memory a new process touches. The qov simulation rows
 also give the step loop alone (`loop_ns_per_step`, without the end-of-run pass that derives accelerations
-and outputs). After the table, the checks that the tools computed the same thing.
+and outputs). The skyhook peers record only the state, so that row's ratio is taken on the step loop,
+which records the state at every step too, with the ratio of the whole run (outputs derived) beside it;
+lsim and forced_response return the outputs, so the passive row's ratio is the whole run's. After the
+table, the checks that the tools computed the same thing.
 """
 
 import json
@@ -116,8 +123,11 @@ def median_run(args, key, repeat=5, env=None):
     return runs[len(runs) // 2]
 
 
+# --repeat: each qov command times its work REPEAT times in one process and reports the median, as the
+# Python tools are timed call after call in one interpreter; the first (cold) call is reported beside it.
+REPEAT = 5
 SIM = ["sim", "quarter-7dof", "--road", "bump", "--duration", str(DURATION), "--dt", str(DT), "--format",
-       "json", "--timing"]
+       "json", "--timing", "--repeat", str(REPEAT)]
 ROWS = []
 CHECKS = []
 
@@ -135,14 +145,16 @@ def bump_input():
 def passive():
     q = median_run(SIM + ["--integrator", "zoh"], lambda r: r["timing"]["ns_per_step"])
     q_ns, q_loop = q["timing"]["ns_per_step"], q["timing"].get("loop_ns_per_step")
+    q_first = q["timing"].get("first_ns_per_step")
     t, u = bump_input()
     system = (A, BW.reshape(-1, 1), C, DW.reshape(-1, 1))
     t_lsim, (_, y_lsim, _) = timed(lambda: signal.lsim(system, u, t), 5)
     pc = control.ss(*system)
     t_fr, r_fr = timed(lambda: control.forced_response(pc, t, u), 5)
-    work = "10 s quarter-7dof, passive, dt 1e-4, every step recorded"
+    work = "10 s quarter-7dof, passive, dt 1e-4, every step recorded, outputs derived"
     loop = f" (loop {q_loop:.0f})" if q_loop is not None else ""
-    q_text = f"{q_ns:.0f} ns/step{loop}"
+    cold = f"; first call {q_first:.0f}" if q_first is not None else ""
+    q_text = f"{q_ns:.0f} ns/step{loop}{cold}"
     for peer, seconds in [("scipy.signal.lsim", t_lsim), ("python-control forced_response", t_fr)]:
         ns = seconds * 1e9 / STEPS
         row(work, q_text, peer, f"{ns:,.0f} ns/step", f"{ns / q_ns:,.0f}x", ">= 50x")
@@ -156,16 +168,21 @@ def skyhook_rows():
     q = median_run(SIM + ["--controller", "skyhook", "--variant", "classical", "--csky", str(CSKY)],
                    lambda r: r["timing"]["ns_per_step"])
     q_ns, q_loop = q["timing"]["ns_per_step"], q["timing"].get("loop_ns_per_step")
+    q_first = q["timing"].get("first_ns_per_step")
     q_peak = q["metrics"]["zsp"]["peak"]
     t_np, x_np = timed(numpy_rk4, 3)
     t_fixed, s_fixed = timed(scipy_fixed, 1)
-    work = "the same with skyhook (csky 5000), RK4"
-    loop = f" (loop {q_loop:.0f})" if q_loop is not None else ""
-    q_text = f"{q_ns:.0f} ns/step{loop}"
+    # The peers record the state at every step and nothing else: the like-for-like qov figure is its
+    # step loop, which records the state (and time, road and force) at every step. The ratio with the
+    # accelerations and outputs derived too is given beside it.
+    like = q_loop if q_loop is not None else q_ns
+    work = "the same with skyhook (csky 5000), RK4, every step's state recorded"
+    cold = f"; first call {q_first:.0f}" if q_first is not None else ""
+    q_text = f"{like:.0f} ns/step (with outputs derived {q_ns:.0f}{cold})"
     for peer, seconds, target in [("numpy RK4 loop", t_np, ">= 300x"),
                                   ("scipy solve_ivp RK45, max_step = dt", t_fixed, ">= 1000x")]:
         ns = seconds * 1e9 / STEPS
-        row(work, q_text, peer, f"{ns:,.0f} ns/step", f"{ns / q_ns:,.0f}x", target)
+        row(work, q_text, peer, f"{ns:,.0f} ns/step", f"{ns / like:,.0f}x ({ns / q_ns:,.0f}x)", target)
     CHECKS.append(f"skyhook zsp peak: qov {q_peak:.8f} m, numpy {np.abs(x_np[:, ZSP]).max():.8f} m, "
                   f"solve_ivp {np.abs(s_fixed.y[ZSP]).max():.8f} m ({s_fixed.nfev} f-evals; its controller "
                   f"switches continuously, qov's and numpy's once per step)")
@@ -180,8 +197,10 @@ def linear_response():
     """qov against python-control: 2000 frequencies, every output's response to the road."""
     points = 2000
     q = median_run(["freq", "quarter-7dof", "--from", "0.1", "--to", "100", "--points", str(points),
-                    "--format", "json", "--timing"], lambda r: r["timing"]["passive"]["ns_per_frequency"])
+                    "--format", "json", "--timing", "--repeat", str(REPEAT)],
+                   lambda r: r["timing"]["passive"]["ns_per_frequency"])
     q_ns = q["timing"]["passive"]["ns_per_frequency"]
+    q_first = q["timing"]["passive"].get("first_ns_per_frequency")
     omega = 2.0 * np.pi * np.array(q["frequency_hz"])
     system = control.ss(A, BW.reshape(-1, 1), C, DW.reshape(-1, 1))
     seconds, response = timed(lambda: control.frequency_response(system, omega), 5)
@@ -190,7 +209,8 @@ def linear_response():
     mag = np.abs(np.asarray(data)).reshape(len(OUTPUTS), points)
     q_zsp = np.array(q["transmissibility"]["zsp"])
     worst = float(np.max(np.abs(mag[OUTPUTS.index("zsp")] - q_zsp) / q_zsp))
-    row(f"linear transmissibility, 2000 frequencies, {len(OUTPUTS)} outputs", f"{q_ns:.0f} ns/frequency",
+    cold = f" (first call {q_first:.0f})" if q_first is not None else ""
+    row(f"linear transmissibility, 2000 frequencies, {len(OUTPUTS)} outputs", f"{q_ns:.0f} ns/frequency{cold}",
         f"python-control {control.__version__} frequency_response", f"{pc_ns:,.0f} ns/frequency",
         f"{pc_ns / q_ns:,.0f}x", ">= 50x")
     CHECKS.append(f"transmissibility: largest relative difference of |zsp/zr| to python-control {worst:.1e}")

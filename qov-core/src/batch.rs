@@ -1170,7 +1170,11 @@ impl<'m> Plan<'m> {
                     s.min[l] = min(s.min[l], d[l]);
                     s.sum_sq[l] = fma(d[l], d[l], s.sum_sq[l]);
                     // The first sample with a negative total load (samples count up), as a select.
-                    let at = if st[l] + d[l] < 0.0 { now } else { f64::INFINITY };
+                    let at = if st[l] + d[l] < 0.0 {
+                        now
+                    } else {
+                        f64::INFINITY
+                    };
                     lift[l] = min(lift[l], at);
                 }
             }
@@ -1311,7 +1315,11 @@ mod tests {
     fn check<const L: usize>(m: [&DMatrix<f64>; L], uniform: bool) -> Rows<L> {
         let width = m[0].ncols();
         let z: Vec<Lanes<L>> = (0..width)
-            .map(|c| Lanes(std::array::from_fn(|l| 0.5 + c as f64 * 0.25 - l as f64 * 0.125)))
+            .map(|c| {
+                Lanes(std::array::from_fn(|l| {
+                    0.5 + c as f64 * 0.25 - l as f64 * 0.125
+                }))
+            })
             .collect();
         let rows = Rows::<L>::pack(m);
         assert_eq!(rows.uniform.is_some(), uniform);
@@ -1319,7 +1327,10 @@ mod tests {
         rows.apply(&z, &mut out);
         for (r, (got, want)) in out.iter().zip(dense(m, &z)).enumerate() {
             for l in 0..L {
-                assert!((got[l] - want[l]).abs() <= 1e-12 * want[l].abs().max(1.0), "row {r}");
+                assert!(
+                    (got[l] - want[l]).abs() <= 1e-12 * want[l].abs().max(1.0),
+                    "row {r}"
+                );
             }
         }
         rows

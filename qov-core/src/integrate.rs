@@ -368,7 +368,12 @@ impl Affine {
         self.z[..n].copy_from_slice(x);
         let mut at = n;
         for part in parts {
-            self.z[at..at + part.len()].copy_from_slice(part);
+            // The parts are mostly one value (a quarter car's force or road): a move, not a call to
+            // memmove, which for eight bytes costs more than the value's share of the product.
+            match **part {
+                [v] => self.z[at] = v,
+                _ => self.z[at..at + part.len()].copy_from_slice(part),
+            }
             at += part.len();
         }
         self.apply(x);

@@ -49,6 +49,9 @@ pub const WK: Weighting = Weighting {
     gain: 1.0,
 };
 
+/// A continuous state space (A, B, C, D) with one input and one output.
+pub type StateSpaceParts = (DMatrix<f64>, DMatrix<f64>, DMatrix<f64>, f64);
+
 /// A section b(s)/a(s) = (b2 s^2 + b1 s + b0) / (s^2 + a1 s + a0).
 #[derive(Debug, Clone, Copy)]
 struct Biquad {
@@ -120,7 +123,7 @@ impl Weighting {
     /// its partial fractions (A block diagonal, one 2 x 2 block per complex pole pair and one entry per
     /// real pole, so the discretised filter has a quarter of the cascade's coupling terms), or, where
     /// two poles coincide, the cascade of the sections.
-    pub fn state_space(&self) -> (DMatrix<f64>, DMatrix<f64>, DMatrix<f64>, f64) {
+    pub fn state_space(&self) -> StateSpaceParts {
         self.partial_fractions()
             .unwrap_or_else(|| self.cascade_state_space())
     }
@@ -146,7 +149,7 @@ impl Weighting {
 
     /// H(s) = D + sum of r_i / (s - p_i) over distinct poles, realised with real coefficients; `None`
     /// where two poles (nearly) coincide.
-    fn partial_fractions(&self) -> Option<(DMatrix<f64>, DMatrix<f64>, DMatrix<f64>, f64)> {
+    fn partial_fractions(&self) -> Option<StateSpaceParts> {
         let sections = self.sections();
         let poles = self.poles();
         let n = poles.len();
@@ -200,7 +203,7 @@ impl Weighting {
     }
 
     /// The weighting as the cascade of its sections (each section's input the previous one's output).
-    fn cascade_state_space(&self) -> (DMatrix<f64>, DMatrix<f64>, DMatrix<f64>, f64) {
+    fn cascade_state_space(&self) -> StateSpaceParts {
         let sections = self.sections();
         let n = 2 * sections.len();
         let mut a = DMatrix::zeros(n, n);
@@ -231,7 +234,7 @@ impl Weighting {
 }
 
 /// The diagonal blocks of a square matrix: the finest split into consecutive index ranges with no
-/// entry coupling two of them (one range when the matrix is not block diagonal).
+/// entry coupling two of them (the whole range when the matrix is not block diagonal).
 fn diagonal_blocks(a: &DMatrix<f64>) -> Vec<std::ops::Range<usize>> {
     let n = a.nrows();
     let mut blocks = Vec::new();
@@ -243,7 +246,7 @@ fn diagonal_blocks(a: &DMatrix<f64>) -> Vec<std::ops::Range<usize>> {
             for j in 0..n {
                 if a[(k, j)] != 0.0 || a[(j, k)] != 0.0 {
                     if j < start {
-                        return vec![0..n];
+                        return std::iter::once(0..n).collect();
                     }
                     end = end.max(j + 1);
                 }
@@ -562,7 +565,11 @@ mod tests {
         let (a, ..) = WK.state_space();
         for i in 0..a.nrows() {
             for j in 0..a.ncols() {
-                assert!(i / 2 == j / 2 || a[(i, j)] == 0.0, "A[{i}, {j}] = {}", a[(i, j)]);
+                assert!(
+                    i / 2 == j / 2 || a[(i, j)] == 0.0,
+                    "A[{i}, {j}] = {}",
+                    a[(i, j)]
+                );
             }
         }
         // A weighting with a repeated pole falls back to the cascade.
@@ -596,7 +603,10 @@ mod tests {
         let n = a.nrows();
         for r in 0..n {
             for k in 0..n {
-                assert!((phi[r * n + k] - whole.phi[(r, k)]).abs() < 1e-12, "phi[{r}, {k}]");
+                assert!(
+                    (phi[r * n + k] - whole.phi[(r, k)]).abs() < 1e-12,
+                    "phi[{r}, {k}]"
+                );
             }
             assert!((input0[r] - whole.gamma_foh0[(r, 0)]).abs() < 1e-12 * 1e3);
             assert!((input1[r] - whole.gamma_foh1[(r, 0)]).abs() < 1e-12 * 1e3);

@@ -504,6 +504,22 @@ impl Trajectory {
     }
 }
 
+/// `values` appended to `v`: one value (a quarter car's road or force) as a push, not a call to memmove.
+#[inline(always)]
+fn append(v: &mut Vec<f64>, values: &[f64]) {
+    match *values {
+        [a] => v.push(a),
+        _ => v.extend_from_slice(values),
+    }
+}
+
+/// `v` emptied, with room for `n` values.
+fn emptied(mut v: Vec<f64>, n: usize) -> Vec<f64> {
+    v.clear();
+    v.reserve(n);
+    v
+}
+
 /// An observer that records a [`Trajectory`], with its storage reserved up front.
 ///
 /// In the step loop it stores only what the step produced (time, roads, road velocities, state, control
@@ -524,6 +540,13 @@ pub struct Recorder<M: StateSpace> {
 impl<M: StateSpace> Recorder<M> {
     /// A recorder for a run of `steps` steps of `dt`, keeping every `every`-th sample (and the last).
     pub fn new(model: &M, steps: usize, dt: f64, every: usize) -> Self {
+        Self::reusing(model, steps, dt, every, Trajectory::default())
+    }
+
+    /// [`Recorder::new`] recording into `storage`, an earlier run's trajectory, whose contents it
+    /// drops and whose memory it keeps (a run after run records into memory already in use, without
+    /// the operating system's cost of handing out fresh pages).
+    pub fn reusing(model: &M, steps: usize, dt: f64, every: usize, storage: Trajectory) -> Self {
         let every = every.max(1);
         let samples = steps / every + 2;
         let state_names = model.state_names();
@@ -546,13 +569,13 @@ impl<M: StateSpace> Recorder<M> {
                 road_names: model.road_names(),
                 control_names: model.control_names(),
                 output_names: model.output_names(),
-                times: Vec::with_capacity(samples),
-                roads: Vec::with_capacity(samples * nr),
-                road_rates: Vec::with_capacity(samples * nr),
-                states: Vec::with_capacity(samples * ns),
-                accelerations: Vec::with_capacity(samples * ns / 2),
-                controls: Vec::with_capacity(samples * nc),
-                outputs: Vec::with_capacity(samples * no),
+                times: emptied(storage.times, samples),
+                roads: emptied(storage.roads, samples * nr),
+                road_rates: emptied(storage.road_rates, samples * nr),
+                states: emptied(storage.states, samples * ns),
+                accelerations: emptied(storage.accelerations, samples * ns / 2),
+                controls: emptied(storage.controls, samples * nc),
+                outputs: emptied(storage.outputs, samples * no),
                 state_names,
             },
         }
@@ -612,10 +635,10 @@ impl<M: StateSpace> Observer<M> for Recorder<M> {
         self.next = s.index + self.every;
         let t = &mut self.trajectory;
         t.times.push(s.time);
-        t.roads.extend_from_slice(s.roads);
-        t.road_rates.extend_from_slice(s.road_rates);
+        append(&mut t.roads, s.roads);
+        append(&mut t.road_rates, s.road_rates);
         t.states.extend_from_slice(s.state.as_ref());
-        t.controls.extend_from_slice(s.controls);
+        append(&mut t.controls, s.controls);
     }
 
     fn end(&mut self, model: &M) {

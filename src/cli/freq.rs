@@ -162,6 +162,11 @@ pub struct FreqArgs {
     /// Add each computation's wall time to the JSON (for benches/peers).
     #[arg(long, hide = true)]
     pub timing: bool,
+    /// With --timing: compute each linear response this many times in this process and report the
+    /// median (as benches/peers times python-control, call after call) beside the first; a sine sweep
+    /// runs once.
+    #[arg(long, hide = true, value_name = "N", default_value_t = 1)]
+    pub repeat: usize,
 }
 
 /// The files `--out` writes.
@@ -278,6 +283,7 @@ fn sim_args(args: &FreqArgs, kind: Option<ControllerKind>) -> SimArgs {
         comfort_at: None,
         format: sim::Format::Json,
         timing: false,
+        repeat: 1,
     }
 }
 
@@ -336,6 +342,8 @@ struct Response {
     convergence: Vec<Convergence>,
     criteria: Vec<CornerCriteria>,
     seconds: f64,
+    /// The first computation's time and how many were timed (`--repeat`; a sine sweep runs once).
+    first: (f64, usize),
 }
 
 impl Response {
@@ -553,16 +561,27 @@ impl Study {
             // Timed: the complex responses (linear) or the whole sweep, not their conversion to magnitudes.
             let mut started = Instant::now();
             let mut seconds = None;
+            let mut first = None;
             let (mut table, convergence, how) = match how(kind) {
                 How::Linear => {
-                    let response = if profile {
-                        linear.road_profile_sweep(&delays, frequencies)
-                    } else {
+                    let compute = || {
+                        if profile {
+                            linear.road_profile_sweep(&delays, frequencies)
+                        } else {
+                            linear.sweep(input, frequencies)
+                        }
+                    };
+                    started = Instant::now();
+                    let response = compute().map_err(invalid)?;
+                    let mut times = vec![started.elapsed().as_secs_f64()];
+                    for _ in 1..if args.timing { args.repeat } else { 1 } {
                         started = Instant::now();
-                        linear.sweep(input, frequencies)
+                        std::hint::black_box(compute().map_err(invalid)?);
+                        times.push(started.elapsed().as_secs_f64());
                     }
-                    .map_err(invalid)?;
-                    seconds = Some(started.elapsed().as_secs_f64());
+                    first = times.first().copied();
+                    times.sort_by(f64::total_cmp);
+                    seconds = Some(times[times.len() / 2]);
                     (response.transmissibility(), Vec::new(), How::Linear)
                 }
                 How::Sweep => {
@@ -580,6 +599,10 @@ impl Study {
                 }
             };
             let seconds = seconds.unwrap_or_else(|| started.elapsed().as_secs_f64());
+            let first = match first {
+                Some(f) if args.timing => (f, args.repeat.max(1)),
+                _ => (seconds, 1),
+            };
             for (a, b) in ratios {
                 table
                     .add_ratio(a, b)
@@ -594,6 +617,7 @@ impl Study {
                 convergence,
                 criteria: Vec::new(),
                 seconds,
+                first,
             });
         }
         if let Some(b) = &bar {
@@ -760,6 +784,8 @@ impl Study {
                         "frequencies": n,
                         "seconds": r.seconds,
                         "ns_per_frequency": r.seconds * 1e9 / n as f64,
+                        "runs": r.first.1,
+                        "first_ns_per_frequency": r.first.0 * 1e9 / n as f64,
                         "steps": r.steps(),
                         "threads": rayon::current_num_threads(),
                     }),

@@ -170,6 +170,10 @@ pub struct SimArgs {
     /// Add the step loop's wall time to the JSON (for benches/peers).
     #[arg(long, hide = true)]
     pub timing: bool,
+    /// With --timing: simulate this many times in this process and report the median run (as
+    /// benches/peers times the Python tools, call after call in one interpreter) beside the first.
+    #[arg(long, hide = true, value_name = "N", default_value_t = 1)]
+    pub repeat: usize,
 }
 
 /// Controller settings from the parameter file's `[controller]` table.
@@ -672,11 +676,12 @@ fn simulate_on<M: StateSpace>(
     system: &M,
     engine: &'static str,
     plan: &Plan<'_>,
+    storage: Trajectory,
 ) -> Result<Outcome, CliError> {
     let mut sim = Simulation::new(system, &plan.road, plan.controller.clone(), plan.options)
         .map_err(simulate_error)?;
     let mut recorder = Timed {
-        inner: Recorder::new(system, sim.steps(), plan.options.dt, 1),
+        inner: Recorder::reusing(system, sim.steps(), plan.options.dt, 1, storage),
         derive_seconds: 0.0,
     };
     let start = std::time::Instant::now();
@@ -710,22 +715,42 @@ pub(crate) fn run_model(
     params: &ParameterSet,
     plan: &Plan<'_>,
 ) -> Result<Outcome, CliError> {
-    struct Run<'p, 'a>(&'p Plan<'a>);
+    run_model_into(loaded, params, plan, Trajectory::default())
+}
+
+/// [`run_model`] recording into `storage`, an earlier run's trajectory (its memory reused).
+pub(crate) fn run_model_into(
+    loaded: &Loaded,
+    params: &ParameterSet,
+    plan: &Plan<'_>,
+    storage: Trajectory,
+) -> Result<Outcome, CliError> {
+    struct Run<'p, 'a>(&'p Plan<'a>, Trajectory);
     impl qov::models::Visitor for Run<'_, '_> {
         type Output = Result<Outcome, CliError>;
         fn visit<M: StateSpace + Sync>(self, system: &M) -> Self::Output {
-            simulate_on(system, "generated", self.0)
+            simulate_on(system, "generated", self.0, self.1)
         }
     }
+    let mut storage = Some(storage);
     if let Origin::Builtin(b) = &loaded.origin
-        && let Some(outcome) = qov::models::with_generated(b.name, params.iter(), Run(plan))
+        && let Some(outcome) = qov::models::with_generated(
+            b.name,
+            params.iter(),
+            Run(plan, storage.take().unwrap_or_default()),
+        )
     {
         return outcome.map_err(|source| CliError::Set {
             text: "--set/--params".into(),
             source,
         })?;
     }
-    simulate_on(&RuntimeModel::new(&loaded.system, params), "runtime", plan)
+    simulate_on(
+        &RuntimeModel::new(&loaded.system, params),
+        "runtime",
+        plan,
+        storage.unwrap_or_default(),
+    )
 }
 
 /// The output folder's two files, opened as temporary files in it before the run (so that an unwritable
@@ -1008,7 +1033,17 @@ pub fn run(args: SimArgs) -> Result<String, CliError> {
         options,
         comfort_at: args.comfort_at.as_deref(),
     };
-    let outcome = run_model(&loaded, &params, &plan)?;
+    let mut outcome = run_model(&loaded, &params, &plan)?;
+    // (run seconds, of which deriving) of every run, the first one's first. The repeats record into
+    // the previous run's memory, as a program simulating run after run would.
+    let mut runs = vec![(outcome.seconds, outcome.derive_seconds)];
+    if args.timing {
+        for _ in 1..args.repeat {
+            let storage = std::mem::take(&mut outcome.trajectory);
+            outcome = run_model_into(&loaded, &params, &plan, storage)?;
+            runs.push((outcome.seconds, outcome.derive_seconds));
+        }
+    }
     let steps = options.steps();
     let mut value = json!({
         "model": model.name,
@@ -1025,14 +1060,21 @@ pub fn run(args: SimArgs) -> Result<String, CliError> {
     };
     value.as_object_mut().expect("an object").extend(metrics);
     if args.timing {
+        let first = runs[0];
+        runs.sort_by(|a, b| a.0.total_cmp(&b.0));
+        let (seconds, derive) = runs[runs.len() / 2];
+        let per_step = |s: f64| s * 1e9 / steps as f64;
         value["timing"] = json!({
             "steps": steps,
-            "seconds": outcome.seconds,
-            "ns_per_step": outcome.seconds * 1e9 / steps as f64,
+            "runs": runs.len(),
+            "seconds": seconds,
+            "ns_per_step": per_step(seconds),
             // The step loop storing time, roads, states and forces (what a hand-written loop records),
             // and the pass after it that derives the DOF accelerations and the outputs of every sample.
-            "loop_ns_per_step": (outcome.seconds - outcome.derive_seconds) * 1e9 / steps as f64,
-            "derive_ns_per_step": outcome.derive_seconds * 1e9 / steps as f64,
+            "loop_ns_per_step": per_step(seconds - derive),
+            "derive_ns_per_step": per_step(derive),
+            // The first run, whose recording touches memory the process has never used.
+            "first_ns_per_step": per_step(first.0),
         });
     }
     let json_text = super::json::to_string(&value)?;

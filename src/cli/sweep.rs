@@ -340,6 +340,7 @@ fn sim_args(args: &SweepArgs, gains: [Option<f64>; 3]) -> SimArgs {
         comfort_at: None,
         format: sim::Format::Json,
         timing: false,
+        repeat: 1,
     }
 }
 
@@ -485,7 +486,10 @@ impl Study<'_> {
             .par_iter()
             .map(|&g| {
                 let (key, members) = &groups[g];
-                let (p, _, _) = prepared[members[0]].1.as_ref().expect("grouped runs are ready");
+                let (p, _, _) = prepared[members[0]]
+                    .1
+                    .as_ref()
+                    .expect("grouped runs are ready");
                 let setup = self
                     .numeric(p)
                     .and_then(|numeric| plan.setup(&numeric, p.values()).ok())
