@@ -578,3 +578,31 @@ fn random_road_rms_of_the_seven_dof_reports_comfort_and_tyre_load() {
     let text = ok(&["freq", "quarter-7dof", "--road", "iso8608", "--rms"]);
     assert!(text.contains("ISO 2631-1 at zst: a_w = "), "{text}");
 }
+
+#[test]
+fn timing_repeat_reports_the_runs_and_leaves_the_response_alone() {
+    let args = [
+        "freq",
+        "quarter-2dof",
+        "--points",
+        "40",
+        "--format",
+        "json",
+        "--timing",
+    ];
+    let once = json(&args);
+    let mut repeated_args = args.to_vec();
+    repeated_args.extend(["--repeat", "4"]);
+    let repeated = json(&repeated_args);
+    let t = &repeated["timing"]["passive"];
+    assert_eq!(t["runs"], 4, "{t}");
+    assert_eq!(once["timing"]["passive"]["runs"], 1);
+    assert!(
+        t["first_ns_per_frequency"]
+            .as_f64()
+            .is_some_and(|v| v > 0.0),
+        "{t}"
+    );
+    assert_eq!(repeated["transmissibility"], once["transmissibility"]);
+    assert_eq!(repeated["phase_deg"], once["phase_deg"]);
+}

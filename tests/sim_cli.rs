@@ -536,3 +536,40 @@ fn iso8608_track_coherence_sets_the_roll_of_a_full_car() {
     assert_eq!(out.status.code(), Some(1));
     assert!(String::from_utf8_lossy(&out.stderr).contains("right track"));
 }
+
+#[test]
+fn timing_repeat_reports_the_runs_and_leaves_the_results_alone() {
+    // The repeats record into the first run's memory; the metrics printed are the last run's and must
+    // be the single run's, to the bit.
+    let args = [
+        "sim",
+        "quarter-2dof",
+        "--controller",
+        "skyhook",
+        "--duration",
+        "0.5",
+        "--format",
+        "json",
+        "--timing",
+    ];
+    let once = json(&args);
+    let mut repeated_args = args.to_vec();
+    repeated_args.extend(["--repeat", "3"]);
+    let repeated = json(&repeated_args);
+    assert_eq!(once["timing"]["runs"], 1);
+    assert_eq!(repeated["timing"]["runs"], 3);
+    let t = &repeated["timing"];
+    for key in [
+        "ns_per_step",
+        "loop_ns_per_step",
+        "derive_ns_per_step",
+        "first_ns_per_step",
+    ] {
+        assert!(t[key].as_f64().is_some_and(|v| v > 0.0), "{key}: {t}");
+    }
+    let strip = |mut v: serde_json::Value| {
+        v.as_object_mut().unwrap().remove("timing");
+        v
+    };
+    assert_eq!(strip(repeated), strip(once));
+}

@@ -12,8 +12,9 @@
 //!
 //! So a step is z -> S z with z = [x, u, w, w', the step's later road samples] and S one `n x width`
 //! matrix per lane. The batch keeps z structure-of-arrays, `[f64; L]` per entry with the lanes
-//! innermost, and S as `[f64; L]` per entry, only the entries nonzero in some lane (the union of the
-//! lanes' patterns). Every inner loop is `for l in 0..L` over such arrays, which the compiler turns into
+//! innermost (aligned to a cache line), and S as `[f64; L]` per entry, only the entries nonzero in some
+//! lane (the union of the lanes' patterns); when every lane has the same S (one [`Setup`] shared by
+//! runs that differ only in their controllers), one `f64` per entry, broadcast. Every inner loop is `for l in 0..L` over such arrays, which the compiler turns into
 //! vector (fused) multiply-adds.
 //!
 //! # A step of the batch
@@ -282,17 +283,19 @@ impl<const L: usize> std::ops::DerefMut for Lanes<L> {
 const BLOCK: usize = 8;
 
 /// The most rows a block computes together when every lane has the same coefficients: each coefficient
-/// is broadcast into a register of its own, so one row fewer than [`BLOCK`] keeps the accumulators, the
-/// column of z and the coefficient in the sixteen AVX2 registers (measured: 6 beat 7 and 8).
+/// is broadcast into a register of its own, so with 8 lanes (two AVX2 registers) the 6 rows' 12
+/// accumulators, the column of z (2) and the broadcast coefficient (1) fit in the sixteen registers.
+/// Chosen by that count, not by a measurement of 5, 6 and 7 against each other.
 const BLOCK_UNIFORM: usize = 6;
 
-/// A block's fixed cost in [`Rows`], in multiply-adds: the call, the loop and the stores of its rows.
+/// A block's fixed cost in [`Rows`], in multiply-adds: the call, the loop and the stores of its rows
+/// (an estimate; it decides that the Wk filter's pairs of rows stay in blocks of their own).
 const BLOCK_COST: usize = 6;
 
 /// The rows of a per-lane matrix over z, in blocks of consecutive rows (at most [`BLOCK`], grown while
 /// the rows share their columns), only the columns nonzero in some row of the block and some lane. When every
 /// lane's matrix is the same (the lanes of one parameter set), one coefficient per entry instead of
-/// one per lane: half the memory traffic of the step.
+/// one per lane: one load per coefficient and row for all the lanes, instead of two.
 #[derive(Debug, Clone)]
 struct Rows<const L: usize> {
     rows: usize,

@@ -514,3 +514,31 @@ fn the_rk4_map_is_the_staged_rk4_step_and_the_hold_is_its_matrices() {
         "hold vs its matrices {worst_hold:e} of {largest:e}"
     );
 }
+
+#[test]
+fn a_recorder_reusing_an_earlier_trajectory_records_the_same_run() {
+    // The storage of a longer run of another model (other widths, leftover samples) must not leak into
+    // the new recording: the same run recorded fresh and into reused storage is the same trajectory.
+    let (_, one) = build(ONE_DOF);
+    let (_, two) = build(TWO_DOF);
+    let road = RoadInput::new(Profile::Step(Step::default()), vec![0.0]).unwrap();
+    let options = |duration| Options {
+        dt: 1e-3,
+        duration,
+        integrator: Integrator::Rk4,
+    };
+    let mut sim = Simulation::new(&one, &road, Passive, options(0.5)).unwrap();
+    let mut rec = Recorder::new(&one, sim.steps(), 1e-3, 1);
+    sim.run(&mut rec).unwrap();
+    let old = rec.finish();
+    let record = |storage| {
+        let mut sim = Simulation::new(&two, &road, Passive, options(0.2)).unwrap();
+        let mut rec = Recorder::reusing(&two, sim.steps(), 1e-3, 1, storage);
+        sim.run(&mut rec).unwrap();
+        rec.finish()
+    };
+    let fresh = record(Trajectory::default());
+    let reused = record(old);
+    assert_eq!(fresh.len(), 201);
+    assert_eq!(reused, fresh);
+}
