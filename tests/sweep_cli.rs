@@ -490,4 +490,46 @@ fn an_out_that_is_not_a_regular_file_is_refused_and_left_alone() {
         let kind = std::fs::symlink_metadata(&fifo).unwrap().file_type();
         assert!(kind.is_fifo(), "{args:?} replaced the FIFO");
     }
+    // sim and freq write files into their --out folder: one of those files being a FIFO is refused too.
+    for (command, file) in [("sim", "metrics.json"), ("freq", "frequency_response.json")] {
+        let folder = dir.path().join(command);
+        std::fs::create_dir(&folder).unwrap();
+        let fifo = folder.join(file);
+        assert!(
+            std::process::Command::new("mkfifo")
+                .arg(&fifo)
+                .status()
+                .expect("mkfifo runs")
+                .success()
+        );
+        let out = folder.display().to_string();
+        let err = fails(&[command, "quarter-2dof", "--out", &out]);
+        assert!(err.contains("not a regular file"), "{command}: {err}");
+        use std::os::unix::fs::FileTypeExt;
+        let kind = std::fs::symlink_metadata(&fifo).unwrap().file_type();
+        assert!(kind.is_fifo(), "{command} replaced the FIFO");
+    }
+}
+
+/// `--out -` is stdout, as without --out: the CSV is printed and no file named `-` is written.
+#[test]
+fn an_out_of_a_dash_prints_the_csv() {
+    let dir = tempfile::tempdir().unwrap();
+    let args = ["sweep", "quarter-2dof", "--vary", "ksp=15000:30000:3"];
+    let plain = qov(&args);
+    assert!(plain.status.success());
+    let dashed = std::process::Command::new(env!("CARGO_BIN_EXE_qov"))
+        .args(args)
+        .args(["--out", "-"])
+        .current_dir(dir.path())
+        .output()
+        .unwrap();
+    assert!(
+        dashed.status.success(),
+        "{}",
+        String::from_utf8_lossy(&dashed.stderr)
+    );
+    assert_eq!(dashed.stdout, plain.stdout);
+    assert!(String::from_utf8_lossy(&dashed.stdout).contains("run,ksp"));
+    assert!(!dir.path().join("-").exists());
 }

@@ -463,6 +463,176 @@ fn block_uniform<const L: usize, const B: usize>(
     }
 }
 
+/// Rows over z in 2x2 diagonal blocks: row r reads its block's two columns (2k, 2k + 1 for k = r / 2; a
+/// last 1x1 block for an odd count) and the `tail` columns that follow the `n` blocked ones (the ISO
+/// 2631 filter's state rows over its state, previous and new input). Coefficients are per lane, so a
+/// vector of them is a memory operand of its multiply-add (no broadcast), and the columns are implied
+/// (no index loads): this is the filter's step in about half the instructions of [`Rows`] blocks.
+#[derive(Debug, Clone)]
+struct Pairs<const L: usize> {
+    n: usize,
+    tail: usize,
+    /// Per row: its two block coefficients, then its `tail` coefficients.
+    coefs: Vec<Lanes<L>>,
+}
+
+/// Whether entry (r, c) of an n x n matrix lies in its 2x2 diagonal block.
+fn in_block(r: usize, c: usize) -> bool {
+    r / 2 == c / 2
+}
+
+impl<const L: usize> Pairs<L> {
+    /// Packs the first `n` rows of the lanes' matrices (columns: n blocked, then `tail`), or `None` when
+    /// a lane has an entry outside the 2x2 diagonal blocks.
+    fn pack(lanes: [&DMatrix<f64>; L], n: usize, tail: usize) -> Option<Self> {
+        if n == 0 || lanes.iter().any(|m| m.nrows() < n || m.ncols() != n + tail) {
+            return None;
+        }
+        for m in lanes {
+            for r in 0..n {
+                for c in 0..n {
+                    if !in_block(r, c) && m[(r, c)] != 0.0 {
+                        return None;
+                    }
+                }
+            }
+        }
+        let mut coefs = Vec::with_capacity(n * (2 + tail));
+        for r in 0..n {
+            let k = r & !1;
+            let other = (k + 1).min(n - 1);
+            coefs.push(Lanes(std::array::from_fn(|l| lanes[l][(r, k)])));
+            coefs.push(Lanes(std::array::from_fn(|l| {
+                if other == k {
+                    0.0
+                } else {
+                    lanes[l][(r, other)]
+                }
+            })));
+            for t in 0..tail {
+                coefs.push(Lanes(std::array::from_fn(|l| lanes[l][(r, n + t)])));
+            }
+        }
+        Some(Pairs { n, tail, coefs })
+    }
+
+    /// Multiply-adds per lane of one [`Pairs::apply`].
+    fn fmas(&self) -> usize {
+        self.coefs.len()
+    }
+
+    /// The rows times z into `out`.
+    #[inline(always)]
+    fn apply(&self, z: &[Lanes<L>], out: &mut [Lanes<L>]) {
+        let (n, coefs) = (self.n, &self.coefs[..]);
+        match self.tail {
+            0 => pairs::<L, 2>(coefs, z, n, out),
+            1 => pairs::<L, 3>(coefs, z, n, out),
+            2 => pairs::<L, 4>(coefs, z, n, out),
+            3 => pairs::<L, 5>(coefs, z, n, out),
+            _ => pairs_any(coefs, z, n, self.tail, out),
+        }
+    }
+}
+
+/// [`Pairs::apply`] with W = 2 + the tail's length coefficients per row, unrolled.
+#[inline(never)]
+fn pairs<const L: usize, const W: usize>(
+    coefs: &[Lanes<L>],
+    z: &[Lanes<L>],
+    n: usize,
+    out: &mut [Lanes<L>],
+) {
+    let Some(tail) = z.get(n..n + (W - 2)) else {
+        return;
+    };
+    for (r, (c, o)) in coefs.chunks_exact(W).zip(out.iter_mut()).enumerate() {
+        let Ok(c) = <&[Lanes<L>; W]>::try_from(c) else {
+            continue;
+        };
+        let k = r & !1;
+        let (q0, q1) = (&z[k], &z[(k + 1).min(n - 1)]);
+        let mut acc = [0.0; L];
+        for l in 0..L {
+            acc[l] = fma(c[0][l], q0[l], c[1][l] * q1[l]);
+        }
+        for a in 2..W {
+            let v = &tail[a - 2];
+            for l in 0..L {
+                acc[l] = fma(c[a][l], v[l], acc[l]);
+            }
+        }
+        o.0 = acc;
+    }
+}
+
+/// [`pairs`] for any tail length.
+fn pairs_any<const L: usize>(
+    coefs: &[Lanes<L>],
+    z: &[Lanes<L>],
+    n: usize,
+    tail: usize,
+    out: &mut [Lanes<L>],
+) {
+    let columns = &z[n..n + tail];
+    for (r, (c, o)) in coefs.chunks_exact(2 + tail).zip(out.iter_mut()).enumerate() {
+        let k = r & !1;
+        let (q0, q1) = (&z[k], &z[(k + 1).min(n - 1)]);
+        let mut acc = [0.0; L];
+        for l in 0..L {
+            acc[l] = fma(c[0][l], q0[l], c[1][l] * q1[l]);
+        }
+        for (g, v) in c[2..].iter().zip(columns) {
+            for l in 0..L {
+                acc[l] = fma(g[l], v[l], acc[l]);
+            }
+        }
+        o.0 = acc;
+    }
+}
+
+/// The ISO 2631 filter's step in a batch: its state rows in 2x2 blocks where its realisation has them,
+/// and its output row (or every row as [`Rows`]).
+#[derive(Debug, Clone)]
+enum FilterRows<const L: usize> {
+    Pairs { state: Pairs<L>, output: Rows<L> },
+    Rows(Rows<L>),
+}
+
+impl<const L: usize> FilterRows<L> {
+    fn pack(f: &Filter) -> Self {
+        let m = f.order;
+        match Pairs::pack([&f.step; L], m, 2) {
+            Some(state) => FilterRows::Pairs {
+                state,
+                output: Rows::pack([&f.step.rows(m, 1).into_owned(); L]),
+            },
+            None => FilterRows::Rows(Rows::pack([&f.step; L])),
+        }
+    }
+
+    /// Multiply-adds per lane of one [`FilterRows::apply`].
+    fn fmas(&self) -> usize {
+        match self {
+            FilterRows::Pairs { state, output } => state.fmas() + output.fmas(),
+            FilterRows::Rows(r) => r.fmas(),
+        }
+    }
+
+    /// The filter's new state and output (rows 0..m, then m) from its z.
+    #[inline(always)]
+    fn apply(&self, z: &[Lanes<L>], out: &mut [Lanes<L>]) {
+        match self {
+            FilterRows::Pairs { state, output } => {
+                let (states, rest) = out.split_at_mut(state.n);
+                state.apply(z, states);
+                output.apply(z, rest);
+            }
+            FilterRows::Rows(r) => r.apply(z, out),
+        }
+    }
+}
+
 /// The column layout of z: x, u, the roads and road velocities at the sample, then the step's later
 /// road samples (ZOH: the roads at the end; RK4: roads and velocities at the middle, then at the end).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -735,7 +905,7 @@ impl<'m> Plan<'m> {
             filter: self
                 .comfort
                 .as_ref()
-                .map_or(0, |(_, f)| Rows::<1>::pack([&f.step]).fmas()),
+                .map_or(0, |(_, f)| FilterRows::<1>::pack(f).fmas()),
             states: lay.n,
             width: lay.width(),
         }
@@ -1074,7 +1244,7 @@ impl<'m> Plan<'m> {
         let mut lift_off = vec![[f64::INFINITY; L]; self.tyres.len()];
         let mut force = [0.0f64; L];
         let filter = self.comfort.as_ref().map(|(_, f)| f);
-        let filter_rows = filter.map(|f| Rows::<L>::pack([&f.step; L]));
+        let filter_rows = filter.map(FilterRows::<L>::pack);
         let fm = filter.map_or(0, |f| f.order);
         // The filter's z: its state, the previous input, the input; and its step's result.
         let mut fz = vec![Lanes([0.0; L]); fm + 2];
@@ -1337,6 +1507,55 @@ mod tests {
             }
         }
         rows
+    }
+
+    #[test]
+    fn pairs_multiply_like_the_dense_rows_and_refuse_entries_off_their_blocks() {
+        // Five blocked columns (two 2x2 blocks and a last 1x1) and a tail of two.
+        let m = DMatrix::from_fn(5, 7, |r, c| {
+            if c >= 5 || in_block(r, c) {
+                1.0 + 0.5 * r as f64 - 0.25 * c as f64
+            } else {
+                0.0
+            }
+        });
+        let other = m.map(|v| -3.0 * v);
+        let lanes = [&m, &other, &m, &other];
+        let z: Vec<Lanes<4>> = (0..7)
+            .map(|c| Lanes(std::array::from_fn(|l| 0.3 + c as f64 - 0.7 * l as f64)))
+            .collect();
+        let pairs = Pairs::<4>::pack(lanes, 5, 2).expect("block diagonal");
+        assert_eq!(pairs.fmas(), 5 * 4);
+        let mut out = vec![Lanes([f64::NAN; 4]); 5];
+        pairs.apply(&z, &mut out);
+        for (r, want) in dense(lanes, &z).iter().enumerate() {
+            for l in 0..4 {
+                assert!(
+                    (out[r][l] - want[l]).abs() <= 1e-12 * want[l].abs().max(1.0),
+                    "row {r}"
+                );
+            }
+        }
+        let mut coupled = m.clone();
+        coupled[(1, 2)] = 1e-3;
+        assert!(Pairs::<4>::pack([&m, &coupled, &m, &m], 5, 2).is_none());
+        // The Wk filter's partial-fraction realisation is block diagonal: its state rows pack as pairs.
+        let f = Filter::new(&WeightingFilter::new(&crate::iso2631::WK, 1e-3));
+        let packed = FilterRows::<4>::pack(&f);
+        assert!(matches!(packed, FilterRows::Pairs { .. }));
+        let z: Vec<Lanes<4>> = (0..f.order + 2)
+            .map(|c| Lanes(std::array::from_fn(|l| 1.0 - 0.1 * c as f64 + l as f64)))
+            .collect();
+        let mut out = vec![Lanes([f64::NAN; 4]); f.order + 1];
+        packed.apply(&z, &mut out);
+        for (r, want) in dense([&f.step; 4], &z).iter().enumerate() {
+            for l in 0..4 {
+                assert!(
+                    (out[r][l] - want[l]).abs() <= 1e-12 * want[l].abs().max(1.0),
+                    "row {r}"
+                );
+            }
+        }
     }
 
     #[test]

@@ -274,6 +274,11 @@ fn check_finite(a: &DMatrix<f64>) -> Result<(), ModalError> {
 
 /// `D^-1 A D` balanced by powers of two, and the diagonal of D.
 pub(crate) fn balance(a: &DMatrix<f64>) -> (DMatrix<f64>, DVector<f64>) {
+    // nalgebra's balancing squares the row and column norms: past 1e150 they overflow to infinity and
+    // its scaling loop never ends. Such a matrix is left as it is (balancing only helps the accuracy).
+    if a.iter().any(|v| v.is_nan() || v.abs() > 1e150) {
+        return (a.clone(), DVector::from_element(a.nrows(), 1.0));
+    }
     let mut balanced = a.clone();
     let d = nalgebra::linalg::balancing::balance_parlett_reinsch(&mut balanced);
     (balanced, d)

@@ -177,3 +177,15 @@ fn a_non_finite_matrix_is_an_error() {
     a[(1, 2)] = f64::NAN;
     assert!(eigenvalues(&a).unwrap_err().to_string().contains("(1, 2)"));
 }
+
+#[test]
+fn a_matrix_with_huge_entries_has_its_eigenvalues() {
+    // Balancing squares row norms: entries past 1e154 used to overflow them and never return.
+    let a = DMatrix::from_row_slice(2, 2, &[0.0, 1.0, -1e300, -1.0]);
+    let values = eigenvalues(&a).unwrap();
+    assert_eq!(values.len(), 2);
+    // lambda^2 + lambda + 1e300 = 0: lambda = -1/2 +- j sqrt(1e300 - 1/4).
+    for l in values {
+        assert!((l.im.abs() - 1e150).abs() <= 1e-12 * 1e150, "{l}");
+    }
+}

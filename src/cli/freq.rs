@@ -1378,6 +1378,10 @@ fn prepare_out(dir: &Path) -> Result<(), CliError> {
             "it exists and is not a folder",
         )));
     }
+    // The files are renamed into place: one that is a device, FIFO or socket would be replaced.
+    for name in [CSV_FILE, JSON_FILE, RMS_CSV_FILE, RMS_JSON_FILE] {
+        super::check_replaceable(&dir.join(name), "--out")?;
+    }
     std::fs::create_dir_all(dir).map_err(error)?;
     let probe = dir.join(format!(".qov-freq-probe-{}", std::process::id()));
     std::fs::File::create(&probe).map_err(error)?;

@@ -755,6 +755,10 @@ pub(crate) fn run_model_into(
 
 /// The output folder's two files, opened as temporary files in it before the run (so that an unwritable
 /// folder fails first) and renamed into place when complete.
+/// The files `--out DIR` writes.
+const TIMESERIES_FILE: &str = "timeseries.csv";
+const METRICS_FILE: &str = "metrics.json";
+
 struct OutFiles {
     dir: PathBuf,
     csv: tempfile::NamedTempFile,
@@ -767,6 +771,10 @@ impl OutFiles {
             path: dir.display().to_string(),
             source,
         };
+        // The files are renamed into place: one that is a device, FIFO or socket would be replaced.
+        for name in [TIMESERIES_FILE, METRICS_FILE] {
+            super::check_replaceable(&dir.join(name), "--out")?;
+        }
         std::fs::create_dir_all(dir).map_err(fail)?;
         let temp = || {
             tempfile::Builder::new()
@@ -787,10 +795,7 @@ impl OutFiles {
         csv: impl FnOnce(&mut dyn std::io::Write) -> std::io::Result<()>,
         json: &str,
     ) -> Result<(), CliError> {
-        let (csv_path, json_path) = (
-            self.dir.join("timeseries.csv"),
-            self.dir.join("metrics.json"),
-        );
+        let (csv_path, json_path) = (self.dir.join(TIMESERIES_FILE), self.dir.join(METRICS_FILE));
         let fail = |path: &Path| {
             let path = path.display().to_string();
             move |source| CliError::Write { path, source }

@@ -142,7 +142,7 @@ pub struct SweepArgs {
     /// The DOF whose acceleration ISO 2631-1 weighs (default: the seat, else the sprung mass).
     #[arg(long, value_name = "DOF")]
     pub comfort_at: Option<String>,
-    /// Write the CSV here (whole or not at all) instead of to stdout.
+    /// Write the CSV here (whole or not at all) instead of to stdout (`-` is stdout too).
     #[arg(long, value_name = "FILE.csv")]
     pub out: Option<PathBuf>,
     /// Run only the K-th of N contiguous slices of the runs (1 <= K <= N).
@@ -929,10 +929,15 @@ fn merge(files: &[PathBuf], out: Option<&Path>) -> Result<String, CliError> {
     ))
 }
 
+/// `--out`'s file, `None` for stdout (no flag, or `-`).
+fn out_path(args: &SweepArgs) -> Option<&Path> {
+    args.out.as_deref().filter(|p| *p != Path::new("-"))
+}
+
 /// Runs `qov sweep`.
 pub fn run(args: SweepArgs) -> Result<String, CliError> {
     if !args.merge.is_empty() {
-        return merge(&args.merge, args.out.as_deref());
+        return merge(&args.merge, out_path(&args));
     }
     let Some(model_arg) = args.model.as_deref() else {
         return Err(CliError::Invalid(
@@ -966,7 +971,7 @@ pub fn run(args: SweepArgs) -> Result<String, CliError> {
         Some(text) => Shard::parse(text).map_err(|e| CliError::Invalid(format!("--shard: {e}")))?,
         None => Shard::WHOLE,
     };
-    let out = args.out.as_deref().map(OutFile::open).transpose()?;
+    let out = out_path(&args).map(OutFile::open).transpose()?;
 
     // Every corner of the parameter box, set up as a run would be, before any work.
     let mut engine = "runtime";
@@ -1089,8 +1094,7 @@ pub fn run(args: SweepArgs) -> Result<String, CliError> {
         seconds,
         rayon::current_num_threads(),
         run_steps / seconds.max(1e-9),
-        args.out
-            .as_deref()
+        out_path(&args)
             .map(|p| p.display().to_string())
             .unwrap_or_default()
     ))
