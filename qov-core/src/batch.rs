@@ -288,9 +288,22 @@ const BLOCK: usize = 8;
 /// Chosen by that count, not by a measurement of 5, 6 and 7 against each other.
 const BLOCK_UNIFORM: usize = 6;
 
-/// A block's fixed cost in [`Rows`], in multiply-adds: the call, the loop and the stores of its rows
-/// (an estimate; it decides that the Wk filter's pairs of rows stay in blocks of their own).
-const BLOCK_COST: usize = 6;
+/// The instructions of one block call of [`Rows`] beside its columns' (the call, the accumulators'
+/// set-up and stores, the dispatch), and of one column beside its loads and multiply-adds (its index, the
+/// index's bounds check, the loop control): fitted to callgrind's counts of the quarter-7dof sweep's blocks
+/// (a 6-row shared block over 16 columns: 502 measured, 482 by this model; a 2-row one over 4: 110 and
+/// 110). The packing merges rows into a block when that costs fewer instructions, which is what the
+/// kernel is bound by (see the README's Batched sweeps).
+const BLOCK_CALL: usize = 50;
+const BLOCK_COLUMN: usize = 7;
+
+/// The instructions of a block of `size` rows over `cols` columns with `L` lanes (AVX2 vectors of 4):
+/// per column its z vectors' loads, and per row a multiply-add per vector and, for shared coefficients,
+/// the coefficient's broadcast.
+fn block_cost<const L: usize>(size: usize, cols: usize, uniform: bool) -> usize {
+    let vectors = L.div_ceil(4);
+    BLOCK_CALL + cols * (BLOCK_COLUMN + vectors + size * (vectors + usize::from(uniform)))
+}
 
 /// The rows of a per-lane matrix over z, in blocks of consecutive rows (at most [`BLOCK`], grown while
 /// the rows share their columns), only the columns nonzero in some row of the block and some lane. When every
@@ -331,15 +344,18 @@ impl<const L: usize> Rows<L> {
         };
         let mut r0 = 0;
         while r0 < rows {
-            // Grow the block while a row shares enough of its columns: the multiply-adds of the
-            // block with the row (every row of a block runs over all of the block's columns) must be
-            // fewer than those of the two apart plus a block's fixed cost.
+            // Grow the block while a row shares enough of its columns: the block with the row (every
+            // row of a block runs over all of the block's columns) must cost fewer instructions than
+            // the two apart.
             let mut union = pattern(r0);
             let mut size = 1;
             while r0 + size < rows && size < limit {
                 let next = pattern(r0 + size);
                 let merged: Vec<bool> = union.iter().zip(&next).map(|(a, b)| *a || *b).collect();
-                if (size + 1) * count(&merged) >= size * count(&union) + count(&next) + BLOCK_COST {
+                if block_cost::<L>(size + 1, count(&merged), same)
+                    >= block_cost::<L>(size, count(&union), same)
+                        + block_cost::<L>(1, count(&next), same)
+                {
                     break;
                 }
                 union = merged;
@@ -1569,12 +1585,22 @@ mod tests {
                 0.0
             }
         });
-        let shared = check::<4>([&m; 4], true);
-        // The pairs stay apart: 4 blocks of 2 rows over 4 columns, and the dense row alone.
-        assert_eq!(shared.fmas(), 4 * 2 * 4 + 10);
+        // The packing's instruction estimate is below both keeping the pairs apart (4 blocks of 2 rows
+        // over 4 columns and the dense row) and every row alone (9 blocks).
+        let cost = |rows: &Rows<4>, uniform: bool| -> usize {
+            rows.blocks
+                .iter()
+                .map(|&(_, size, s, e, _)| block_cost::<4>(size, e - s, uniform))
+                .sum()
+        };
         let other = m.map(|v| 2.0 * v);
-        let per_lane = check::<4>([&m, &other, &m, &m], false);
-        assert_eq!(per_lane.fmas(), shared.fmas());
+        for (lanes, uniform) in [([&m; 4], true), ([&m, &other, &m, &m], false)] {
+            let packed = check::<4>(lanes, uniform);
+            let pairs_apart = 4 * block_cost::<4>(2, 4, uniform) + block_cost::<4>(1, 10, uniform);
+            let rows_alone = 8 * block_cost::<4>(1, 4, uniform) + block_cost::<4>(1, 10, uniform);
+            assert!(cost(&packed, uniform) <= pairs_apart.min(rows_alone));
+            assert!(packed.blocks.len() < 9, "{:?}", packed.blocks);
+        }
         // Dense rows share every column: blocks of the most rows.
         let full = DMatrix::from_fn(14, 21, |r, c| (r * 21 + c) as f64 + 1.0);
         let dense_rows = check::<8>([&full; 8], true);

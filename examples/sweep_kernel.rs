@@ -1,0 +1,99 @@
+//! The batched sweep kernel alone, on one thread, for profilers: 800 runs of quarter-7dof (skyhook, the
+//! paper's bump, RK4, 1000 steps of 1e-3 s, `qov sweep`'s default metrics), batched as `qov sweep` batches
+//! them (ten stiffnesses, each shared by the 80 runs of its csky values), set up beforehand.
+//!
+//! `cargo run --release --example sweep_kernel` prints the median run-steps per second of 9 passes;
+//! `benches/instructions.sh` runs one pass under callgrind and gives the instructions per 8-lane step.
+//! Set `PASSES=N` for another number of passes.
+#![forbid(unsafe_code)]
+
+use qov::core::batch::{LANES, Lane, Outcome, Plan, Setup};
+use qov::core::control::{Law, Limits, SkyhookVariant, Suspension};
+use qov::core::evaluate::{NumericSystem, ParameterSet};
+use qov::core::road::{Bump, Profile, RoadInput};
+use qov::core::simulate::{Integrator, Options};
+use qov::core::state_space::StateSpace;
+use qov::core::study::Selection;
+use qov::models::{Visitor, builtin, with_generated};
+use std::time::Instant;
+
+const STIFFNESSES: usize = 10;
+const GAINS: usize = 80;
+const STEPS: usize = 1000;
+
+fn main() {
+    let b = builtin("quarter-7dof").expect("built-in");
+    let model = qov::load(b.file, b.text).expect("valid");
+    let selection = Selection::new::<&str>(&model, &[], None, true, 1e-3).expect("metrics");
+    let options = Options {
+        dt: 1e-3,
+        duration: STEPS as f64 * 1e-3,
+        integrator: Integrator::Rk4,
+    };
+    let plan = Plan::new(&model, &selection, options).expect("batched metrics");
+    struct Numeric;
+    impl Visitor for Numeric {
+        type Output = NumericSystem;
+        fn visit<M: StateSpace + Sync>(self, s: &M) -> NumericSystem {
+            s.numeric()
+        }
+    }
+    let mut setups: Vec<Setup> = Vec::new();
+    let mut runs: Vec<(Suspension, RoadInput)> = Vec::new();
+    for k in 0..STIFFNESSES {
+        let mut p = ParameterSet::defaults(&model);
+        p.set(&model, "ksp", 15000.0 + 1500.0 * k as f64)
+            .expect("ksp");
+        let numeric = with_generated("quarter-7dof", p.iter(), Numeric)
+            .expect("built-in")
+            .expect("parameters");
+        setups.push(plan.setup(&numeric, p.values()).expect("setup"));
+        for g in 0..GAINS {
+            let law = Law::Skyhook {
+                gain: 1000.0 + 50.0 * g as f64,
+                variant: SkyhookVariant::default(),
+            };
+            let controller =
+                Suspension::new(&model, p.values(), law, Limits::default()).expect("controller");
+            let road = RoadInput::for_model(&model, p.values(), Profile::Bump(Bump::default()))
+                .expect("road");
+            runs.push((controller, road));
+        }
+    }
+    let lanes: Vec<Lane<'_>> = runs
+        .iter()
+        .enumerate()
+        .map(|(i, (controller, road))| Lane {
+            setup: &setups[i / GAINS],
+            controller,
+            road,
+        })
+        .collect();
+    let passes: usize = std::env::var("PASSES")
+        .ok()
+        .and_then(|p| p.parse().ok())
+        .unwrap_or(9)
+        .max(1);
+    let mut seconds = Vec::with_capacity(passes);
+    let mut sum = 0.0;
+    for _ in 0..passes {
+        let t = Instant::now();
+        let out = plan.run_lanes::<LANES>(&lanes);
+        seconds.push(t.elapsed().as_secs_f64());
+        for o in &out {
+            match o {
+                Outcome::Metrics(m) => sum += m.iter().flatten().sum::<f64>(),
+                other => panic!("a run did not finish: {other:?}"),
+            }
+        }
+    }
+    seconds.sort_by(f64::total_cmp);
+    let run_steps = (lanes.len() * STEPS) as f64;
+    println!(
+        "batched kernel, one thread, {} runs x {STEPS} steps ({} batches of {LANES}): median of {passes} {:.3e} run-steps/s, best {:.3e} (checksum {sum:.6e})",
+        lanes.len(),
+        lanes.len() / LANES,
+        run_steps / seconds[seconds.len() / 2],
+        run_steps / seconds[0],
+    );
+}
