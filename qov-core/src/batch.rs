@@ -289,12 +289,14 @@ const BLOCK: usize = 8;
 const BLOCK_UNIFORM: usize = 6;
 
 /// The instructions of one block call of [`Rows`] beside its columns' (the call, the accumulators'
-/// set-up and stores, the dispatch), and of one column beside its loads and multiply-adds (its index, the
-/// index's bounds check, the loop control): fitted to callgrind's counts of the quarter-7dof sweep's blocks
-/// (a 6-row shared block over 16 columns: 502 measured, 482 by this model; a 2-row one over 4: 110 and
-/// 110). The packing merges rows into a block when that costs fewer instructions, which is what the
-/// kernel is bound by (see the README's Batched sweeps).
+/// set-up and stores, the dispatch). With [`BLOCK_COLUMN`], fitted to callgrind's counts of the
+/// quarter-7dof sweep's blocks (a 6-row shared block over 16 columns: 502 measured, 482 by
+/// [`block_cost`]; a 2-row one over 4: 110 and 110). The packing merges rows into a block when that
+/// costs fewer instructions, which is what the kernel is bound by (see the README's Batched sweeps).
 const BLOCK_CALL: usize = 50;
+
+/// The instructions of one column of a block beside its loads and multiply-adds: its index, the index's
+/// bounds check, the loop control.
 const BLOCK_COLUMN: usize = 7;
 
 /// The instructions of a block of `size` rows over `cols` columns with `L` lanes (AVX2 vectors of 4):
@@ -1545,6 +1547,32 @@ mod tests {
         let mut out = vec![Lanes([f64::NAN; 4]); 5];
         pairs.apply(&z, &mut out);
         for (r, want) in dense(lanes, &z).iter().enumerate() {
+            for l in 0..4 {
+                assert!(
+                    (out[r][l] - want[l]).abs() <= 1e-12 * want[l].abs().max(1.0),
+                    "row {r}"
+                );
+            }
+        }
+        // A tail longer than the unrolled forms take.
+        let wide = DMatrix::from_fn(5, 10, |r, c| {
+            if c >= 5 || in_block(r, c) {
+                0.5 - 0.125 * r as f64 + 0.375 * c as f64
+            } else {
+                0.0
+            }
+        });
+        let zw: Vec<Lanes<4>> = (0..10)
+            .map(|c| {
+                Lanes(std::array::from_fn(|l| {
+                    1.5 - 0.2 * c as f64 + 0.3 * l as f64
+                }))
+            })
+            .collect();
+        let pairs = Pairs::<4>::pack([&wide; 4], 5, 5).expect("block diagonal");
+        let mut out = vec![Lanes([f64::NAN; 4]); 5];
+        pairs.apply(&zw, &mut out);
+        for (r, want) in dense([&wide; 4], &zw).iter().enumerate() {
             for l in 0..4 {
                 assert!(
                     (out[r][l] - want[l]).abs() <= 1e-12 * want[l].abs().max(1.0),

@@ -753,12 +753,13 @@ pub(crate) fn run_model_into(
     )
 }
 
-/// The output folder's two files, opened as temporary files in it before the run (so that an unwritable
-/// folder fails first) and renamed into place when complete.
-/// The files `--out DIR` writes.
+/// The time series `--out DIR` writes.
 const TIMESERIES_FILE: &str = "timeseries.csv";
+/// The metrics `--out DIR` writes.
 const METRICS_FILE: &str = "metrics.json";
 
+/// The output folder's two files, opened as temporary files in it before the run (so that an unwritable
+/// folder fails first) and renamed into place when complete.
 struct OutFiles {
     dir: PathBuf,
     csv: tempfile::NamedTempFile,
