@@ -573,3 +573,30 @@ fn timing_repeat_reports_the_runs_and_leaves_the_results_alone() {
     };
     assert_eq!(strip(repeated), strip(once));
 }
+
+/// --repeat only means something with --timing, and at least once: otherwise a usage error, for both
+/// commands that take it.
+#[test]
+fn repeat_needs_timing_and_a_positive_count() {
+    for (args, says) in [
+        (vec!["sim", "quarter-2dof", "--repeat", "3"], "--timing"),
+        (vec!["freq", "quarter-2dof", "--repeat", "3"], "--timing"),
+        (
+            vec!["sim", "quarter-2dof", "--timing", "--repeat", "0"],
+            "--repeat",
+        ),
+        (
+            vec!["freq", "quarter-2dof", "--timing", "--repeat", "0"],
+            "--repeat",
+        ),
+    ] {
+        let out = std::process::Command::new(env!("CARGO_BIN_EXE_qov"))
+            .args(&args)
+            .output()
+            .unwrap();
+        assert_eq!(out.status.code(), Some(2), "{args:?}");
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(err.contains(says), "{args:?}: {err}");
+        assert!(out.stdout.is_empty(), "{args:?}");
+    }
+}

@@ -165,7 +165,14 @@ pub struct FreqArgs {
     /// With --timing: compute each linear response this many times in this process and report the
     /// median (as benches/peers times python-control, call after call) beside the first; a sine sweep
     /// runs once.
-    #[arg(long, hide = true, value_name = "N", default_value_t = 1)]
+    #[arg(
+        long,
+        hide = true,
+        value_name = "N",
+        default_value_t = 1,
+        requires = "timing",
+        value_parser = clap::builder::RangedU64ValueParser::<usize>::new().range(1..)
+    )]
     pub repeat: usize,
 }
 

@@ -172,7 +172,14 @@ pub struct SimArgs {
     pub timing: bool,
     /// With --timing: simulate this many times in this process and report the median run (as
     /// benches/peers times the Python tools, call after call in one interpreter) beside the first.
-    #[arg(long, hide = true, value_name = "N", default_value_t = 1)]
+    #[arg(
+        long,
+        hide = true,
+        value_name = "N",
+        default_value_t = 1,
+        requires = "timing",
+        value_parser = clap::builder::RangedU64ValueParser::<usize>::new().range(1..)
+    )]
     pub repeat: usize,
 }
 
