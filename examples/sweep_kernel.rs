@@ -89,6 +89,11 @@ fn main() {
     }
     seconds.sort_by(f64::total_cmp);
     let run_steps = (lanes.len() * STEPS) as f64;
+    // The batch-steps of one pass, which benches/instructions.sh divides the instruction count by.
+    println!(
+        "batch-steps per pass: {}",
+        lanes.len().div_ceil(LANES) * STEPS
+    );
     println!(
         "batched kernel, one thread, {} runs x {STEPS} steps ({} batches of {LANES}): median of {passes} {:.3e} run-steps/s, best {:.3e} (checksum {sum:.6e})",
         lanes.len(),

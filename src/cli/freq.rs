@@ -581,7 +581,8 @@ impl Study {
                     started = Instant::now();
                     let response = compute().map_err(invalid)?;
                     let mut times = vec![started.elapsed().as_secs_f64()];
-                    for _ in 1..if args.timing { args.repeat } else { 1 } {
+                    // (--repeat above 1 requires --timing.)
+                    for _ in 1..args.repeat {
                         started = Instant::now();
                         std::hint::black_box(compute().map_err(invalid)?);
                         times.push(started.elapsed().as_secs_f64());
@@ -607,7 +608,7 @@ impl Study {
             };
             let seconds = seconds.unwrap_or_else(|| started.elapsed().as_secs_f64());
             let first = match first {
-                Some(f) if args.timing => (f, args.repeat.max(1)),
+                Some(f) if args.timing => (f, args.repeat),
                 _ => (seconds, 1),
             };
             for (a, b) in ratios {

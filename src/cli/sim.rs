@@ -1049,13 +1049,12 @@ pub fn run(args: SimArgs) -> Result<String, CliError> {
     let mut outcome = run_model(&loaded, &params, &plan)?;
     // (run seconds, of which deriving) of every run, the first one's first. The repeats record into
     // the previous run's memory, as a program simulating run after run would.
+    // (--repeat above 1 requires --timing.)
     let mut runs = vec![(outcome.seconds, outcome.derive_seconds)];
-    if args.timing {
-        for _ in 1..args.repeat {
-            let storage = std::mem::take(&mut outcome.trajectory);
-            outcome = run_model_into(&loaded, &params, &plan, storage)?;
-            runs.push((outcome.seconds, outcome.derive_seconds));
-        }
+    for _ in 1..args.repeat {
+        let storage = std::mem::take(&mut outcome.trajectory);
+        outcome = run_model_into(&loaded, &params, &plan, storage)?;
+        runs.push((outcome.seconds, outcome.derive_seconds));
     }
     let steps = options.steps();
     let mut value = json!({
