@@ -330,9 +330,9 @@ struct Affine {
     scratch: Vec<Chunk>,
 }
 
-/// Independent partial sums of the product, so that the multiply-adds of consecutive columns do not
-/// wait for each other (the chain is a quarter as long; the sums differ from a sequential dot product
-/// only by rounding).
+/// Independent partial sums of the product for a state of one chunk, so that the multiply-adds of
+/// consecutive columns do not wait for each other (the chain is a quarter as long; the sums differ from a
+/// sequential dot product only by rounding). Taller states take fewer ([`affine_product`]).
 const PARTIAL_SUMS: usize = 4;
 
 impl Affine {
@@ -384,42 +384,47 @@ impl Affine {
     fn apply(&mut self, x: &mut [f64]) {
         let (cols, z, x) = (&self.columns, &self.z, &mut x[..self.n]);
         match self.rows {
-            1 => affine_product::<1>(cols, z, x),
-            2 => affine_product::<2>(cols, z, x),
-            3 => affine_product::<3>(cols, z, x),
-            4 => affine_product::<4>(cols, z, x),
-            5 => affine_product::<5>(cols, z, x),
-            6 => affine_product::<6>(cols, z, x),
+            1 => affine_product::<1, PARTIAL_SUMS>(cols, z, x),
+            2 => affine_product::<2, 2>(cols, z, x),
+            3 => affine_product::<3, 2>(cols, z, x),
+            4 => affine_product::<4, 1>(cols, z, x),
+            5 => affine_product::<5, 1>(cols, z, x),
+            6 => affine_product::<6, 1>(cols, z, x),
             rows => affine_product_any(cols, rows, z, &mut self.scratch, x),
         }
     }
 }
 
-/// `x[i] = sum_j cols[j][i] z[j]` for columns of the constant height `R` chunks, with [`PARTIAL_SUMS`]
-/// partial sums taking the columns in turn.
+/// `x[i] = sum_j cols[j][i] z[j]` for columns of the constant height `R` chunks, with `P` partial sums
+/// taking the columns in turn (`P * R` accumulator chunks: at most 8 vectors of AVX2, so that with the
+/// broadcast entry of z they stay in the sixteen registers; 16 spilled to the stack, measured).
 #[inline(always)]
-fn affine_product<const R: usize>(cols: &[Chunk], z: &[f64], x: &mut [f64]) {
+fn affine_product<const R: usize, const P: usize>(cols: &[Chunk], z: &[f64], x: &mut [f64]) {
     let (cols, _) = cols.as_chunks::<R>();
-    let mut acc = [[Chunk::ZERO; R]; PARTIAL_SUMS];
-    let full = z.len() / PARTIAL_SUMS * PARTIAL_SUMS;
-    let mut j = 0;
-    while j < full {
-        for (k, a) in acc.iter_mut().enumerate() {
-            let (c, zj) = (&cols[j + k], Chunk::splat(z[j + k]));
+    let mut acc = [[Chunk::ZERO; R]; P];
+    let (zs, z_rest) = z.as_chunks::<P>();
+    let (cs, c_rest) = cols.as_chunks::<P>();
+    for (zs, cs) in zs.iter().zip(cs) {
+        for k in 0..P {
+            let zj = Chunk::splat(zs[k]);
             for r in 0..R {
-                a[r] = c[r].mul_add(zj, a[r]);
+                acc[k][r] = cs[k][r].mul_add(zj, acc[k][r]);
             }
         }
-        j += PARTIAL_SUMS;
     }
-    for (k, a) in acc.iter_mut().enumerate().take(z.len() - full) {
-        let (c, zj) = (&cols[full + k], Chunk::splat(z[full + k]));
+    for (a, (&zj, c)) in acc.iter_mut().zip(z_rest.iter().zip(c_rest)) {
+        let zj = Chunk::splat(zj);
         for r in 0..R {
             a[r] = c[r].mul_add(zj, a[r]);
         }
     }
-    let sum: [[f64; 8]; R] =
-        std::array::from_fn(|r| ((acc[0][r] + acc[1][r]) + (acc[2][r] + acc[3][r])).to_array());
+    let sum: [[f64; 8]; R] = std::array::from_fn(|r| {
+        let s = match P {
+            4 => (acc[0][r] + acc[1][r]) + (acc[2][r] + acc[3][r]),
+            _ => acc[1..].iter().fold(acc[0][r], |s, a| s + a[r]),
+        };
+        s.to_array()
+    });
     for (xi, si) in x.iter_mut().zip(sum.as_flattened()) {
         *xi = *si;
     }
