@@ -12,10 +12,12 @@
 //!
 //! So a step is z -> S z with z = [x, u, w, w', the step's later road samples] and S one `n x width`
 //! matrix per lane. The batch keeps z structure-of-arrays, `[f64; L]` per entry with the lanes
-//! innermost (aligned to a cache line), and S as `[f64; L]` per entry, only the entries nonzero in some
-//! lane (the union of the lanes' patterns); when every lane has the same S (one [`Setup`] shared by
-//! runs that differ only in their controllers), one `f64` per entry, broadcast. Every inner loop is `for l in 0..L` over such arrays, which the compiler turns into
-//! vector (fused) multiply-adds.
+//! innermost (aligned to a cache line), and S as `[f64; L]` per entry, in blocks of rows over runs of
+//! consecutive columns that cover the entries nonzero in some lane (the union of the lanes' patterns; a
+//! short gap of zeros inside a run is multiplied, not indexed around; a row that copies one entry of z
+//! is a copy); when every lane has the same S (one [`Setup`] shared by runs that differ only in their
+//! controllers), one `f64` per entry, broadcast. Every inner loop is `for l in 0..L` over such arrays,
+//! which the compiler turns into vector (fused) multiply-adds.
 //!
 //! # A step of the batch
 //!
@@ -288,39 +290,95 @@ const BLOCK: usize = 8;
 /// Chosen by that count, not by a measurement of 5, 6 and 7 against each other.
 const BLOCK_UNIFORM: usize = 6;
 
-/// The instructions of one block call of [`Rows`] beside its columns' (the call, the accumulators'
-/// set-up and stores, the dispatch). With [`BLOCK_COLUMN`], fitted to callgrind's counts of the
-/// quarter-7dof sweep's blocks (a 6-row shared block over 16 columns: 502 measured, 482 by
-/// [`block_cost`]; a 2-row one over 4: 110 and 110). The packing merges rows into a block when that
-/// costs fewer instructions, which is what the kernel is bound by (see the README's Batched sweeps).
-const BLOCK_CALL: usize = 50;
+/// The instructions of one block call of [`Rows`] beside its runs' and columns' (the call, the
+/// accumulators' set-up and stores, the dispatch), counted in the compiled block (about 40). The packing
+/// merges rows into a block, and bridges gaps between column runs, when that costs fewer instructions,
+/// which is what the kernel is bound by (see the README's Batched sweeps). The quarter-7dof sweep's
+/// count (`benches/instructions.sh`) did not move with this between 40 and 100.
+const BLOCK_CALL: usize = 40;
 
-/// The instructions of one column of a block beside its loads and multiply-adds: its index, the index's
-/// bounds check, the loop control.
-const BLOCK_COLUMN: usize = 7;
+/// The instructions of one run of consecutive columns of a block beside its columns': the run's bounds
+/// checks and the set-up, odd column and end of its loop. Chosen by the quarter-7dof sweep's callgrind
+/// count: 12 gave 3 245 instructions per 8-lane step, 30 and 60 gave 3 222 (before the copy rows).
+const BLOCK_RUN: usize = 30;
 
-/// The instructions of a block of `size` rows over `cols` columns with `L` lanes (AVX2 vectors of 4):
-/// per column its z vectors' loads, and per row a multiply-add per vector and, for shared coefficients,
-/// the coefficient's broadcast.
-fn block_cost<const L: usize>(size: usize, cols: usize, uniform: bool) -> usize {
+/// The instructions of one column of a block beside its loads and multiply-adds: the loop control, which
+/// the compiled loop shares between the two columns it takes per turn.
+const BLOCK_COLUMN: usize = 2;
+
+/// The instructions one column of a block of `size` rows costs with `L` lanes (AVX2 vectors of 4): its z
+/// vectors' loads and, per row, a multiply-add per vector and, for shared coefficients, the
+/// coefficient's broadcast.
+fn column_cost<const L: usize>(size: usize, uniform: bool) -> usize {
     let vectors = L.div_ceil(4);
-    BLOCK_CALL + cols * (BLOCK_COLUMN + vectors + size * (vectors + usize::from(uniform)))
+    BLOCK_COLUMN + vectors + size * (vectors + usize::from(uniform))
+}
+
+/// The instructions of a block of `size` rows over `cols` columns in `runs` runs (see [`column_cost`]).
+fn block_cost<const L: usize>(size: usize, cols: usize, runs: usize, uniform: bool) -> usize {
+    BLOCK_CALL + runs * BLOCK_RUN + cols * column_cost::<L>(size, uniform)
+}
+
+/// The columns of `pattern` (a block's union of nonzero columns) as runs of consecutive columns
+/// (first, count): the maximal runs of nonzero columns, joined across a gap of zero columns when the
+/// gap's multiply-adds cost fewer instructions than another run.
+fn column_runs<const L: usize>(
+    pattern: &[bool],
+    size: usize,
+    uniform: bool,
+) -> Vec<(usize, usize)> {
+    let mut runs: Vec<(usize, usize)> = Vec::new();
+    for c in (0..pattern.len()).filter(|&c| pattern[c]) {
+        match runs.last_mut() {
+            Some((first, count))
+                if (c - (*first + *count)) * column_cost::<L>(size, uniform) < BLOCK_RUN =>
+            {
+                *count = c + 1 - *first;
+            }
+            _ => runs.push((c, 1)),
+        }
+    }
+    runs
+}
+
+/// The cost of a block of `size` rows over the nonzero columns `pattern` (see [`column_runs`]).
+fn pattern_cost<const L: usize>(pattern: &[bool], size: usize, uniform: bool) -> usize {
+    let runs = column_runs::<L>(pattern, size, uniform);
+    let cols = runs.iter().map(|&(_, n)| n).sum();
+    block_cost::<L>(size, cols, runs.len(), uniform)
+}
+
+/// One block of [`Rows`]: `size` rows from `row`, over the column runs `runs` (a range of
+/// [`Rows::runs`]), its coefficients from `coef` in `coefs` (or `uniform`): the block's row count of
+/// them per column, the runs' columns in order. Or, for a row that is z's column `copy` (one
+/// coefficient, 1 in every lane, as a controller's velocity sensor is), a copy of that column.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+struct Block {
+    row: usize,
+    size: usize,
+    runs: (usize, usize),
+    coef: usize,
+    copy: Option<usize>,
 }
 
 /// The rows of a per-lane matrix over z, in blocks of consecutive rows (at most [`BLOCK`], grown while
-/// the rows share their columns), only the columns nonzero in some row of the block and some lane. When every
-/// lane's matrix is the same (the lanes of one parameter set), one coefficient per entry instead of
-/// one per lane: one load per coefficient and row for all the lanes, instead of two.
+/// the rows share their columns), each over runs of consecutive columns that cover the columns nonzero
+/// in some row of the block and some lane (a short gap of zeros inside a run is multiplied, not skipped):
+/// no column indices, so a column costs its loads and multiply-adds and little else. When every lane's
+/// matrix is the same (the lanes of one parameter set), one coefficient per entry instead of one per
+/// lane: one load per coefficient and row for all the lanes, instead of two.
 #[derive(Debug, Clone)]
 struct Rows<const L: usize> {
     rows: usize,
-    /// Per block: its first row, its row count, its range in `cols`, and where its coefficients start
-    /// in `coefs` (or `uniform`): the block's row count of them per column, in the order of `cols`.
-    blocks: Vec<(usize, usize, usize, usize, usize)>,
-    cols: Vec<usize>,
+    blocks: Vec<Block>,
+    /// Every block's column runs, (first column, count).
+    runs: Vec<(usize, usize)>,
     coefs: Vec<Lanes<L>>,
     /// The coefficients when every lane has the same matrix (then `coefs` is empty).
     uniform: Option<Vec<f64>>,
+    /// The multiply-adds per lane of the nonzero pattern (the zeros the runs bridge and the copies not
+    /// counted).
+    fmas: usize,
 }
 
 impl<const L: usize> Rows<L> {
@@ -337,47 +395,72 @@ impl<const L: usize> Rows<L> {
                 .collect()
         };
         let count = |p: &[bool]| p.iter().filter(|&&b| b).count();
+        // The column a row copies: its only nonzero, 1 in every lane.
+        let copies = |r: usize| -> Option<usize> {
+            let p = pattern(r);
+            let c = p.iter().position(|&b| b)?;
+            (count(&p) == 1 && lanes.iter().all(|m| m[(r, c)] == 1.0)).then_some(c)
+        };
         let mut out = Rows {
             rows,
             blocks: Vec::new(),
-            cols: Vec::new(),
+            runs: Vec::new(),
             coefs: Vec::new(),
             uniform: same.then(Vec::new),
+            fmas: 0,
         };
         let mut r0 = 0;
         while r0 < rows {
+            if let Some(c) = copies(r0) {
+                out.blocks.push(Block {
+                    row: r0,
+                    size: 1,
+                    runs: (out.runs.len(), out.runs.len()),
+                    coef: 0,
+                    copy: Some(c),
+                });
+                r0 += 1;
+                continue;
+            }
             // Grow the block while a row shares enough of its columns: the block with the row (every
             // row of a block runs over all of the block's columns) must cost fewer instructions than
             // the two apart.
             let mut union = pattern(r0);
             let mut size = 1;
-            while r0 + size < rows && size < limit {
+            while r0 + size < rows && size < limit && copies(r0 + size).is_none() {
                 let next = pattern(r0 + size);
                 let merged: Vec<bool> = union.iter().zip(&next).map(|(a, b)| *a || *b).collect();
-                if block_cost::<L>(size + 1, count(&merged), same)
-                    >= block_cost::<L>(size, count(&union), same)
-                        + block_cost::<L>(1, count(&next), same)
+                if pattern_cost::<L>(&merged, size + 1, same)
+                    >= pattern_cost::<L>(&union, size, same) + pattern_cost::<L>(&next, 1, same)
                 {
                     break;
                 }
                 union = merged;
                 size += 1;
             }
-            let first = out.cols.len();
-            let first_coef = out.uniform.as_ref().map_or(out.coefs.len(), Vec::len);
-            for c in (0..width).filter(|&c| union[c]) {
-                out.cols.push(c);
-                for r in r0..r0 + size {
-                    match &mut out.uniform {
-                        Some(u) => u.push(lanes[0][(r, c)]),
-                        None => out
-                            .coefs
-                            .push(Lanes(std::array::from_fn(|l| lanes[l][(r, c)]))),
+            let first_run = out.runs.len();
+            let coef = out.uniform.as_ref().map_or(out.coefs.len(), Vec::len);
+            for (first, n) in column_runs::<L>(&union, size, same) {
+                out.runs.push((first, n));
+                for c in first..first + n {
+                    for r in r0..r0 + size {
+                        match &mut out.uniform {
+                            Some(u) => u.push(lanes[0][(r, c)]),
+                            None => out
+                                .coefs
+                                .push(Lanes(std::array::from_fn(|l| lanes[l][(r, c)]))),
+                        }
                     }
                 }
             }
-            out.blocks
-                .push((r0, size, first, out.cols.len(), first_coef));
+            out.fmas += size * count(&union);
+            out.blocks.push(Block {
+                row: r0,
+                size,
+                runs: (first_run, out.runs.len()),
+                coef,
+                copy: None,
+            });
             r0 += size;
         }
         out
@@ -387,70 +470,92 @@ impl<const L: usize> Rows<L> {
         self.rows
     }
 
-    /// Multiply-adds per lane of one [`Rows::apply`].
+    /// Multiply-adds per lane of one [`Rows::apply`], of the nonzero pattern.
     fn fmas(&self) -> usize {
-        self.blocks
-            .iter()
-            .map(|&(_, size, s, e, _)| size * (e - s))
-            .sum()
+        self.fmas
     }
 
     /// Every row times z into `out` (at least as long as the rows).
     #[inline(always)]
     fn apply(&self, z: &[Lanes<L>], out: &mut [Lanes<L>]) {
-        for &(r0, size, s, e, c) in &self.blocks {
-            let cols = &self.cols[s..e];
-            let out = &mut out[r0..r0 + size];
-            let n = (e - s) * size;
+        for b in &self.blocks {
+            if let Some(c) = b.copy {
+                out[b.row] = z[c];
+                continue;
+            }
+            let runs = &self.runs[b.runs.0..b.runs.1];
+            let out = &mut out[b.row..b.row + b.size];
             if let Some(u) = &self.uniform {
-                let coefs = &u[c..c + n];
-                match size {
-                    1 => block_uniform::<L, 1>(cols, coefs, z, out),
-                    2 => block_uniform::<L, 2>(cols, coefs, z, out),
-                    3 => block_uniform::<L, 3>(cols, coefs, z, out),
-                    4 => block_uniform::<L, 4>(cols, coefs, z, out),
-                    5 => block_uniform::<L, 5>(cols, coefs, z, out),
-                    _ => block_uniform::<L, BLOCK_UNIFORM>(cols, coefs, z, out),
+                let coefs = &u[b.coef..];
+                match b.size {
+                    1 => block_uniform::<L, 1>(runs, coefs, z, out),
+                    2 => block_uniform::<L, 2>(runs, coefs, z, out),
+                    3 => block_uniform::<L, 3>(runs, coefs, z, out),
+                    4 => block_uniform::<L, 4>(runs, coefs, z, out),
+                    5 => block_uniform::<L, 5>(runs, coefs, z, out),
+                    _ => block_uniform::<L, BLOCK_UNIFORM>(runs, coefs, z, out),
                 }
                 continue;
             }
-            let coefs = &self.coefs[c..c + n];
-            match size {
-                1 => block::<L, 1>(cols, coefs, z, out),
-                2 => block::<L, 2>(cols, coefs, z, out),
-                3 => block::<L, 3>(cols, coefs, z, out),
-                4 => block::<L, 4>(cols, coefs, z, out),
-                5 => block::<L, 5>(cols, coefs, z, out),
-                6 => block::<L, 6>(cols, coefs, z, out),
-                7 => block::<L, 7>(cols, coefs, z, out),
-                _ => block::<L, BLOCK>(cols, coefs, z, out),
+            let coefs = &self.coefs[b.coef..];
+            match b.size {
+                1 => block::<L, 1>(runs, coefs, z, out),
+                2 => block::<L, 2>(runs, coefs, z, out),
+                3 => block::<L, 3>(runs, coefs, z, out),
+                4 => block::<L, 4>(runs, coefs, z, out),
+                5 => block::<L, 5>(runs, coefs, z, out),
+                6 => block::<L, 6>(runs, coefs, z, out),
+                7 => block::<L, 7>(runs, coefs, z, out),
+                _ => block::<L, BLOCK>(runs, coefs, z, out),
             }
         }
     }
 }
 
-/// One block of B rows times z: `coefs` holds B coefficients per column of `cols`. Not inlined: on its
+/// The columns of the runs `runs` of z with their `B` coefficients each (from the start of `coefs`):
+/// `column(coefficients, z's column)` for each, in order.
+#[inline(always)]
+fn for_columns<'a, V: 'a, C, const B: usize>(
+    runs: &[(usize, usize)],
+    coefs: &'a [C],
+    z: &'a [V],
+    mut column: impl FnMut(&'a [C; B], &'a V),
+) {
+    let mut coefs = coefs;
+    for &(first, count) in runs {
+        let (Some(zs), Some((cs, rest))) = (
+            z.get(first..first + count),
+            coefs.split_at_checked(count * B),
+        ) else {
+            return;
+        };
+        coefs = rest;
+        for (c, v) in cs.chunks_exact(B).zip(zs) {
+            if let Ok(c) = <&[C; B]>::try_from(c) {
+                column(c, v);
+            }
+        }
+    }
+}
+
+/// One block of B rows times z: `coefs` holds B coefficients per column of `runs`. Not inlined: on its
 /// own the compiler keeps the B x L accumulators in registers, one vector load of z and B vector FMAs
 /// per column (inlined into the step loop it was measured to shuffle lanes instead).
 #[inline(never)]
 fn block<const L: usize, const B: usize>(
-    cols: &[usize],
+    runs: &[(usize, usize)],
     coefs: &[Lanes<L>],
     z: &[Lanes<L>],
     out: &mut [Lanes<L>],
 ) {
     let mut acc = [[0.0; L]; B];
-    for (c, &j) in coefs.chunks_exact(B).zip(cols) {
-        let Ok(c) = <&[Lanes<L>; B]>::try_from(c) else {
-            continue;
-        };
-        let v = &z[j];
+    for_columns::<_, _, B>(runs, coefs, z, |c, v| {
         for b in 0..B {
             for l in 0..L {
                 acc[b][l] = fma(c[b][l], v[l], acc[b][l]);
             }
         }
-    }
+    });
     for (o, a) in out.iter_mut().zip(acc) {
         o.0 = a;
     }
@@ -459,23 +564,19 @@ fn block<const L: usize, const B: usize>(
 /// [`block`] with one coefficient for every lane (broadcast).
 #[inline(never)]
 fn block_uniform<const L: usize, const B: usize>(
-    cols: &[usize],
+    runs: &[(usize, usize)],
     coefs: &[f64],
     z: &[Lanes<L>],
     out: &mut [Lanes<L>],
 ) {
     let mut acc = [[0.0; L]; B];
-    for (c, &j) in coefs.chunks_exact(B).zip(cols) {
-        let Ok(c) = <&[f64; B]>::try_from(c) else {
-            continue;
-        };
-        let v = &z[j];
+    for_columns::<_, _, B>(runs, coefs, z, |c, v| {
         for b in 0..B {
             for l in 0..L {
                 acc[b][l] = fma(c[b], v[l], acc[b][l]);
             }
         }
-    }
+    });
     for (o, a) in out.iter_mut().zip(acc) {
         o.0 = a;
     }
@@ -553,7 +654,8 @@ impl<const L: usize> Pairs<L> {
     }
 }
 
-/// [`Pairs::apply`] with W = 2 + the tail's length coefficients per row, unrolled.
+/// [`Pairs::apply`] with W = 2 + the tail's length coefficients per row, unrolled, a block's two rows
+/// per turn (they read the same two columns; the tail's columns are the same for every row).
 #[inline(never)]
 fn pairs<const L: usize, const W: usize>(
     coefs: &[Lanes<L>],
@@ -564,12 +666,7 @@ fn pairs<const L: usize, const W: usize>(
     let Some(tail) = z.get(n..n + (W - 2)) else {
         return;
     };
-    for (r, (c, o)) in coefs.chunks_exact(W).zip(out.iter_mut()).enumerate() {
-        let Ok(c) = <&[Lanes<L>; W]>::try_from(c) else {
-            continue;
-        };
-        let k = r & !1;
-        let (q0, q1) = (&z[k], &z[(k + 1).min(n - 1)]);
+    let row = |c: &[Lanes<L>; W], q0: &Lanes<L>, q1: &Lanes<L>| -> [f64; L] {
         let mut acc = [0.0; L];
         for l in 0..L {
             acc[l] = fma(c[0][l], q0[l], c[1][l] * q1[l]);
@@ -580,7 +677,20 @@ fn pairs<const L: usize, const W: usize>(
                 acc[l] = fma(c[a][l], v[l], acc[l]);
             }
         }
-        o.0 = acc;
+        acc
+    };
+    let (rows, _) = coefs.as_chunks::<W>();
+    let n = n.min(rows.len()).min(out.len());
+    let (blocks, last) = rows[..n].as_chunks::<2>();
+    let (outs, last_out) = out[..n].as_chunks_mut::<2>();
+    let (columns, last_column) = z[..n].as_chunks::<2>();
+    for ((c, o), q) in blocks.iter().zip(outs).zip(columns) {
+        o[0].0 = row(&c[0], &q[0], &q[1]);
+        o[1].0 = row(&c[1], &q[0], &q[1]);
+    }
+    // The last 1x1 block of an odd count: its second coefficient is zero.
+    if let ([c], [o], [q]) = (last, last_out, last_column) {
+        o.0 = row(c, q, q);
     }
 }
 
@@ -1614,21 +1724,51 @@ mod tests {
             }
         });
         // The packing's instruction estimate is below both keeping the pairs apart (4 blocks of 2 rows
-        // over 4 columns and the dense row) and every row alone (9 blocks).
+        // and the dense row) and every row alone (9 blocks).
         let cost = |rows: &Rows<4>, uniform: bool| -> usize {
             rows.blocks
                 .iter()
-                .map(|&(_, size, s, e, _)| block_cost::<4>(size, e - s, uniform))
+                .map(|b| {
+                    let runs = &rows.runs[b.runs.0..b.runs.1];
+                    let cols = runs.iter().map(|&(_, n)| n).sum();
+                    block_cost::<4>(b.size, cols, runs.len(), uniform)
+                })
                 .sum()
         };
+        let pattern = |r: usize| -> Vec<bool> { (0..10).map(|c| m[(r, c)] != 0.0).collect() };
         let other = m.map(|v| 2.0 * v);
         for (lanes, uniform) in [([&m; 4], true), ([&m, &other, &m, &m], false)] {
             let packed = check::<4>(lanes, uniform);
-            let pairs_apart = 4 * block_cost::<4>(2, 4, uniform) + block_cost::<4>(1, 10, uniform);
-            let rows_alone = 8 * block_cost::<4>(1, 4, uniform) + block_cost::<4>(1, 10, uniform);
+            let last = pattern_cost::<4>(&pattern(8), 1, uniform);
+            let pairs_apart: usize = (0..4)
+                .map(|k| pattern_cost::<4>(&pattern(2 * k), 2, uniform))
+                .sum::<usize>()
+                + last;
+            let rows_alone: usize = (0..8)
+                .map(|r| pattern_cost::<4>(&pattern(r), 1, uniform))
+                .sum::<usize>()
+                + last;
             assert!(cost(&packed, uniform) <= pairs_apart.min(rows_alone));
             assert!(packed.blocks.len() < 9, "{:?}", packed.blocks);
         }
+        // A gap of zero columns inside a block's columns is multiplied when that is cheaper than a
+        // second run: two columns for one row (a few instructions each), not for six.
+        let gapped = [true, false, false, true];
+        assert!(2 * column_cost::<8>(1, true) < BLOCK_RUN);
+        assert!(2 * column_cost::<8>(6, true) >= BLOCK_RUN);
+        assert_eq!(column_runs::<8>(&gapped, 1, true), vec![(0, 4)]);
+        assert_eq!(column_runs::<8>(&gapped, 6, true), vec![(0, 1), (3, 1)]);
+        let mut sparse = DMatrix::zeros(3, 9);
+        for (r, c) in [(0, 0), (0, 2), (1, 8), (2, 0), (2, 5)] {
+            sparse[(r, c)] = 1.0 + (r + c) as f64;
+        }
+        let other_sparse = sparse.map(|v| -0.5 * v);
+        // Multiplied like the dense product (`check`), with rows over gapped and joined runs.
+        check::<8>([&sparse; 8], true);
+        check::<8>(
+            std::array::from_fn(|l| if l == 3 { &other_sparse } else { &sparse }),
+            false,
+        );
         // Dense rows share every column: blocks of the most rows.
         let full = DMatrix::from_fn(14, 21, |r, c| (r * 21 + c) as f64 + 1.0);
         let dense_rows = check::<8>([&full; 8], true);
