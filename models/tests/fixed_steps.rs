@@ -144,3 +144,77 @@ fixed_step_tests!(quarter_7dof, Quarter7Dof);
 fixed_step_tests!(half_car, HalfCar);
 fixed_step_tests!(full_car, FullCar);
 fixed_step_tests!(full_car_passenger, FullCarPassenger);
+
+/// `Simulation` takes a generated model's fixed-size steps when it has at most `FIXED_STEP_STATES`
+/// states (the RK4 one only where no road velocity enters) and the run-time maps beyond; either way, a
+/// skyhook run over the bump agrees with the same run of the run-time model (which always takes the
+/// run-time maps, `integrate::Rk4Map` and `Hold`) to 1e-10 of the state's scale, with both integrators.
+#[test]
+fn simulations_take_the_fixed_steps_of_small_models_and_agree_with_the_runtime_model() {
+    use qov_core::control::{Law, Limits, SkyhookVariant, Suspension};
+    use qov_core::evaluate::ParameterSet;
+    use qov_core::fixed_step::FIXED_STEP_STATES;
+    use qov_core::road::{Bump, Profile, RoadInput};
+    use qov_core::simulate::{Integrator, Options, Simulation};
+    use qov_core::state_space::{RuntimeModel, StateSpace};
+    use qov_models::{BUILTIN, Visitor, with_generated};
+
+    /// The final state of a 1 s skyhook run of `system` over the bump.
+    fn run<M: StateSpace>(
+        system: &M,
+        road: &RoadInput,
+        controller: &Suspension,
+        integrator: Integrator,
+    ) -> Vec<f64> {
+        let options = Options {
+            dt: 1e-3,
+            duration: 1.0,
+            integrator,
+        };
+        let mut sim = Simulation::new(system, road, controller.clone(), options).expect("set up");
+        sim.run(&mut ()).expect("finite");
+        sim.state().as_ref().to_vec()
+    }
+    struct Generated<'a>(&'a RoadInput, &'a Suspension);
+    impl Visitor for Generated<'_> {
+        type Output = (usize, bool, bool, [Vec<f64>; 2]);
+        fn visit<M: StateSpace + Sync>(self, s: &M) -> Self::Output {
+            let n = s.zero_state().as_ref().len();
+            let runs = [Integrator::Rk4, Integrator::Zoh].map(|i| run(s, self.0, self.1, i));
+            let fixed = (s.fixed_rk4(1e-3).is_some(), s.fixed_hold(1e-3).is_some());
+            (n, fixed.0, fixed.1, runs)
+        }
+    }
+    let mut small = 0;
+    for b in BUILTIN {
+        let model = qov_core::load(b.file, b.text).expect("a valid built-in model");
+        let symbolic = qov_core::assemble::assemble(&model).expect("assembles");
+        let params = ParameterSet::defaults(&model);
+        let road = RoadInput::for_model(&model, params.values(), Profile::Bump(Bump::default()))
+            .expect("road");
+        let law = Law::Skyhook {
+            gain: 3000.0,
+            variant: SkyhookVariant::Classical,
+        };
+        let controller =
+            Suspension::new(&model, params.values(), law, Limits::default()).expect("skyhook");
+        let (n, rk4, hold, generated) =
+            with_generated(b.name, params.iter(), Generated(&road, &controller))
+                .expect("a generated type")
+                .expect("the defaults apply");
+        assert_eq!(hold, n <= FIXED_STEP_STATES, "{}: fixed hold", b.name);
+        assert!(!rk4 || hold, "{}: fixed RK4 beyond the limit", b.name);
+        small += usize::from(hold);
+        let runtime = RuntimeModel::new(&symbolic, &params);
+        for (k, integrator) in [Integrator::Rk4, Integrator::Zoh].into_iter().enumerate() {
+            let reference = run(&runtime, &road, &controller, integrator);
+            assert_close(
+                &format!("{} {integrator:?}", b.name),
+                &generated[k],
+                &reference,
+                1e-10,
+            );
+        }
+    }
+    assert!(small >= 3, "the quarter cars take the fixed steps");
+}

@@ -8,6 +8,20 @@ use crate::integrate::{HoldStep, Rk4Step};
 use crate::state_space::StateSpace;
 use nalgebra::DMatrix;
 
+/// The most states for which a generated model's fixed-size steps ([`crate::fixed_step`]) are taken
+/// instead of the run-time affine maps. Measured (`cargo bench --bench step`, one run, session 6): with
+/// 14 states (quarter-7dof) the skyhook step was 30 ns with either fixed step against 61 ns with
+/// `integrate::Hold`; with 24 (full-car-passenger) the fixed hold was 108 ns against 63 ns.
+pub const FIXED_STEP_STATES: usize = 16;
+
+/// A fixed-size step of a model with the control forces held over it: the form in which
+/// [`crate::simulate::Simulation`] takes [`StateSpace::fixed_rk4`] and [`StateSpace::fixed_hold`].
+pub trait FixedStep<S>: Send + Sync {
+    /// Advances `x` by one step with the controls `u` held and the roads `w` at the step's start,
+    /// middle and end (the hold reads the start and the end).
+    fn advance(&self, x: &mut S, u: &[f64], w: [&[f64]; 3]);
+}
+
 /// The exact hold integrator for `N` states, `NU` controls and `NR` roads, its matrices stored by column.
 #[derive(Debug, Clone, PartialEq)]
 pub struct FixedHold<const N: usize, const NU: usize, const NR: usize> {
@@ -193,6 +207,28 @@ impl<const N: usize, const NU: usize, const NR: usize> FixedRk4<N, NU, NR> {
             add_columns(&mut inputs, columns, w);
         }
         affine_step(x, &self.p, inputs);
+    }
+}
+
+/// The first `N` values of `v` as an array (zeros past its end, which the callers' sizes rule out).
+#[inline(always)]
+fn array<const N: usize>(v: &[f64]) -> [f64; N] {
+    std::array::from_fn(|i| v.get(i).copied().unwrap_or(0.0))
+}
+
+impl<const N: usize, const NU: usize, const NR: usize> FixedStep<[f64; N]> for FixedRk4<N, NU, NR> {
+    #[inline]
+    fn advance(&self, x: &mut [f64; N], u: &[f64], w: [&[f64]; 3]) {
+        self.step(x, &array(u), &w.map(array));
+    }
+}
+
+impl<const N: usize, const NU: usize, const NR: usize> FixedStep<[f64; N]>
+    for FixedHold<N, NU, NR>
+{
+    #[inline]
+    fn advance(&self, x: &mut [f64; N], u: &[f64], w: [&[f64]; 3]) {
+        self.step(x, &array(u), &array(w[0]), &array(w[2]));
     }
 }
 

@@ -4,13 +4,17 @@
 //! [`RoadInput`] and a [`Controller`]. Each step: read the road at the step's start, compute the control
 //! forces from the state (held over the step), hand the sample to an [`Observer`], advance with RK4 or
 //! the exact hold discretisation, and check that the new state is finite. Both integrators are applied
-//! as one affine map of the state and the step's inputs ([`Rk4Map`], [`Hold`]), formed once from the
-//! model's matrices, so a step is one matrix-vector product whatever the model's implementation (the
-//! generated and the run-time model step identically; the model itself is evaluated only for the
-//! recorded accelerations and outputs). Nothing in the step loop
+//! as one affine map of the state and the step's inputs, formed once from the model's matrices, so a
+//! step is one matrix-vector product whatever the model's implementation (the model itself is evaluated
+//! only for the recorded accelerations and outputs): in fixed-size arrays for the generated models that
+//! have such steps ([`StateSpace::fixed_rk4`], [`StateSpace::fixed_hold`]: up to
+//! [`crate::fixed_step::FIXED_STEP_STATES`] states), else the run-time maps ([`Rk4Map`], [`Hold`]). The
+//! two forms are the same matrices summed in a different order: they agree to rounding. Nothing in the
+//! step loop
 //! allocates: every buffer is made by [`Simulation::new`], and [`Recorder`] reserves its storage up front.
 
 use crate::control::Controller;
+use crate::fixed_step::FixedStep;
 use crate::integrate::{Hold, Rk4Map, rk4_largest_stable_dt};
 use crate::road::RoadInput;
 use crate::state_space::{Input, StateSpace};
@@ -222,6 +226,11 @@ impl<M: StateSpace> Observer<M> for () {
 enum Stepper<S> {
     Rk4(Rk4Map<S>),
     Hold(Hold<S>),
+    /// A generated model's fixed-size step; `rk4` says whether it reads the road mid-step.
+    Fixed {
+        step: Box<dyn FixedStep<S>>,
+        rk4: bool,
+    },
 }
 
 /// A run in progress: model, road, controller, integrator workspace and state.
@@ -264,9 +273,15 @@ impl<'a, M: StateSpace, C: Controller> Simulation<'a, M, C> {
         let stepper = match options.integrator {
             Integrator::Rk4 => {
                 rk4_step_check(&model.numeric().a, options.dt)?;
-                Stepper::Rk4(Rk4Map::new(model, options.dt))
+                match model.fixed_rk4(options.dt) {
+                    Some(step) => Stepper::Fixed { step, rk4: true },
+                    None => Stepper::Rk4(Rk4Map::new(model, options.dt)),
+                }
             }
-            Integrator::Zoh => Stepper::Hold(Hold::new(model, options.dt)),
+            Integrator::Zoh => match model.fixed_hold(options.dt) {
+                Some(step) => Stepper::Fixed { step, rk4: false },
+                None => Stepper::Hold(Hold::new(model, options.dt)),
+            },
         };
         let nr = road_names.len();
         let mut sim = Simulation {
@@ -372,6 +387,17 @@ impl<'a, M: StateSpace, C: Controller> Simulation<'a, M, C> {
                     &self.controls,
                     &self.roads,
                     &self.end_roads,
+                );
+            }
+            Stepper::Fixed { step, rk4 } => {
+                if *rk4 {
+                    self.road
+                        .sample(t + 0.5 * dt, &mut self.mid_roads, &mut self.mid_rates);
+                }
+                step.advance(
+                    &mut self.state,
+                    &self.controls,
+                    [&self.roads, &self.mid_roads, &self.end_roads],
                 );
             }
         }

@@ -3,6 +3,7 @@
 
 use crate::assemble::{SymMatrix, SymbolicSystem};
 use crate::evaluate::{NumericSystem, ParameterSet};
+use crate::fixed_step::FixedStep;
 
 /// The inputs at one instant: actuator forces, road displacements and road velocities.
 #[derive(Debug, Clone, Copy)]
@@ -60,6 +61,18 @@ pub trait StateSpace {
     fn output_names(&self) -> Vec<String>;
     /// The numeric matrices at the current parameters, for analysis.
     fn numeric(&self) -> NumericSystem;
+    /// The RK4 step for steps of `dt` in fixed-size arrays, for the models that have one that is faster
+    /// than the run-time [`crate::integrate::Rk4Map`] (generated models of at most
+    /// [`crate::fixed_step::FIXED_STEP_STATES`] states whose road velocities do not enter); `None` for the others.
+    fn fixed_rk4(&self, _dt: f64) -> Option<Box<dyn FixedStep<Self::State>>> {
+        None
+    }
+    /// The exact hold step for steps of `dt` in fixed-size arrays, for the models that have one that is
+    /// faster than the run-time [`crate::integrate::Hold`] (generated models of at most
+    /// [`crate::fixed_step::FIXED_STEP_STATES`] states); `None` for the others.
+    fn fixed_hold(&self, _dt: f64) -> Option<Box<dyn FixedStep<Self::State>>> {
+        None
+    }
 }
 
 /// One sparse row: (column, coefficient) pairs.

@@ -786,6 +786,27 @@ pub fn generate(
         quote!()
     };
 
+    // The simulation takes the fixed-size steps for models up to FIXED_STEP_STATES states (beyond, the
+    // run-time maps were measured faster); the affine RK4 step only where no road velocity enters.
+    let small = ns <= crate::fixed_step::FIXED_STEP_STATES;
+    let fixed_hold_fn = if small {
+        quote! {
+            fn fixed_hold(&self, dt: f64) -> ::core::option::Option<::std::boxed::Box<dyn #core::fixed_step::FixedStep<[f64; #ns_l]>>> {
+                ::core::option::Option::Some(::std::boxed::Box::new(self.hold(dt)))
+            }
+        }
+    } else {
+        quote!()
+    };
+    let fixed_rk4_fn = if small && !uses(&[&sys.bw_rate]) {
+        quote! {
+            fn fixed_rk4(&self, dt: f64) -> ::core::option::Option<::std::boxed::Box<dyn #core::fixed_step::FixedStep<[f64; #ns_l]>>> {
+                ::core::option::Option::Some(::std::boxed::Box::new(self.rk4_affine(dt)))
+            }
+        }
+    } else {
+        quote!()
+    };
     // The affine RK4 step takes no road velocities: generated only for models where none enter.
     let rk4_affine_fn = if uses(&[&sys.bw_rate]) {
         quote!()
@@ -1123,6 +1144,10 @@ pub fn generate(
                     dw_rate: dense(p.dw_rate()),
                 }
             }
+
+            #fixed_rk4_fn
+
+            #fixed_hold_fn
         }
     })
 }
