@@ -1439,3 +1439,23 @@ fn clashing_names_inerters_and_tyre_damping_export_everywhere() {
     check_parameters(&model, &m);
     check_equations("corners", &model, &n, &m);
 }
+
+#[test]
+fn an_out_of_a_dash_prints_the_export() {
+    // `--out -` is stdout, as for `qov sweep`: the same text as without --out, and no file named `-`.
+    let dir = tempfile::tempdir().expect("a temporary folder");
+    let run = |args: &[&str]| {
+        let out = Command::new(env!("CARGO_BIN_EXE_qov"))
+            .args(args)
+            .current_dir(dir.path())
+            .output()
+            .expect("qov runs");
+        assert!(out.status.success(), "{}", text(&out.stderr));
+        text(&out.stdout)
+    };
+    let plain = run(&["export", "quarter-2dof", "--to", "json"]);
+    let dashed = run(&["export", "quarter-2dof", "--to", "json", "--out", "-"]);
+    assert!(plain.contains("\"A\""), "{plain}");
+    assert_eq!(dashed, plain);
+    assert!(!dir.path().join("-").exists());
+}

@@ -27,7 +27,7 @@ pub struct ExportArgs {
     /// A TOML file of `name = number` lines (or a `[parameters]` table), applied before --set.
     #[arg(long, value_name = "FILE.toml")]
     pub params: Option<PathBuf>,
-    /// Write to this file (whole or not at all) instead of stdout.
+    /// Write to this file (whole or not at all) instead of stdout (`-`: stdout).
     #[arg(long, value_name = "FILE")]
     pub out: Option<PathBuf>,
 }
@@ -62,7 +62,12 @@ impl Target {
 /// Runs `qov export`.
 pub fn run(args: ExportArgs) -> Result<String, CliError> {
     // The output file first: an unwritable path is an error before any work.
-    let pending = args.out.as_deref().map(Pending::new).transpose()?;
+    let pending = args
+        .out
+        .as_deref()
+        .filter(|p| *p != Path::new("-"))
+        .map(Pending::new)
+        .transpose()?;
     let loaded = load::load(&args.model)?;
     let parameters = load::parameters(&loaded.model, args.params.as_deref(), &args.set)?;
     let provenance = Provenance {
