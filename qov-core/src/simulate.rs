@@ -626,8 +626,10 @@ impl<M: StateSpace> Recorder<M> {
             };
             model.derivative(&self.state, &input, &mut self.derivative);
             model.outputs(&self.state, &input, &mut self.output);
+            // Every second entry of the derivative: pairs, a length the extend knows (no check per
+            // value, as a skip and a step_by had).
             t.accelerations
-                .extend(self.derivative.as_ref().iter().skip(1).step_by(2));
+                .extend(self.derivative.as_ref().chunks_exact(2).map(|pair| pair[1]));
             t.outputs.extend_from_slice(self.output.as_ref());
         }
         self.derived = t.times.len();
