@@ -376,8 +376,8 @@ struct Rows<const L: usize> {
     coefs: Vec<Lanes<L>>,
     /// The coefficients when every lane has the same matrix (then `coefs` is empty).
     uniform: Option<Vec<f64>>,
-    /// The multiply-adds per lane of the nonzero pattern (the zeros the runs bridge and the copies not
-    /// counted).
+    /// The multiply-adds per lane the rows need: their entries nonzero in some lane (the zeros a block
+    /// multiplies, and the copies, not counted).
     fmas: usize,
 }
 
@@ -453,7 +453,7 @@ impl<const L: usize> Rows<L> {
                     }
                 }
             }
-            out.fmas += size * count(&union);
+            out.fmas += (r0..r0 + size).map(|r| count(&pattern(r))).sum::<usize>();
             out.blocks.push(Block {
                 row: r0,
                 size,
@@ -470,7 +470,7 @@ impl<const L: usize> Rows<L> {
         self.rows
     }
 
-    /// Multiply-adds per lane of one [`Rows::apply`], of the nonzero pattern.
+    /// Multiply-adds per lane of one [`Rows::apply`] that its nonzero entries need.
     fn fmas(&self) -> usize {
         self.fmas
     }
@@ -885,7 +885,8 @@ fn sensor_matrix(controller: &Suspension, lay: Layout) -> DMatrix<f64> {
     m
 }
 
-/// The multiply-adds one lane does per step of the batched kernel, as packed (zeros dropped).
+/// The multiply-adds per lane and step that the batched kernel's matrices need: their entries nonzero
+/// in some lane (the packed blocks also multiply some zeros, which are not counted).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct StepWork {
     /// The affine step: the state's rows times [x, u, roads].
@@ -1750,6 +1751,11 @@ mod tests {
                 + last;
             assert!(cost(&packed, uniform) <= pairs_apart.min(rows_alone));
             assert!(packed.blocks.len() < 9, "{:?}", packed.blocks);
+            // The multiply-adds counted are the nonzeros, not the zeros a block multiplies.
+            let nonzeros: usize = (0..9)
+                .map(|r| pattern(r).iter().filter(|&&b| b).count())
+                .sum();
+            assert_eq!(packed.fmas(), nonzeros);
         }
         // A gap of zero columns inside a block's columns is multiplied when that is cheaper than a
         // second run: two columns for one row (a few instructions each), not for six.
@@ -1758,13 +1764,17 @@ mod tests {
         assert!(2 * column_cost::<8>(6, true) >= BLOCK_RUN);
         assert_eq!(column_runs::<8>(&gapped, 1, true), vec![(0, 4)]);
         assert_eq!(column_runs::<8>(&gapped, 6, true), vec![(0, 1), (3, 1)]);
-        let mut sparse = DMatrix::zeros(3, 9);
+        // Row 3 copies column 4 (its only entry, 1 in every lane): a copy, no multiply-add.
+        let mut sparse = DMatrix::zeros(4, 9);
         for (r, c) in [(0, 0), (0, 2), (1, 8), (2, 0), (2, 5)] {
             sparse[(r, c)] = 1.0 + (r + c) as f64;
         }
+        sparse[(3, 4)] = 1.0;
         let other_sparse = sparse.map(|v| -0.5 * v);
         // Multiplied like the dense product (`check`), with rows over gapped and joined runs.
-        check::<8>([&sparse; 8], true);
+        let packed = check::<8>([&sparse; 8], true);
+        assert_eq!(packed.fmas(), 5);
+        assert_eq!(packed.blocks.last().and_then(|b| b.copy), Some(4));
         check::<8>(
             std::array::from_fn(|l| if l == 3 { &other_sparse } else { &sparse }),
             false,
