@@ -389,18 +389,23 @@ impl<const L: usize> Rows<L> {
             .all(|m| std::ptr::eq(*m, lanes[0]) || *m == lanes[0]);
         let (rows, width) = lanes[0].shape();
         let limit = if same { BLOCK_UNIFORM } else { BLOCK };
-        let pattern = |r: usize| -> Vec<bool> {
-            (0..width)
-                .map(|c| lanes.iter().any(|m| m[(r, c)] != 0.0))
-                .collect()
-        };
+        // Each row's columns nonzero in some lane.
+        let patterns: Vec<Vec<bool>> = (0..rows)
+            .map(|r| {
+                (0..width)
+                    .map(|c| lanes.iter().any(|m| m[(r, c)] != 0.0))
+                    .collect()
+            })
+            .collect();
         let count = |p: &[bool]| p.iter().filter(|&&b| b).count();
         // The column a row copies: its only nonzero, 1 in every lane.
-        let copies = |r: usize| -> Option<usize> {
-            let p = pattern(r);
-            let c = p.iter().position(|&b| b)?;
-            (count(&p) == 1 && lanes.iter().all(|m| m[(r, c)] == 1.0)).then_some(c)
-        };
+        let copies: Vec<Option<usize>> = (0..rows)
+            .map(|r| {
+                let p = &patterns[r];
+                let c = p.iter().position(|&b| b)?;
+                (count(p) == 1 && lanes.iter().all(|m| m[(r, c)] == 1.0)).then_some(c)
+            })
+            .collect();
         let mut out = Rows {
             rows,
             blocks: Vec::new(),
@@ -411,7 +416,7 @@ impl<const L: usize> Rows<L> {
         };
         let mut r0 = 0;
         while r0 < rows {
-            if let Some(c) = copies(r0) {
+            if let Some(c) = copies[r0] {
                 out.blocks.push(Block {
                     row: r0,
                     size: 1,
@@ -425,13 +430,13 @@ impl<const L: usize> Rows<L> {
             // Grow the block while a row shares enough of its columns: the block with the row (every
             // row of a block runs over all of the block's columns) must cost fewer instructions than
             // the two apart.
-            let mut union = pattern(r0);
+            let mut union = patterns[r0].clone();
             let mut size = 1;
-            while r0 + size < rows && size < limit && copies(r0 + size).is_none() {
-                let next = pattern(r0 + size);
-                let merged: Vec<bool> = union.iter().zip(&next).map(|(a, b)| *a || *b).collect();
+            while r0 + size < rows && size < limit && copies[r0 + size].is_none() {
+                let next = &patterns[r0 + size];
+                let merged: Vec<bool> = union.iter().zip(next).map(|(a, b)| *a || *b).collect();
                 if pattern_cost::<L>(&merged, size + 1, same)
-                    >= pattern_cost::<L>(&union, size, same) + pattern_cost::<L>(&next, 1, same)
+                    >= pattern_cost::<L>(&union, size, same) + pattern_cost::<L>(next, 1, same)
                 {
                     break;
                 }
@@ -453,7 +458,10 @@ impl<const L: usize> Rows<L> {
                     }
                 }
             }
-            out.fmas += (r0..r0 + size).map(|r| count(&pattern(r))).sum::<usize>();
+            out.fmas += patterns[r0..r0 + size]
+                .iter()
+                .map(|p| count(p))
+                .sum::<usize>();
             out.blocks.push(Block {
                 row: r0,
                 size,
