@@ -4,7 +4,7 @@
 //!
 //! `cargo run --release --example sweep_kernel` prints the median run-steps per second of 9 passes;
 //! `benches/instructions.sh` runs one pass under callgrind and gives the instructions per 8-lane step.
-//! Set `PASSES=N` for another number of passes.
+//! Set `PASSES=N` for another number of passes, `METRICS=a,b` for other metrics than the defaults.
 #![forbid(unsafe_code)]
 
 use qov::core::batch::{LANES, Lane, Outcome, Plan, Setup};
@@ -24,7 +24,16 @@ const STEPS: usize = 1000;
 fn main() {
     let b = builtin("quarter-7dof").expect("built-in");
     let model = qov::load(b.file, b.text).expect("valid");
-    let selection = Selection::new::<&str>(&model, &[], None, true, 1e-3).expect("metrics");
+    // METRICS=a,b selects metrics as `qov sweep --metrics` does (default: the sweep's defaults).
+    let names: Vec<String> = std::env::var("METRICS")
+        .map(|m| {
+            m.split(',')
+                .filter(|n| !n.is_empty())
+                .map(str::to_string)
+                .collect()
+        })
+        .unwrap_or_default();
+    let selection = Selection::new(&model, &names, None, true, 1e-3).expect("metrics");
     let options = Options {
         dt: 1e-3,
         duration: STEPS as f64 * 1e-3,
