@@ -292,9 +292,10 @@ const BLOCK_UNIFORM: usize = 6;
 
 /// The instructions of one block call of [`Rows`] beside its runs' and columns' (the call, the
 /// accumulators' set-up and stores, the dispatch), counted in the compiled block (about 40). The packing
-/// merges rows into a block, and bridges gaps between column runs, when that costs fewer instructions,
-/// which is what the kernel is bound by (see the README's Batched sweeps). The quarter-7dof sweep's
-/// count (`benches/instructions.sh`) did not move with this between 40 and 100.
+/// merges rows into a block, and bridges gaps between column runs, when that costs fewer instructions:
+/// a proxy of the kernel's time, which follows its vector instructions more than its integer ones (see
+/// the README's Batched sweeps). The quarter-7dof sweep's count (`benches/instructions.sh`) did not move
+/// with this between 40 and 100.
 const BLOCK_CALL: usize = 40;
 
 /// The instructions of one run of consecutive columns of a block beside its columns': the run's bounds

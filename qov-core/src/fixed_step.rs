@@ -8,8 +8,8 @@ use crate::integrate::{HoldStep, Rk4Step};
 use crate::state_space::StateSpace;
 use nalgebra::DMatrix;
 
-/// The most states for which a generated model's fixed-size steps ([`crate::fixed_step`]) are taken
-/// instead of the run-time affine maps. Measured (`cargo bench --bench step`, one run, session 6): with
+/// The most states for which a generated model's fixed-size steps (this module's) are taken instead of
+/// the run-time affine maps. Measured (`cargo bench --bench step`, one run, session 6): with
 /// 14 states (quarter-7dof) the skyhook step was 30 ns with either fixed step against 61 ns with
 /// `integrate::Hold`; with 24 (full-car-passenger) the fixed hold was 108 ns against 63 ns.
 pub const FIXED_STEP_STATES: usize = 16;

@@ -396,8 +396,9 @@ impl Affine {
 }
 
 /// `x[i] = sum_j cols[j][i] z[j]` for columns of the constant height `R` chunks, with `P` partial sums
-/// taking the columns in turn (`P * R` accumulator chunks: at most 8 vectors of AVX2, so that with the
-/// broadcast entry of z they stay in the sixteen registers; 16 spilled to the stack, measured).
+/// taking the columns in turn: `P * R` accumulator chunks, few enough (8 to 12 AVX2 vectors) to stay in
+/// the sixteen registers with the broadcast entry of z (4 x 2 chunks, 16 vectors, spilled to the stack:
+/// seen in the compiled step, and 456 against 337 instructions per quarter-7dof RK4 step).
 #[inline(always)]
 fn affine_product<const R: usize, const P: usize>(cols: &[Chunk], z: &[f64], x: &mut [f64]) {
     let (cols, _) = cols.as_chunks::<R>();

@@ -63,7 +63,8 @@ pub trait StateSpace {
     fn numeric(&self) -> NumericSystem;
     /// The RK4 step for steps of `dt` in fixed-size arrays, for the models that have one that is faster
     /// than the run-time [`crate::integrate::Rk4Map`] (generated models of at most
-    /// [`crate::fixed_step::FIXED_STEP_STATES`] states whose road velocities do not enter); `None` for the others.
+    /// [`crate::fixed_step::FIXED_STEP_STATES`] states whose road velocities do not enter); `None` for
+    /// the others.
     fn fixed_rk4(&self, _dt: f64) -> Option<Box<dyn FixedStep<Self::State>>> {
         None
     }
