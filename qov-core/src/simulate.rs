@@ -370,10 +370,16 @@ impl<'a, M: StateSpace, C: Controller> Simulation<'a, M, C> {
         let t = self.time();
         self.road
             .sample(t + dt, &mut self.end_roads, &mut self.end_rates);
+        // RK4 also reads the road mid-step.
+        if matches!(
+            self.stepper,
+            Stepper::Rk4(_) | Stepper::Fixed { rk4: true, .. }
+        ) {
+            self.road
+                .sample(t + 0.5 * dt, &mut self.mid_roads, &mut self.mid_rates);
+        }
         match &mut self.stepper {
             Stepper::Rk4(rk4) => {
-                self.road
-                    .sample(t + 0.5 * dt, &mut self.mid_roads, &mut self.mid_rates);
                 rk4.step(
                     &mut self.state,
                     &self.controls,
@@ -389,11 +395,7 @@ impl<'a, M: StateSpace, C: Controller> Simulation<'a, M, C> {
                     &self.end_roads,
                 );
             }
-            Stepper::Fixed { step, rk4 } => {
-                if *rk4 {
-                    self.road
-                        .sample(t + 0.5 * dt, &mut self.mid_roads, &mut self.mid_rates);
-                }
+            Stepper::Fixed { step, .. } => {
                 step.advance(
                     &mut self.state,
                     &self.controls,
