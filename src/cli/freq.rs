@@ -159,21 +159,9 @@ pub struct FreqArgs {
     /// `[controller]` table as for `qov sim`; applied before --set.
     #[arg(long, value_name = "FILE.toml")]
     pub params: Option<PathBuf>,
-    /// Add each computation's wall time to the JSON (for benches/peers).
-    #[arg(long, hide = true)]
-    pub timing: bool,
-    /// With --timing: compute each linear response this many times in this process and report the
-    /// median (as benches/peers times python-control, call after call) beside the first; a sine sweep
-    /// runs once.
-    #[arg(
-        long,
-        hide = true,
-        value_name = "N",
-        default_value_t = 1,
-        requires = "timing",
-        value_parser = clap::builder::RangedU64ValueParser::<usize>::new().range(1..)
-    )]
-    pub repeat: usize,
+    /// Hidden timing flags for benches/peers (each linear response timed `--repeat` times).
+    #[command(flatten)]
+    pub measure: sim::TimingArgs,
 }
 
 /// The files `--out` writes.
@@ -289,8 +277,7 @@ fn sim_args(args: &FreqArgs, kind: Option<ControllerKind>) -> SimArgs {
         csv_every: 1,
         comfort_at: None,
         format: sim::Format::Json,
-        timing: false,
-        repeat: 1,
+        measure: sim::TimingArgs::default(),
     }
 }
 
@@ -582,7 +569,7 @@ impl Study {
                     let response = compute().map_err(invalid)?;
                     let mut times = vec![started.elapsed().as_secs_f64()];
                     // (--repeat above 1 requires --timing.)
-                    for _ in 1..args.repeat {
+                    for _ in 1..args.measure.repeat {
                         started = Instant::now();
                         std::hint::black_box(compute().map_err(invalid)?);
                         times.push(started.elapsed().as_secs_f64());
@@ -608,7 +595,7 @@ impl Study {
             };
             let seconds = seconds.unwrap_or_else(|| started.elapsed().as_secs_f64());
             let first = match first {
-                Some(f) if args.timing => (f, args.repeat),
+                Some(f) if args.measure.timing => (f, args.measure.repeat),
                 _ => (seconds, 1),
             };
             for (a, b) in ratios {
@@ -782,7 +769,7 @@ impl Study {
             }
             value["controllers"] = Value::Object(controllers);
         }
-        if args.timing {
+        if args.measure.timing {
             let mut timing = Map::new();
             for r in &self.responses {
                 let n = r.table.frequency_hz.len();
@@ -1246,7 +1233,7 @@ fn rms_json(
             "relative_change": result.relative_change,
         },
     });
-    if args.timing {
+    if args.measure.timing {
         value["timing"] = json!({ "seconds": seconds });
     }
     value

@@ -167,11 +167,20 @@ pub struct SimArgs {
     /// Output format.
     #[arg(long, value_enum, default_value_t = Format::Text)]
     pub format: Format,
-    /// Add the step loop's wall time to the JSON (for benches/peers).
+    /// Hidden timing flags for benches/peers.
+    #[command(flatten)]
+    pub measure: TimingArgs,
+}
+
+/// The hidden `--timing` and `--repeat` flags of `qov sim` and `qov freq` (for benches/peers).
+#[derive(Debug, Clone, clap::Args)]
+pub struct TimingArgs {
+    /// Add the computation's wall time to the JSON (for benches/peers).
     #[arg(long, hide = true)]
     pub timing: bool,
-    /// With --timing: simulate this many times in this process and report the median run (as
-    /// benches/peers times the Python tools, call after call in one interpreter) beside the first.
+    /// With --timing: do the work this many times in this process and report the median beside the
+    /// first (as benches/peers times the Python tools, call after call in one interpreter); a sine
+    /// sweep runs once.
     #[arg(
         long,
         hide = true,
@@ -181,6 +190,16 @@ pub struct SimArgs {
         value_parser = clap::builder::RangedU64ValueParser::<usize>::new().range(1..)
     )]
     pub repeat: usize,
+}
+
+impl Default for TimingArgs {
+    /// No timing, one run.
+    fn default() -> Self {
+        TimingArgs {
+            timing: false,
+            repeat: 1,
+        }
+    }
 }
 
 /// Controller settings from the parameter file's `[controller]` table.
@@ -1051,7 +1070,7 @@ pub fn run(args: SimArgs) -> Result<String, CliError> {
     // the previous run's memory, as a program simulating run after run would.
     // (--repeat above 1 requires --timing.)
     let mut runs = vec![(outcome.seconds, outcome.derive_seconds)];
-    for _ in 1..args.repeat {
+    for _ in 1..args.measure.repeat {
         let storage = std::mem::take(&mut outcome.trajectory);
         outcome = run_model_into(&loaded, &params, &plan, storage)?;
         runs.push((outcome.seconds, outcome.derive_seconds));
@@ -1071,7 +1090,7 @@ pub fn run(args: SimArgs) -> Result<String, CliError> {
         unreachable!("metrics serialise to an object")
     };
     value.as_object_mut().expect("an object").extend(metrics);
-    if args.timing {
+    if args.measure.timing {
         let first = runs[0];
         runs.sort_by(|a, b| a.0.total_cmp(&b.0));
         let (seconds, derive) = runs[runs.len() / 2];

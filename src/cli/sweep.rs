@@ -339,8 +339,7 @@ fn sim_args(args: &SweepArgs, gains: [Option<f64>; 3]) -> SimArgs {
         csv_every: 1,
         comfort_at: None,
         format: sim::Format::Json,
-        timing: false,
-        repeat: 1,
+        measure: sim::TimingArgs::default(),
     }
 }
 
