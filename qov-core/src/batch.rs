@@ -1423,7 +1423,9 @@ impl<'m> Plan<'m> {
             // Metrics of this sample.
             probes.apply(&z, &mut pv);
             for (k, s) in value_stats.iter_mut().enumerate() {
-                let v = &pv[k];
+                // By value, so that the compiler knows the stores below do not alias it: it then
+                // vectorises these updates (by reference it did them lane by lane).
+                let v = pv[k].0;
                 for l in 0..L {
                     s.max[l] = max(s.max[l], v[l]);
                     s.min[l] = min(s.min[l], v[l]);
@@ -1431,13 +1433,14 @@ impl<'m> Plan<'m> {
                 }
             }
             for (k, s) in acc_stats.iter_mut().enumerate() {
-                let v = &pv[nv + k];
+                let v = pv[nv + k].0;
                 for l in 0..L {
                     s.peak[l] = max(s.peak[l], v[l].abs());
                     s.sum_sq[l] = fma(v[l], v[l], s.sum_sq[l]);
                 }
             }
             for v in &pv[nv + na..nv + na + ns] {
+                let v = v.0;
                 for l in 0..L {
                     sus.max[l] = max(sus.max[l], v[l]);
                     sus.min[l] = min(sus.min[l], v[l]);
@@ -1465,7 +1468,7 @@ impl<'m> Plan<'m> {
             }
             if self.force {
                 for a in 0..nu {
-                    let u = &z[lay.u() + a];
+                    let u = z[lay.u() + a].0;
                     for l in 0..L {
                         force[l] = max(force[l], u[l].abs());
                     }
@@ -1473,8 +1476,8 @@ impl<'m> Plan<'m> {
             }
             let now = i as f64;
             for (t, s) in tyre_stats.iter_mut().enumerate() {
-                let d = &pv[tyre_probe + t];
-                let st = &static_load[t];
+                let d = pv[tyre_probe + t].0;
+                let st = static_load[t];
                 let lift = &mut lift_off[t];
                 for l in 0..L {
                     s.peak[l] = max(s.peak[l], d[l].abs());

@@ -1730,12 +1730,20 @@ pub const CSV_MAGIC: &str = "# qov sweep";
 /// A number for the CSV: the shortest text that reads back to the same `f64`, in plain notation for
 /// magnitudes from 1e-4 to 1e15 and in exponent notation (`1.5e-7`) outside; `None` is empty.
 pub fn format_number(value: Option<f64>) -> String {
-    match value {
-        None => String::new(),
-        Some(v) if v == 0.0 || !v.is_finite() => format!("{v}"),
-        Some(v) if (1e-4..1e15).contains(&v.abs()) => format!("{v}"),
-        Some(v) => format!("{v:e}"),
-    }
+    let mut out = String::new();
+    write_number(&mut out, value);
+    out
+}
+
+/// [`format_number`] appended to `out` (no string of its own).
+fn write_number(out: &mut String, value: Option<f64>) {
+    // Writing to a String cannot fail.
+    let _ = match value {
+        None => Ok(()),
+        Some(v) if v == 0.0 || !v.is_finite() => write!(out, "{v}"),
+        Some(v) if (1e-4..1e15).contains(&v.abs()) => write!(out, "{v}"),
+        Some(v) => write!(out, "{v:e}"),
+    };
 }
 
 /// The CSV header: the magic line, `# runs: T`, one `# ` line per comment, and the column names
@@ -1762,14 +1770,16 @@ pub fn csv_header<'a>(
 
 /// One CSV row: the run index, its varied values, its metrics.
 pub fn csv_row(run: usize, values: &[f64], metrics: &[Option<f64>]) -> String {
-    let mut out = run.to_string();
+    // About 24 characters a number (a full-precision f64 and its comma).
+    let mut out = String::with_capacity(8 + 24 * (values.len() + metrics.len()));
+    let _ = write!(out, "{run}");
     for v in values {
         out.push(',');
-        out.push_str(&format_number(Some(*v)));
+        write_number(&mut out, Some(*v));
     }
     for m in metrics {
         out.push(',');
-        out.push_str(&format_number(*m));
+        write_number(&mut out, *m);
     }
     out.push('\n');
     out
