@@ -281,8 +281,11 @@ impl<const L: usize> std::ops::DerefMut for Lanes<L> {
 
 /// The most rows a block of [`Rows`] computes together when the lanes' coefficients differ: one chain
 /// of fused multiply-adds per row and lane vector, enough independent chains to cover the FMA latency,
-/// few enough to stay in registers (the coefficients are memory operands).
-const BLOCK: usize = 8;
+/// few enough to stay in registers (the coefficients are memory operands): with 8 lanes, 7 rows' 14
+/// accumulators and z's vector take 15 of the sixteen AVX2 registers. Measured: a `qov sweep` of 10 000
+/// runs of distinct parameters (every batch per lane) ran at 3.4e7-3.7e7 run-steps/s with 8 rows,
+/// 3.9e7-4.2e7 with 7 and 3.9e7-4.0e7 with 6 (four paired rounds).
+const BLOCK: usize = 7;
 
 /// The most rows a block computes together when every lane has the same coefficients: each coefficient
 /// is broadcast into a register of its own, so with 8 lanes (two AVX2 registers) the 6 rows' 12
@@ -514,7 +517,6 @@ impl<const L: usize> Rows<L> {
                 4 => block::<L, 4>(runs, coefs, z, out),
                 5 => block::<L, 5>(runs, coefs, z, out),
                 6 => block::<L, 6>(runs, coefs, z, out),
-                7 => block::<L, 7>(runs, coefs, z, out),
                 _ => block::<L, BLOCK>(runs, coefs, z, out),
             }
         }
