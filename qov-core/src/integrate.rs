@@ -263,9 +263,14 @@ pub struct Rk4Step {
 
 /// The infinity norm (largest absolute row sum).
 fn infinity_norm(m: &DMatrix<f64>) -> f64 {
-    m.row_iter()
-        .map(|r| r.iter().map(|v| v.abs()).sum::<f64>())
-        .fold(0.0, f64::max)
+    // Row sums accumulated column by column (the storage order), each over its columns in order.
+    let mut sums = vec![0.0; m.nrows()];
+    for column in m.as_slice().chunks_exact(m.nrows().max(1)) {
+        for (s, v) in sums.iter_mut().zip(column) {
+            *s += v.abs();
+        }
+    }
+    sums.into_iter().fold(0.0, f64::max)
 }
 
 impl Rk4Step {
@@ -273,16 +278,41 @@ impl Rk4Step {
     pub fn new(numeric: &NumericSystem, dt: f64) -> Self {
         let a = &numeric.a;
         let n = a.nrows();
-        let i = DMatrix::<f64>::identity(n, n);
         let ha = a * dt;
         let ha2 = &ha * &ha;
         let ha3 = &ha2 * &ha;
         let ha4 = &ha3 * &ha;
-        let p = &i + &ha + &ha2 * 0.5 + &ha3 * (1.0 / 6.0) + &ha4 * (1.0 / 24.0);
-        let m0 = (&i + &ha + &ha2 * 0.5 + &ha3 * 0.25) * (dt / 6.0);
-        let mm = (&i * 4.0 + &ha * 2.0 + &ha2 * 0.5) * (dt / 6.0);
-        let m1 = &i * (dt / 6.0);
-        let controls = (&m0 + &mm + &m1) * &numeric.bu;
+        // The polynomials in hA entry by entry over the column-major storage (one matrix each, no
+        // temporaries), their terms added in the order of I + hA + (hA)^2 / 2 + ...; entry k is on the
+        // diagonal when k is a multiple of n + 1.
+        let sixth = dt / 6.0;
+        let powers = ha
+            .as_slice()
+            .iter()
+            .zip(ha2.as_slice())
+            .zip(ha3.as_slice())
+            .zip(ha4.as_slice())
+            .enumerate()
+            .map(|(k, (((&h1, &h2), &h3), &h4))| {
+                let id = if k % (n + 1) == 0 { 1.0 } else { 0.0 };
+                (id, h1, h2, h3, h4)
+            });
+        let mut p = DMatrix::zeros(n, n);
+        let mut m0 = DMatrix::zeros(n, n);
+        let mut mm = DMatrix::zeros(n, n);
+        let mut sum = DMatrix::zeros(n, n);
+        for ((((id, h1, h2, h3, h4), p), m0), (mm, sum)) in powers
+            .zip(p.as_mut_slice())
+            .zip(m0.as_mut_slice())
+            .zip(mm.as_mut_slice().iter_mut().zip(sum.as_mut_slice()))
+        {
+            *p = id + h1 + h2 * 0.5 + h3 * (1.0 / 6.0) + h4 * (1.0 / 24.0);
+            *m0 = (id + h1 + h2 * 0.5 + h3 * 0.25) * sixth;
+            *mm = (id * 4.0 + h1 * 2.0 + h2 * 0.5) * sixth;
+            // m1 = I dt/6: its products below are the inputs' matrices scaled.
+            *sum = *m0 + *mm + id * sixth;
+        }
+        let controls = &sum * &numeric.bu;
         let spectral_radius_bound = [
             infinity_norm(&ha),
             infinity_norm(&ha2).sqrt(),
@@ -293,11 +323,11 @@ impl Rk4Step {
         .fold(f64::INFINITY, f64::min)
             / dt;
         Rk4Step {
-            roads: [&m0 * &numeric.bw, &mm * &numeric.bw, &m1 * &numeric.bw],
+            roads: [&m0 * &numeric.bw, &mm * &numeric.bw, &numeric.bw * sixth],
             road_rates: [
                 &m0 * &numeric.bw_rate,
                 &mm * &numeric.bw_rate,
-                &m1 * &numeric.bw_rate,
+                &numeric.bw_rate * sixth,
             ],
             controls,
             p,

@@ -463,8 +463,9 @@ impl Study<'_> {
                 .collect::<Vec<u64>>()
         };
         // Runs by parameter set, in order of first appearance; the setups this window still needs.
-        let mut groups: Vec<(Vec<u64>, Vec<usize>)> = Vec::new();
-        let mut group_of: std::collections::HashMap<Vec<u64>, usize> = Default::default();
+        let mut groups: Vec<(Vec<u64>, Vec<usize>)> = Vec::with_capacity(prepared.len());
+        let mut group_of: std::collections::HashMap<Vec<u64>, usize> =
+            std::collections::HashMap::with_capacity(prepared.len());
         for (k, (_, ready)) in prepared.iter().enumerate() {
             if let Some((p, _, _)) = ready {
                 let key = key(p);
