@@ -59,11 +59,11 @@
 
 use crate::control::{Law, Measurement, SkyhookVariant, Suspension};
 use crate::evaluate::NumericSystem;
-use crate::integrate::{HoldStep, RK4_SMALLEST_STABILITY_RADIUS, Rk4Step};
+use crate::integrate::{HoldStep, Rk4Step};
 use crate::iso2631::WeightingFilter;
 use crate::model::Model;
 use crate::road::RoadInput;
-use crate::simulate::{Integrator, Options, SimulateError, rk4_step_check};
+use crate::simulate::{Integrator, Options, SimulateError, rk4_step_check_within};
 use crate::study::{
     self, ComfortStatistic, Quantity, Selection, Statistic, SuspensionStatistic, TyreStatistic,
 };
@@ -1068,11 +1068,9 @@ impl<'m> Plan<'m> {
         let dt = self.options.dt;
         let lay = self.layout(numeric);
         let (step, radius) = step_matrix(numeric, lay, dt);
-        // RK4's check needs A's eigenvalues only when |lambda| dt could reach the stability region's
-        // boundary: below RK4_SMALLEST_STABILITY_RADIUS every direction is stable, so the decision
-        // is the scalar path's.
-        if lay.rk4 && (radius * dt > RK4_SMALLEST_STABILITY_RADIUS || radius.is_nan()) {
-            rk4_step_check(&numeric.a, dt)?;
+        // RK4's check, with the spectral radius bound the step's powers of hA gave.
+        if lay.rk4 {
+            rk4_step_check_within(&numeric.a, dt, radius)?;
         }
         let (probes, statics) = self.probes(numeric, values, lay);
         Ok(Setup {

@@ -273,6 +273,29 @@ fn infinity_norm(m: &DMatrix<f64>) -> f64 {
     sums.into_iter().fold(0.0, f64::max)
 }
 
+/// An upper bound of the spectral radius of M from its first four powers: the smallest of
+/// ||M^k||^(1/k) (infinity norm; every such root bounds the spectral radius).
+fn radius_bound([m1, m2, m3, m4]: [&DMatrix<f64>; 4]) -> f64 {
+    [
+        infinity_norm(m1),
+        infinity_norm(m2).sqrt(),
+        infinity_norm(m3).cbrt(),
+        infinity_norm(m4).sqrt().sqrt(),
+    ]
+    .into_iter()
+    .fold(f64::INFINITY, f64::min)
+}
+
+/// An upper bound of the spectral radius of A, 1/s, as [`Rk4Step::spectral_radius_bound`] gives it
+/// (three small matrix products, against an eigenvalue computation for the radius itself).
+pub fn spectral_radius_bound(a: &DMatrix<f64>, dt: f64) -> f64 {
+    let ha = a * dt;
+    let ha2 = &ha * &ha;
+    let ha3 = &ha2 * &ha;
+    let ha4 = &ha3 * &ha;
+    radius_bound([&ha, &ha2, &ha3, &ha4]) / dt
+}
+
 impl Rk4Step {
     /// The RK4 step of the numeric system for steps of `dt`.
     pub fn new(numeric: &NumericSystem, dt: f64) -> Self {
@@ -313,15 +336,7 @@ impl Rk4Step {
             *sum = *m0 + *mm + id * sixth;
         }
         let controls = &sum * &numeric.bu;
-        let spectral_radius_bound = [
-            infinity_norm(&ha),
-            infinity_norm(&ha2).sqrt(),
-            infinity_norm(&ha3).cbrt(),
-            infinity_norm(&ha4).sqrt().sqrt(),
-        ]
-        .into_iter()
-        .fold(f64::INFINITY, f64::min)
-            / dt;
+        let spectral_radius_bound = radius_bound([&ha, &ha2, &ha3, &ha4]) / dt;
         Rk4Step {
             roads: [&m0 * &numeric.bw, &mm * &numeric.bw, &numeric.bw * sixth],
             road_rates: [

@@ -15,7 +15,9 @@
 
 use crate::control::Controller;
 use crate::fixed_step::FixedStep;
-use crate::integrate::{Hold, Rk4Map, rk4_largest_stable_dt};
+use crate::integrate::{
+    Hold, RK4_SMALLEST_STABILITY_RADIUS, Rk4Map, rk4_largest_stable_dt, spectral_radius_bound,
+};
 use crate::road::RoadInput;
 use crate::state_space::{Input, StateSpace};
 
@@ -97,6 +99,21 @@ impl Options {
 
 /// Checks RK4's step `dt` against the fastest mode of `a` ([`SimulateError::StepTooLarge`] beyond it).
 pub fn rk4_step_check(a: &nalgebra::DMatrix<f64>, dt: f64) -> Result<(), SimulateError> {
+    rk4_step_check_within(a, dt, spectral_radius_bound(a, dt))
+}
+
+/// [`rk4_step_check`] given an upper bound `radius` (1/s) of A's spectral radius: when `radius dt` is
+/// at most [`RK4_SMALLEST_STABILITY_RADIUS`], every eigenvalue of the closed left half-plane is inside
+/// RK4's stability region whatever its direction, so the step passes without A's eigenvalues (the same
+/// decision, at a fraction of the cost); otherwise (or for a NaN bound) they decide.
+pub(crate) fn rk4_step_check_within(
+    a: &nalgebra::DMatrix<f64>,
+    dt: f64,
+    radius: f64,
+) -> Result<(), SimulateError> {
+    if radius * dt <= RK4_SMALLEST_STABILITY_RADIUS {
+        return Ok(());
+    }
     if let Some(limit) = rk4_largest_stable_dt(a)
         && dt > limit.largest_stable_dt
     {

@@ -9,10 +9,13 @@
 use qov_core::control::{Controller, Law, Limits, Passive, SkyhookVariant, Suspension};
 use qov_core::evaluate::ParameterSet;
 use qov_core::integrate::{
-    Hold, HoldStep, Rk4, Rk4Map, rk4_largest_stable_dt, rk4_stability_radius,
+    Hold, HoldStep, RK4_SMALLEST_STABILITY_RADIUS, Rk4, Rk4Map, rk4_largest_stable_dt,
+    rk4_stability_radius, spectral_radius_bound,
 };
 use qov_core::road::{Profile, RoadInput, Sine, Step};
-use qov_core::simulate::{Integrator, Options, Recorder, SimulateError, Simulation, Trajectory};
+use qov_core::simulate::{
+    Integrator, Options, Recorder, SimulateError, Simulation, Trajectory, rk4_step_check,
+};
 use qov_core::state_space::{Input, RuntimeModel, StateSpace};
 use qov_core::{Model, dense};
 
@@ -428,6 +431,43 @@ fn rk4_refuses_an_unstable_step_and_names_the_largest_stable_one() {
         ..options
     };
     assert!(Simulation::new(&rt, &road, Passive, options).is_ok());
+}
+
+/// RK4's step check decides as A's eigenvalues do at every step size, for the 7-DOF quarter vehicle
+/// (also where its spectral radius bound lets it skip them), and the bound does bound the radius.
+#[test]
+fn the_rk4_step_check_decides_as_the_eigenvalues_do() {
+    let text = std::fs::read_to_string("../models/quarter-7dof.qov").unwrap();
+    let (_, rt) = build(&text);
+    let a = rt.numeric().a;
+    let limit = rk4_largest_stable_dt(&a).expect("damped modes limit the step");
+    let radius = a
+        .clone()
+        .complex_eigenvalues()
+        .iter()
+        .map(|l| l.norm())
+        .fold(0.0, f64::max);
+    let mut skipped = 0;
+    for k in 0..=60 {
+        // 1e-5 s to 1e-1 s, and the limit itself and just past it.
+        let dt = 1e-5 * 10f64.powf(k as f64 / 15.0);
+        for dt in [
+            dt,
+            limit.largest_stable_dt,
+            limit.largest_stable_dt * (1.0 + 1e-9),
+        ] {
+            let bound = spectral_radius_bound(&a, dt);
+            assert!(bound >= radius * (1.0 - 1e-12), "{bound} < {radius}");
+            if bound * dt <= RK4_SMALLEST_STABILITY_RADIUS {
+                skipped += 1;
+            }
+            let expected = dt <= limit.largest_stable_dt;
+            assert_eq!(rk4_step_check(&a, dt).is_ok(), expected, "dt {dt}");
+        }
+    }
+    println!("the bound decided {skipped} of 183 checks");
+    // The bound skips the eigenvalues at the small steps (the common case), not at all of them.
+    assert!((10..150).contains(&skipped), "{skipped}");
 }
 
 /// A controller that goes haywire at 0.1 s.
