@@ -1420,8 +1420,49 @@ impl<'m> Plan<'m> {
                     z[lay.u() + a] = Lanes(u);
                 }
             }
-            // Metrics of this sample.
+            // The metrics' probes of this sample and the Wk filter's step, then this step, then the
+            // statistics: the step's multiply-adds, which do not need the probes, run while the
+            // probes' and the filter's chains finish, instead of the statistics waiting on them.
             probes.apply(&z, &mut pv);
+            let comfort = if let (Some(f), Some(rows)) = (filter, &filter_rows) {
+                let a = pv[comfort_probe];
+                if i > 0 {
+                    fz[fm + 1] = a;
+                    rows.apply(&fz, &mut fout);
+                } else {
+                    fout[fm] = Lanes(std::array::from_fn(|l| f.d * a[l]));
+                }
+                Some(a)
+            } else {
+                None
+            };
+            let last = i == steps;
+            if !last {
+                // The step's later road samples, then the step.
+                if rk4 {
+                    road_point(&mut z, 2 * i + 1, lay.extra(), Some(lay.extra() + nr));
+                    road_point(
+                        &mut z,
+                        2 * i + 2,
+                        lay.extra() + 2 * nr,
+                        Some(lay.extra() + 3 * nr),
+                    );
+                } else {
+                    road_point(&mut z, 2 * i + 2, lay.extra(), None);
+                }
+                // The step writes the new state into the other buffer, which then takes this step's
+                // end road samples (the controls are recomputed, the later samples rewritten, next step).
+                step.apply(&z, &mut next[..n]);
+                if rk4 {
+                    for ch in 0..nr {
+                        next[lay.w() + ch] = z[lay.extra() + 2 * nr + ch];
+                        next[lay.rate() + ch] = z[lay.extra() + 3 * nr + ch];
+                    }
+                } else {
+                    road_point(&mut next, 2 * i + 2, lay.w(), Some(lay.rate()));
+                }
+            }
+            // The statistics of this sample.
             for (k, s) in value_stats.iter_mut().enumerate() {
                 // By value, so that the compiler knows the stores below do not alias it: it then
                 // vectorises these updates (by reference it did them lane by lane).
@@ -1446,18 +1487,13 @@ impl<'m> Plan<'m> {
                     sus.min[l] = min(sus.min[l], v[l]);
                 }
             }
-            if let (Some(f), Some(rows)) = (filter, &filter_rows) {
-                let a = pv[comfort_probe];
-                let w = if i > 0 {
-                    fz[fm + 1] = a;
-                    rows.apply(&fz, &mut fout);
+            if let Some(a) = comfort {
+                if i > 0 {
                     for (x, y) in fz[..fm].iter_mut().zip(&fout) {
                         *x = *y;
                     }
-                    fout[fm].0
-                } else {
-                    std::array::from_fn(|l| f.d * a[l])
-                };
+                }
+                let w = fout[fm].0;
                 fz[fm] = a;
                 for l in 0..L {
                     let sq = w[l] * w[l];
@@ -1492,31 +1528,8 @@ impl<'m> Plan<'m> {
                     lift[l] = min(lift[l], at);
                 }
             }
-            if i == steps {
+            if last {
                 break;
-            }
-            // The step's later road samples, then the step.
-            if rk4 {
-                road_point(&mut z, 2 * i + 1, lay.extra(), Some(lay.extra() + nr));
-                road_point(
-                    &mut z,
-                    2 * i + 2,
-                    lay.extra() + 2 * nr,
-                    Some(lay.extra() + 3 * nr),
-                );
-            } else {
-                road_point(&mut z, 2 * i + 2, lay.extra(), None);
-            }
-            // The step writes the new state into the other buffer, which then takes this step's
-            // end road samples (the controls are recomputed, the later samples rewritten, next step).
-            step.apply(&z, &mut next[..n]);
-            if rk4 {
-                for ch in 0..nr {
-                    next[lay.w() + ch] = z[lay.extra() + 2 * nr + ch];
-                    next[lay.rate() + ch] = z[lay.extra() + 3 * nr + ch];
-                }
-            } else {
-                road_point(&mut next, 2 * i + 2, lay.w(), Some(lay.rate()));
             }
             std::mem::swap(&mut z, &mut next);
             if i % 64 == 63 {
