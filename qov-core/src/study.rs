@@ -1727,8 +1727,9 @@ pub fn simulate<M: StateSpace, C: Controller>(
 /// The first line of every study's CSV.
 pub const CSV_MAGIC: &str = "# qov sweep";
 
-/// A number for the CSV: the shortest text that reads back to the same `f64`, in plain notation for
-/// magnitudes from 1e-4 to 1e15 and in exponent notation (`1.5e-7`) outside; `None` is empty.
+/// A number for the CSV: the shortest text that reads back to the same `f64` (of two such texts equally
+/// near, the one ending in an even digit, in plain notation), in plain notation for magnitudes from 1e-4
+/// to 1e15 and in exponent notation (`1.5e-7`) outside; `None` is empty.
 pub fn format_number(value: Option<f64>) -> String {
     let mut out = String::new();
     write_number(&mut out, value);
@@ -1741,7 +1742,19 @@ fn write_number(out: &mut String, value: Option<f64>) {
     let _ = match value {
         None => Ok(()),
         Some(v) if v == 0.0 || !v.is_finite() => write!(out, "{v}"),
-        Some(v) if (1e-4..1e15).contains(&v.abs()) => write!(out, "{v}"),
+        Some(v) if (1e-4..1e15).contains(&v.abs()) => {
+            // The shortest round-trip digits by zmij (Schubfach), several times faster than `{v}`,
+            // which prints the same digits but for a tie (it rounds up, zmij to even); zmij writes
+            // whole numbers with ".0", which `{v}` does not (tested against `{v}`).
+            let mut buffer = zmij::Buffer::new();
+            let text = buffer.format_finite(v);
+            if text.contains('e') {
+                write!(out, "{v}")
+            } else {
+                out.push_str(text.strip_suffix(".0").unwrap_or(text));
+                Ok(())
+            }
+        }
         Some(v) => write!(out, "{v:e}"),
     };
 }
@@ -2014,5 +2027,67 @@ mod tests {
         assert_eq!(format_number(Some(1e-7)), "1e-7");
         assert_eq!(format_number(Some(2500.0)), "2500");
         assert_eq!(format_number(None), "");
+    }
+
+    /// The CSV's numbers as `{v}` and `{v:e}` print them (the definition [`format_number`] documents),
+    /// for random values of every magnitude and sign and the values at and around the notation's
+    /// boundaries and powers of ten.
+    #[test]
+    fn numbers_print_as_the_standard_formatting_does() {
+        let reference = |v: f64| {
+            if v == 0.0 || !v.is_finite() || (1e-4..1e15).contains(&v.abs()) {
+                format!("{v}")
+            } else {
+                format!("{v:e}")
+            }
+        };
+        let mut values = vec![
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+            f64::NAN,
+            0.0,
+            -0.0,
+            1e-4,
+            1e15,
+        ];
+        for e in -330..=310 {
+            let p = 10f64.powi(e);
+            for v in [p, p.next_up(), p.next_down(), 3.0 * p, 0.1 * 7.0 * p] {
+                values.extend([v, -v]);
+            }
+        }
+        let mut rng = crate::road::SplitMix64::new(7);
+        for _ in 0..200_000 {
+            // Random bits: every exponent equally likely.
+            values.push(f64::from_bits(rng.next_u64()));
+            // Random values of the magnitudes metrics have.
+            values.push((rng.next_f64() - 0.5) * 10f64.powi((rng.next_u64() % 20) as i32 - 8));
+            // Whole numbers and short decimals.
+            values.push(
+                (rng.next_u64() % 100_000) as f64
+                    / [1.0, 10.0, 100.0, 1000.0][(rng.next_u64() % 4) as usize],
+            );
+        }
+        let mut ties = 0;
+        for v in values {
+            let (text, expected) = (format_number(Some(v)), reference(v));
+            if text != expected {
+                // Only a tie between two shortest texts may differ (zmij rounds it to even, `{v}`
+                // up): the same length and notation, and it reads back to v exactly.
+                assert_eq!(
+                    text.len(),
+                    expected.len(),
+                    "{v:?}: {text} against {expected}"
+                );
+                assert_eq!(
+                    text.parse::<f64>().map(f64::to_bits),
+                    Ok(v.to_bits()),
+                    "{text}"
+                );
+                ties += 1;
+            }
+        }
+        println!("{ties} ties printed differently from {{v}}");
+        assert!(ties < 1000, "{ties}");
     }
 }
