@@ -21,20 +21,21 @@
 //!
 //! # A step of the batch
 //!
-//! 1. Road samples: when every lane's [`RoadInput`] is equal, the road is sampled once per study (a
-//!    table of every start and mid-step sample, cached in the [`Plan`]) and broadcast; else each lane
-//!    samples its own. The sample times are the scalar path's expressions (`i dt + dt`, `i dt + dt/2`),
-//!    so the road values are the same to the bit.
-//! 2. Control forces per lane from the state: every law of [`crate::control`] (passive, skyhook of
+//! 1. Control forces per lane from the state: every law of [`crate::control`] (passive, skyhook of
 //!    either variant, groundhook, hybrid) is alpha_sky * skyhook + alpha_ground * groundhook with
 //!    per-lane weights, the switching and the [`crate::control::Limits`] done as selects, branch-free.
-//! 3. The affine step.
-//! 4. The metrics: every metric the batch supports is a statistic of a "probe", a linear combination of
-//!    (x, u, w, w') (an output row of C/D, a DOF acceleration row of A/B, an actuator's deflection, a
-//!    tyre's dynamic load), so only the probes the selection needs are evaluated, then running
-//!    max/min/sums per lane, the ISO 2631 Wk filter lane-wise, and `max_force` from u. The samples are
-//!    those of [`crate::study::Reducer`]: the initial state, every step and the final state, the controls
-//!    computed at each.
+//! 2. The metrics' probes: every metric the batch supports is a statistic of a "probe", a linear
+//!    combination of (x, u, w, w') (an output row of C/D, a DOF acceleration row of A/B, an actuator's
+//!    deflection, a tyre's dynamic load), so only the probes the selection needs are evaluated; and the
+//!    ISO 2631 Wk filter's step, lane-wise.
+//! 3. Road samples: when every lane's [`RoadInput`] is equal, the road is sampled once per study (a
+//!    table of every start and mid-step sample, cached in the [`Plan`]) and broadcast; else each lane
+//!    samples its own. The sample times are the scalar path's expressions (`i dt + dt`, `i dt + dt/2`),
+//!    so the road values are the same to the bit. Then the affine step.
+//! 4. The statistics: running max/min/sums per lane of the probes, the filtered acceleration and
+//!    `max_force` from u (after the step, whose multiply-adds do not wait for the probes). The samples
+//!    are those of [`crate::study::Reducer`]: the initial state, every step and the final state, the
+//!    controls computed at each.
 //!
 //! # What the batch does not do
 //!
@@ -282,7 +283,7 @@ impl<const L: usize> std::ops::DerefMut for Lanes<L> {
 /// The most rows a block of [`Rows`] computes together when the lanes' coefficients differ: one chain
 /// of fused multiply-adds per row and lane vector, enough independent chains to cover the FMA latency,
 /// few enough to stay in registers (the coefficients are memory operands): with 8 lanes, 7 rows' 14
-/// accumulators and z's vector take 15 of the sixteen AVX2 registers. Measured: a `qov sweep` of 10 000
+/// accumulators and z's column (2) take the sixteen AVX2 registers, 8 rows' 16 spilled. Measured: a `qov sweep` of 10 000
 /// runs of distinct parameters (every batch per lane) ran at 3.4e7-3.7e7 run-steps/s with 8 rows,
 /// 3.9e7-4.2e7 with 7 and 3.9e7-4.0e7 with 6 (four paired rounds).
 const BLOCK: usize = 7;

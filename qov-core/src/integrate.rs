@@ -270,11 +270,14 @@ fn infinity_norm(m: &DMatrix<f64>) -> f64 {
             *s += v.abs();
         }
     }
-    sums.into_iter().fold(0.0, f64::max)
+    // NaN propagates (f64::max would drop it): a NaN entry gives a NaN norm, not a small one.
+    sums.into_iter()
+        .fold(0.0, |m: f64, s| if s > m || s.is_nan() { s } else { m })
 }
 
 /// An upper bound of the spectral radius of M from its first four powers: the smallest of
-/// ||M^k||^(1/k) (infinity norm; every such root bounds the spectral radius).
+/// ||M^k||^(1/k) (infinity norm; for a finite M every such root bounds the spectral radius). NaN when
+/// an entry is not finite.
 fn radius_bound([m1, m2, m3, m4]: [&DMatrix<f64>; 4]) -> f64 {
     [
         infinity_norm(m1),
@@ -283,11 +286,13 @@ fn radius_bound([m1, m2, m3, m4]: [&DMatrix<f64>; 4]) -> f64 {
         infinity_norm(m4).sqrt().sqrt(),
     ]
     .into_iter()
-    .fold(f64::INFINITY, f64::min)
+    .fold(
+        f64::INFINITY,
+        |b: f64, r| if r < b || r.is_nan() { r } else { b },
+    )
 }
 
-/// An upper bound of the spectral radius of A, 1/s, as [`Rk4Step::spectral_radius_bound`] gives it
-/// (three small matrix products, against an eigenvalue computation for the radius itself).
+/// An upper bound (1/s) of the spectral radius of `a`, from the powers of `a dt` as in [`Rk4Step`].
 pub fn spectral_radius_bound(a: &DMatrix<f64>, dt: f64) -> f64 {
     let ha = a * dt;
     let ha2 = &ha * &ha;

@@ -104,8 +104,11 @@ pub fn rk4_step_check(a: &nalgebra::DMatrix<f64>, dt: f64) -> Result<(), Simulat
 
 /// [`rk4_step_check`] given an upper bound `radius` (1/s) of A's spectral radius: when `radius dt` is
 /// at most [`RK4_SMALLEST_STABILITY_RADIUS`], every eigenvalue of the closed left half-plane is inside
-/// RK4's stability region whatever its direction, so the step passes without A's eigenvalues (the same
-/// decision, at a fraction of the cost); otherwise (or for a NaN bound) they decide.
+/// RK4's stability region whatever its direction, so the step passes without A's eigenvalues (the
+/// decision they give, at a fraction of the cost; but for an eigenvalue within 1e-12 rad of the
+/// imaginary axis on its right, which [`rk4_largest_stable_dt`] counts as on the axis and its
+/// direction's bisection may give a tiny radius, where the shortcut passes the step as the axis
+/// would); otherwise, or for a NaN bound (a non-finite A), they decide.
 pub(crate) fn rk4_step_check_within(
     a: &nalgebra::DMatrix<f64>,
     dt: f64,

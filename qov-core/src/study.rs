@@ -2029,9 +2029,9 @@ mod tests {
         assert_eq!(format_number(None), "");
     }
 
-    /// The CSV's numbers as `{v}` and `{v:e}` print them (the definition [`format_number`] documents),
-    /// for random values of every magnitude and sign and the values at and around the notation's
-    /// boundaries and powers of ten.
+    /// The CSV's numbers as `{v}` and `{v:e}` print them, but for a tie between two shortest texts in
+    /// plain notation, which [`format_number`] rounds to even: for random values of every magnitude and
+    /// sign and the values at and around the notation's boundaries and powers of ten.
     #[test]
     fn numbers_print_as_the_standard_formatting_does() {
         let reference = |v: f64| {
@@ -2073,21 +2073,28 @@ mod tests {
             let (text, expected) = (format_number(Some(v)), reference(v));
             if text != expected {
                 // Only a tie between two shortest texts may differ (zmij rounds it to even, `{v}`
-                // up): the same length and notation, and it reads back to v exactly.
-                assert_eq!(
-                    text.len(),
-                    expected.len(),
-                    "{v:?}: {text} against {expected}"
-                );
+                // up): both read back to v exactly, and they differ in their last digit only, by one,
+                // the CSV's even.
                 assert_eq!(
                     text.parse::<f64>().map(f64::to_bits),
                     Ok(v.to_bits()),
                     "{text}"
                 );
+                let (head, last) = text.split_at(text.len() - 1);
+                let (expected_head, expected_last) = expected.split_at(expected.len() - 1);
+                let digit = |s: &str| s.parse::<u32>().ok();
+                let one_below_and_even = digit(last)
+                    .zip(digit(expected_last))
+                    .is_some_and(|(d, e)| d % 2 == 0 && d + 1 == e);
+                assert!(
+                    head == expected_head && one_below_and_even,
+                    "{v:?}: {text} against {expected}"
+                );
                 ties += 1;
             }
         }
         println!("{ties} ties printed differently from {{v}}");
-        assert!(ties < 1000, "{ties}");
+        // Some (the random values include ties, which only the zmij path prints differently), few.
+        assert!((1..1000).contains(&ties), "{ties}");
     }
 }

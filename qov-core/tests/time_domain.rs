@@ -433,41 +433,59 @@ fn rk4_refuses_an_unstable_step_and_names_the_largest_stable_one() {
     assert!(Simulation::new(&rt, &road, Passive, options).is_ok());
 }
 
-/// RK4's step check decides as A's eigenvalues do at every step size, for the 7-DOF quarter vehicle
-/// (also where its spectral radius bound lets it skip them), and the bound does bound the radius.
+/// RK4's step check decides as A's eigenvalues do: at the largest step its spectral radius bound passes
+/// without them (against the eigenvalues' limit, computed apart), for the 7-DOF quarter vehicle and for
+/// modes in every direction of the left half-plane, including near RK4's narrowest direction
+/// (about 123 degrees); and at steps from 1e-5 s to 0.1 s, at the limit and just past it.
 #[test]
 fn the_rk4_step_check_decides_as_the_eigenvalues_do() {
+    // A mode lambda = r e^(i theta) as the 2x2 block [[Re, Im], [-Im, Re]] (normal: its powers' norms
+    // are near r^k, so the bound is nearly the radius and the shortcut reaches close to the limit).
+    let mut cases: Vec<nalgebra::DMatrix<f64>> = (0..=45)
+        .map(|k| {
+            let theta = (90.0 + 2.0 * k as f64).to_radians();
+            let (re, im) = (50.0 * theta.cos(), 50.0 * theta.sin());
+            nalgebra::DMatrix::from_row_slice(2, 2, &[re, im, -im, re])
+        })
+        .collect();
     let text = std::fs::read_to_string("../models/quarter-7dof.qov").unwrap();
     let (_, rt) = build(&text);
-    let a = rt.numeric().a;
-    let limit = rk4_largest_stable_dt(&a).expect("damped modes limit the step");
-    let radius = a
-        .clone()
-        .complex_eigenvalues()
-        .iter()
-        .map(|l| l.norm())
-        .fold(0.0, f64::max);
-    let mut skipped = 0;
-    for k in 0..=60 {
-        // 1e-5 s to 1e-1 s, and the limit itself and just past it.
-        let dt = 1e-5 * 10f64.powf(k as f64 / 15.0);
-        for dt in [
-            dt,
-            limit.largest_stable_dt,
-            limit.largest_stable_dt * (1.0 + 1e-9),
-        ] {
-            let bound = spectral_radius_bound(&a, dt);
-            assert!(bound >= radius * (1.0 - 1e-12), "{bound} < {radius}");
-            if bound * dt <= RK4_SMALLEST_STABILITY_RADIUS {
-                skipped += 1;
-            }
-            let expected = dt <= limit.largest_stable_dt;
-            assert_eq!(rk4_step_check(&a, dt).is_ok(), expected, "dt {dt}");
+    cases.push(rt.numeric().a);
+    for a in &cases {
+        let limit = rk4_largest_stable_dt(a)
+            .expect("damped modes limit the step")
+            .largest_stable_dt;
+        let radius = a
+            .clone()
+            .complex_eigenvalues()
+            .iter()
+            .map(|l| l.norm())
+            .fold(0.0, f64::max);
+        // The largest step the bound passes alone: below the limit, and passed.
+        let bound = spectral_radius_bound(a, 1e-3);
+        assert!(bound >= radius * (1.0 - 1e-12), "{bound} < {radius}");
+        let edge = RK4_SMALLEST_STABILITY_RADIUS / bound;
+        assert!(
+            spectral_radius_bound(a, edge) * edge <= RK4_SMALLEST_STABILITY_RADIUS * (1.0 + 1e-12)
+        );
+        assert!(
+            edge <= limit,
+            "the bound passes {edge} s beyond the limit {limit} s"
+        );
+        assert!(rk4_step_check(a, edge * (1.0 - 1e-9)).is_ok());
+        // Beyond the bound, the eigenvalues decide: at the limit, just past it, and a grid.
+        assert!(rk4_step_check(a, limit).is_ok());
+        assert!(rk4_step_check(a, limit * (1.0 + 1e-9)).is_err());
+        for k in 0..=60 {
+            let dt = 1e-5 * 10f64.powf(k as f64 / 15.0);
+            assert_eq!(rk4_step_check(a, dt).is_ok(), dt <= limit, "dt {dt}");
         }
     }
-    println!("the bound decided {skipped} of 183 checks");
-    // The bound skips the eigenvalues at the small steps (the common case), not at all of them.
-    assert!((10..150).contains(&skipped), "{skipped}");
+    // The quarter vehicle's usual steps (1e-3 s, 1e-4 s) take the shortcut.
+    let a = &cases[cases.len() - 1];
+    for dt in [1e-3, 1e-4] {
+        assert!(spectral_radius_bound(a, dt) * dt <= RK4_SMALLEST_STABILITY_RADIUS);
+    }
 }
 
 /// A controller that goes haywire at 0.1 s.
