@@ -6,8 +6,9 @@
 //!
 //! Reported as run-steps per second (criterion's throughput, and best of 3 by hand), with three parts
 //! of it measured alone: the same runs without metrics (the observer `()`), the per-run setup (runs
-//! of one step), and within the setup RK4's step check, `rk4_largest_stable_dt` of each run's A, which
-//! `Simulation::new` runs for every RK4 run.
+//! of one step), and within the setup RK4's step check (`rk4_step_check` of each run's A, which
+//! `Simulation::new` runs for every RK4 run) beside the eigenvalue limit it skips when the spectral
+//! radius bound decides (`rk4_largest_stable_dt`).
 //!
 //! Then the same sweep on the batched kernel (`qov::core::batch`, what `qov sweep --kernel auto` picks
 //! for these metrics), 8 and 4 runs per step, side by side with the scalar path: the whole sweep with
@@ -23,7 +24,7 @@ use qov::core::control::{Law, Limits, SkyhookVariant, Suspension};
 use qov::core::evaluate::{NumericSystem, ParameterSet};
 use qov::core::integrate::rk4_largest_stable_dt;
 use qov::core::road::{Bump, Profile, RoadInput};
-use qov::core::simulate::{Integrator, Options, Simulation};
+use qov::core::simulate::{Integrator, Options, Simulation, rk4_step_check};
 use qov::core::state_space::StateSpace;
 use qov::core::study::{self, Design, Range, RunList, Selection};
 use qov::models::{Visitor, builtin, with_generated};
@@ -324,6 +325,12 @@ fn bench(c: &mut Criterion) {
     let check = best_of(3, || {
         matrices
             .iter()
+            .filter(|a| rk4_step_check(a, DT).is_ok())
+            .count() as f64
+    }) / matrices.len() as f64;
+    let eigenvalues = best_of(3, || {
+        matrices
+            .iter()
             .map(|a| rk4_largest_stable_dt(a).map_or(0.0, |l| l.largest_stable_dt))
             .sum()
     }) / matrices.len() as f64;
@@ -422,8 +429,9 @@ fn bench(c: &mut Criterion) {
         setup * threads as f64 * 1e6 / runs
     );
     println!(
-        "  of which RK4's step check (rk4_largest_stable_dt): {:.1} us per run",
-        check * 1e6
+        "  of which RK4's step check (rk4_step_check): {:.1} us per run; the eigenvalue limit it skips here (rk4_largest_stable_dt): {:.1} us",
+        check * 1e6,
+        eigenvalues * 1e6
     );
 }
 
