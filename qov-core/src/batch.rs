@@ -366,6 +366,17 @@ struct Block {
     copy: Option<usize>,
 }
 
+/// `kernel::<L, B>(args)` with the constant B equal to the block size `size`: one of `sizes`, else
+/// `largest` (no block is larger).
+macro_rules! by_size {
+    ($size:expr, [$($n:literal),*], $largest:expr, $kernel:ident $args:tt) => {
+        match $size {
+            $($n => $kernel::<L, $n> $args,)*
+            _ => $kernel::<L, $largest> $args,
+        }
+    };
+}
+
 /// The rows of a per-lane matrix over z, in blocks of consecutive rows (at most [`BLOCK`], grown while
 /// the rows share their columns), each over runs of consecutive columns that cover the columns nonzero
 /// in some row of the block and some lane (a short gap of zeros inside a run is multiplied, not skipped):
@@ -500,26 +511,21 @@ impl<const L: usize> Rows<L> {
             let out = &mut out[b.row..b.row + b.size];
             if let Some(u) = &self.uniform {
                 let coefs = &u[b.coef..];
-                match b.size {
-                    1 => block_uniform::<L, 1>(runs, coefs, z, out),
-                    2 => block_uniform::<L, 2>(runs, coefs, z, out),
-                    3 => block_uniform::<L, 3>(runs, coefs, z, out),
-                    4 => block_uniform::<L, 4>(runs, coefs, z, out),
-                    5 => block_uniform::<L, 5>(runs, coefs, z, out),
-                    _ => block_uniform::<L, BLOCK_UNIFORM>(runs, coefs, z, out),
-                }
+                by_size!(
+                    b.size,
+                    [1, 2, 3, 4, 5],
+                    BLOCK_UNIFORM,
+                    block_uniform(runs, coefs, z, out)
+                );
                 continue;
             }
             let coefs = &self.coefs[b.coef..];
-            match b.size {
-                1 => block::<L, 1>(runs, coefs, z, out),
-                2 => block::<L, 2>(runs, coefs, z, out),
-                3 => block::<L, 3>(runs, coefs, z, out),
-                4 => block::<L, 4>(runs, coefs, z, out),
-                5 => block::<L, 5>(runs, coefs, z, out),
-                6 => block::<L, 6>(runs, coefs, z, out),
-                _ => block::<L, BLOCK>(runs, coefs, z, out),
-            }
+            by_size!(
+                b.size,
+                [1, 2, 3, 4, 5, 6],
+                BLOCK,
+                block(runs, coefs, z, out)
+            );
         }
     }
 }
