@@ -601,8 +601,8 @@ fn block_uniform<const L: usize, const B: usize>(
 }
 
 /// Rows over z in 2x2 diagonal blocks: row r reads its block's two columns (2k, 2k + 1 for k = r / 2; a
-/// last 1x1 block for an odd count) and the `tail` columns that follow the `n` blocked ones (the ISO
-/// 2631 filter's state rows over its state, previous and new input). Coefficients are per lane, so a
+/// last 1x1 block for an odd count) and the `tail` columns (at most [`PAIRS_TAIL`]) that follow the `n`
+/// blocked ones (the ISO 2631 filter's state rows over its state, previous and new input). Coefficients are per lane, so a
 /// vector of them is a memory operand of its multiply-add (no broadcast), and the columns are implied
 /// (no index loads): this is the filter's step in about half the instructions of [`Rows`] blocks.
 #[derive(Debug, Clone)]
@@ -613,6 +613,9 @@ struct Pairs<const L: usize> {
     coefs: Vec<Lanes<L>>,
 }
 
+/// The longest tail [`Pairs`] takes: its unrolled forms' (a longer one packs as [`Rows`]).
+const PAIRS_TAIL: usize = 3;
+
 /// Whether entry (r, c) of an n x n matrix lies in its 2x2 diagonal block.
 fn in_block(r: usize, c: usize) -> bool {
     r / 2 == c / 2
@@ -620,9 +623,12 @@ fn in_block(r: usize, c: usize) -> bool {
 
 impl<const L: usize> Pairs<L> {
     /// Packs the first `n` rows of the lanes' matrices (columns: n blocked, then `tail`), or `None` when
-    /// a lane has an entry outside the 2x2 diagonal blocks.
+    /// a lane has an entry outside the 2x2 diagonal blocks or the tail is longer than [`PAIRS_TAIL`].
     fn pack(lanes: [&DMatrix<f64>; L], n: usize, tail: usize) -> Option<Self> {
-        if n == 0 || lanes.iter().any(|m| m.nrows() < n || m.ncols() != n + tail) {
+        if n == 0
+            || tail > PAIRS_TAIL
+            || lanes.iter().any(|m| m.nrows() < n || m.ncols() != n + tail)
+        {
             return None;
         }
         for m in lanes {
@@ -666,8 +672,7 @@ impl<const L: usize> Pairs<L> {
             0 => pairs::<L, 2>(coefs, z, n, out),
             1 => pairs::<L, 3>(coefs, z, n, out),
             2 => pairs::<L, 4>(coefs, z, n, out),
-            3 => pairs::<L, 5>(coefs, z, n, out),
-            _ => pairs_any(coefs, z, n, self.tail, out),
+            _ => pairs::<L, { 2 + PAIRS_TAIL }>(coefs, z, n, out),
         }
     }
 }
@@ -709,31 +714,6 @@ fn pairs<const L: usize, const W: usize>(
     // The last 1x1 block of an odd count: its second coefficient is zero.
     if let ([c], [o], [q]) = (last, last_out, last_column) {
         o.0 = row(c, q, q);
-    }
-}
-
-/// [`pairs`] for any tail length.
-fn pairs_any<const L: usize>(
-    coefs: &[Lanes<L>],
-    z: &[Lanes<L>],
-    n: usize,
-    tail: usize,
-    out: &mut [Lanes<L>],
-) {
-    let columns = &z[n..n + tail];
-    for (r, (c, o)) in coefs.chunks_exact(2 + tail).zip(out.iter_mut()).enumerate() {
-        let k = r & !1;
-        let (q0, q1) = (&z[k], &z[(k + 1).min(n - 1)]);
-        let mut acc = [0.0; L];
-        for l in 0..L {
-            acc[l] = fma(c[0][l], q0[l], c[1][l] * q1[l]);
-        }
-        for (g, v) in c[2..].iter().zip(columns) {
-            for l in 0..L {
-                acc[l] = fma(g[l], v[l], acc[l]);
-            }
-        }
-        o.0 = acc;
     }
 }
 
@@ -1697,7 +1677,7 @@ mod tests {
                 );
             }
         }
-        // A tail longer than the unrolled forms take.
+        // A tail longer than the unrolled forms take is refused (such rows pack as `Rows`).
         let wide = DMatrix::from_fn(5, 10, |r, c| {
             if c >= 5 || in_block(r, c) {
                 0.5 - 0.125 * r as f64 + 0.375 * c as f64
@@ -1705,17 +1685,20 @@ mod tests {
                 0.0
             }
         });
-        let zw: Vec<Lanes<4>> = (0..10)
+        assert!(Pairs::<4>::pack([&wide; 4], 5, 5).is_none());
+        // The longest it takes, multiplied like the dense rows.
+        let three = wide.columns(0, 5 + PAIRS_TAIL).into_owned();
+        let z3: Vec<Lanes<4>> = (0..three.ncols())
             .map(|c| {
                 Lanes(std::array::from_fn(|l| {
                     1.5 - 0.2 * c as f64 + 0.3 * l as f64
                 }))
             })
             .collect();
-        let pairs = Pairs::<4>::pack([&wide; 4], 5, 5).expect("block diagonal");
+        let pairs = Pairs::<4>::pack([&three; 4], 5, PAIRS_TAIL).expect("block diagonal");
         let mut out = vec![Lanes([f64::NAN; 4]); 5];
-        pairs.apply(&zw, &mut out);
-        for (r, want) in dense([&wide; 4], &zw).iter().enumerate() {
+        pairs.apply(&z3, &mut out);
+        for (r, want) in dense([&three; 4], &z3).iter().enumerate() {
             for l in 0..4 {
                 assert!(
                     (out[r][l] - want[l]).abs() <= 1e-12 * want[l].abs().max(1.0),
