@@ -1639,7 +1639,15 @@ mod tests {
         assert_eq!(rows.uniform.is_some(), uniform);
         let mut out = vec![Lanes([f64::NAN; L]); rows.len()];
         rows.apply(&z, &mut out);
-        for (r, (got, want)) in out.iter().zip(dense(m, &z)).enumerate() {
+        assert_like_dense(&out, m, &z);
+        rows
+    }
+
+    /// `out` is the lanes' matrices `m` times `z`, to 1e-12 relative (or absolute below 1), row by row.
+    fn assert_like_dense<const L: usize>(out: &[Lanes<L>], m: [&DMatrix<f64>; L], z: &[Lanes<L>]) {
+        let want = dense(m, z);
+        assert_eq!(out.len(), want.len());
+        for (r, (got, want)) in out.iter().zip(want).enumerate() {
             for l in 0..L {
                 assert!(
                     (got[l] - want[l]).abs() <= 1e-12 * want[l].abs().max(1.0),
@@ -1647,7 +1655,6 @@ mod tests {
                 );
             }
         }
-        rows
     }
 
     #[test]
@@ -1669,14 +1676,7 @@ mod tests {
         assert_eq!(pairs.fmas(), 5 * 4);
         let mut out = vec![Lanes([f64::NAN; 4]); 5];
         pairs.apply(&z, &mut out);
-        for (r, want) in dense(lanes, &z).iter().enumerate() {
-            for l in 0..4 {
-                assert!(
-                    (out[r][l] - want[l]).abs() <= 1e-12 * want[l].abs().max(1.0),
-                    "row {r}"
-                );
-            }
-        }
+        assert_like_dense(&out, lanes, &z);
         // A tail longer than the unrolled forms take is refused (such rows pack as `Rows`).
         let wide = DMatrix::from_fn(5, 10, |r, c| {
             if c >= 5 || in_block(r, c) {
@@ -1698,14 +1698,7 @@ mod tests {
         let pairs = Pairs::<4>::pack([&three; 4], 5, PAIRS_TAIL).expect("block diagonal");
         let mut out = vec![Lanes([f64::NAN; 4]); 5];
         pairs.apply(&z3, &mut out);
-        for (r, want) in dense([&three; 4], &z3).iter().enumerate() {
-            for l in 0..4 {
-                assert!(
-                    (out[r][l] - want[l]).abs() <= 1e-12 * want[l].abs().max(1.0),
-                    "row {r}"
-                );
-            }
-        }
+        assert_like_dense(&out, [&three; 4], &z3);
         let mut coupled = m.clone();
         coupled[(1, 2)] = 1e-3;
         assert!(Pairs::<4>::pack([&m, &coupled, &m, &m], 5, 2).is_none());
@@ -1718,14 +1711,7 @@ mod tests {
             .collect();
         let mut out = vec![Lanes([f64::NAN; 4]); f.order + 1];
         packed.apply(&z, &mut out);
-        for (r, want) in dense([&f.step; 4], &z).iter().enumerate() {
-            for l in 0..4 {
-                assert!(
-                    (out[r][l] - want[l]).abs() <= 1e-12 * want[l].abs().max(1.0),
-                    "row {r}"
-                );
-            }
-        }
+        assert_like_dense(&out, [&f.step; 4], &z);
     }
 
     #[test]
