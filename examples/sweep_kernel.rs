@@ -4,10 +4,11 @@
 //!
 //! `cargo run --release --example sweep_kernel` prints the median run-steps per second of 9 passes;
 //! `benches/instructions.sh` runs one pass under callgrind and gives the instructions per 8-lane step.
-//! Set `PASSES=N` for another number of passes, `METRICS=a,b` for other metrics than the defaults.
+//! Set `PASSES=N` for another number of passes, `METRICS=a,b` for other metrics than the defaults,
+//! `PRECISION=f32` for the f32 kernel (16 lanes).
 #![forbid(unsafe_code)]
 
-use qov::core::batch::{LANES, Lane, Outcome, Plan, Setup};
+use qov::core::batch::{LANES, LANES_F32, Lane, Outcome, Plan, Setup};
 use qov::core::control::{Law, Limits, SkyhookVariant, Suspension};
 use qov::core::evaluate::{NumericSystem, ParameterSet};
 use qov::core::road::{Bump, Profile, RoadInput};
@@ -83,11 +84,21 @@ fn main() {
         .and_then(|p| p.parse().ok())
         .unwrap_or(9)
         .max(1);
+    let f32 = match std::env::var("PRECISION").as_deref() {
+        Ok("f32") => true,
+        Ok("f64") | Err(_) => false,
+        Ok(other) => panic!("PRECISION={other}: expected f32 or f64"),
+    };
+    let width = if f32 { LANES_F32 } else { LANES };
     let mut seconds = Vec::with_capacity(passes);
     let mut sum = 0.0;
     for _ in 0..passes {
         let t = Instant::now();
-        let out = plan.run_lanes::<LANES>(&lanes);
+        let out = if f32 {
+            plan.run_lanes_in::<f32, LANES_F32>(&lanes)
+        } else {
+            plan.run_lanes::<LANES>(&lanes)
+        };
         seconds.push(t.elapsed().as_secs_f64());
         for o in &out {
             match o {
@@ -101,12 +112,13 @@ fn main() {
     // The batch-steps of one pass, which benches/instructions.sh divides the instruction count by.
     println!(
         "batch-steps per pass: {}",
-        lanes.len().div_ceil(LANES) * STEPS
+        lanes.len().div_ceil(width) * STEPS
     );
     println!(
-        "batched kernel, one thread, {} runs x {STEPS} steps ({} batches of {LANES}): median of {passes} {:.3e} run-steps/s, best {:.3e} (checksum {sum:.6e})",
+        "batched kernel{}, one thread, {} runs x {STEPS} steps ({} batches of {width}): median of {passes} {:.3e} run-steps/s, best {:.3e} (checksum {sum:.6e})",
+        if f32 { " in f32" } else { "" },
         lanes.len(),
-        lanes.len() / LANES,
+        lanes.len() / width,
         run_steps / seconds[seconds.len() / 2],
         run_steps / seconds[0],
     );

@@ -1,7 +1,8 @@
 //! `qov sweep --kernel`: the batched kernel (eight runs per step) gives the scalar kernel's metrics for
 //! every control law and both integrators, its shards merge into the whole study byte for byte, it says
 //! which kernel ran, refuses a metric it has no batched form for (while `auto` falls back to the scalar
-//! kernel), and bad values are clear errors.
+//! kernel), and bad values are clear errors; in f32 (`--precision f32`, sixteen runs per step) it gives
+//! the metrics to 1e-4 of each column's scale, and says so in its header.
 //!
 //! Tolerance: the two kernels take the same samples and definitions but order the arithmetic
 //! differently (one affine step per lane against four derivative evaluations, fused multiply-adds), so
@@ -322,6 +323,140 @@ fn a_metric_without_a_batched_form_is_refused_by_batched_and_auto_falls_back() {
         let s: Vec<&str> = s.iter().map(String::as_str).collect();
         assert_eq!(auto, ok(&s));
     }
+}
+
+#[test]
+fn f32_lanes_give_the_f64_metrics_to_their_tolerance() {
+    // Every law, both integrators: each metric within 1e-4 of its column's largest magnitude of the
+    // scalar kernel's (f32's rounding; `qov-core/tests/batch.rs` measures it), a time within one step.
+    for integrator in ["rk4", "zoh"] {
+        for law in [
+            &["--controller", "passive"][..],
+            &["--controller", "skyhook", "--csky", "4000", "--semi-active"],
+            &["--controller", "hybrid", "--max-force", "200"],
+        ] {
+            let mut extra = vec!["--integrator", integrator];
+            extra.extend_from_slice(law);
+            let what = format!("{integrator} {law:?}");
+            let scalar = ok(&study("scalar", &extra));
+            extra.extend(["--precision", "f32"]);
+            let f32 = ok(&study("batched", &extra));
+            assert!(
+                f32.contains("# kernel: batched, f32 (16 runs per step)"),
+                "{what}:\n{f32}"
+            );
+            // `auto` picks the batched kernel, in f32.
+            assert_eq!(ok(&study("auto", &extra)), f32, "{what}");
+            let (h1, r1) = table(&f32);
+            let (h2, r2) = table(&scalar);
+            assert_eq!(h1, h2, "{what}");
+            assert_eq!(r1.len(), r2.len(), "{what}");
+            let mut worst = 0.0f64;
+            for c in 3..h1.len() {
+                let scale = r2
+                    .iter()
+                    .filter_map(|r| r[c].parse::<f64>().ok())
+                    .fold(0.0f64, |m, v| m.max(v.abs()));
+                for (a, b) in r1.iter().zip(&r2) {
+                    if a[c].is_empty() || b[c].is_empty() {
+                        assert_eq!(a[c], b[c], "{what}: {} defined in one kernel only", h1[c]);
+                        continue;
+                    }
+                    let (x, y): (f64, f64) = (a[c].parse().unwrap(), b[c].parse().unwrap());
+                    let bound = if h1[c].ends_with("_time") {
+                        1e-3 * (1.0 + 1e-9)
+                    } else {
+                        1e-4 * scale + 1e-12
+                    };
+                    assert!(
+                        (x - y).abs() <= bound,
+                        "{what}: run {}: {}: f32 {x:e}, scalar {y:e} (scale {scale:e})",
+                        a[0],
+                        h1[c]
+                    );
+                    if scale > 0.0 {
+                        worst = worst.max((x - y).abs() / scale);
+                    }
+                }
+            }
+            // The columns really come from f32 arithmetic.
+            assert!(worst > 1e-9, "{what}: {worst}");
+        }
+    }
+}
+
+#[test]
+fn f32_shards_merge_into_the_whole_study_and_say_their_precision() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = |name: &str| dir.path().join(name).display().to_string();
+    let base = study(
+        "batched",
+        &["--controller", "skyhook", "--precision", "f32"],
+    );
+    let whole = ok(&base);
+    let mut files = Vec::new();
+    for k in 1..=2 {
+        let file = path(&format!("f32-{k}.csv"));
+        let shard = format!("{k}/2");
+        let mut args = base.clone();
+        args.extend(["--shard", &shard, "--out", &file]);
+        let summary = ok(&args);
+        assert!(summary.contains("batched kernel in f32"), "{summary}");
+        files.push(file);
+    }
+    let mut args = vec!["sweep", "--merge"];
+    args.extend(files.iter().map(String::as_str));
+    assert_eq!(ok(&args), whole);
+    // An f64 shard is another study: its header differs, and the merge refuses it.
+    let f64_shard = path("f64-2.csv");
+    let mut args = study("batched", &["--controller", "skyhook"]);
+    args.extend(["--shard", "2/2", "--out", &f64_shard]);
+    ok(&args);
+    let e = fails_with(1, &["sweep", "--merge", &files[0], &f64_shard]);
+    assert!(e.contains("header"), "{e}");
+    // The timing line says the precision.
+    let out = path("t.csv");
+    let mut args = base.clone();
+    args.extend(["--timing", "--out", &out]);
+    let o = qov(&args);
+    assert!(o.status.success());
+    let t: serde_json::Value = serde_json::from_slice(&o.stderr).unwrap();
+    assert_eq!(t["precision"], "f32");
+    assert_eq!(t["kernel"], "batched");
+}
+
+#[test]
+fn f32_without_the_batched_kernel_is_a_clear_error() {
+    let e = fails_with(1, &study("scalar", &["--precision", "f32"]));
+    assert!(
+        e.contains("--precision f32") && e.contains("scalar kernel runs in f64"),
+        "{e}"
+    );
+    // `auto` with a metric that has no batched form: the precision cannot be had, so it is refused.
+    let e = fails_with(
+        1,
+        &[
+            "sweep",
+            "quarter-7dof",
+            "--vary",
+            "ksp=15000:30000:2",
+            "--metric",
+            "zsp.overshoot",
+            "--precision",
+            "f32",
+        ],
+    );
+    assert!(
+        e.contains("--precision f32") && e.contains("`zsp.overshoot` has no batched form"),
+        "{e}"
+    );
+    let e = fails_with(2, &study("batched", &["--precision", "f16"]));
+    assert!(
+        e.contains("invalid value 'f16'") && e.contains("f32"),
+        "{e}"
+    );
+    let e = fails_with(2, &["sweep", "--merge", "a.csv", "--precision", "f32"]);
+    assert!(e.contains("cannot be used with"), "{e}");
 }
 
 #[test]

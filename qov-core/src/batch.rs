@@ -74,6 +74,10 @@ use std::sync::OnceLock;
 /// The lane count the sweep uses (eight f64 lanes: one AVX-512 register, two AVX2 registers).
 pub const LANES: usize = 8;
 
+/// The lane count the sweep uses in f32 ([`Plan::run_lanes_in`]): the same two AVX2 registers per
+/// entry as [`LANES`] of f64, so the same blocks fit the registers.
+pub const LANES_F32: usize = 16;
+
 /// The most road samples (heights and velocities of every channel) a [`Plan`] keeps in its table; a
 /// longer run samples its shared road step by step instead.
 const ROAD_TABLE_LIMIT: usize = 1 << 21;
@@ -179,16 +183,16 @@ impl Filter {
     }
 }
 
-/// max(a, b) as one vector instruction (a NaN lane is caught by the finiteness check).
+/// max(a, b) lane-wise ([`Real::max`]).
 #[inline(always)]
-fn max(a: f64, b: f64) -> f64 {
-    if a > b { a } else { b }
+fn max<T: Real>(a: T, b: T) -> T {
+    a.max(b)
 }
 
-/// min(a, b) as one vector instruction.
+/// min(a, b) lane-wise ([`Real::min`]).
 #[inline(always)]
-fn min(a: f64, b: f64) -> f64 {
-    if a < b { a } else { b }
+fn min<T: Real>(a: T, b: T) -> T {
+    a.min(b)
 }
 
 /// The road samples of a run at every step's start and middle: point 2i is step i's start, 2i + 1 its
@@ -246,9 +250,132 @@ pub struct Plan<'m> {
     road_table: OnceLock<Option<(RoadInput, RoadTable)>>,
 }
 
+/// The floating-point type a batch runs in: `f64`, or `f32` for twice the lanes per vector instruction
+/// (see [`Plan::run_lanes_in`] for what it costs in accuracy).
+pub trait Real:
+    Copy
+    + PartialOrd
+    + std::fmt::Debug
+    + std::ops::Add<Output = Self>
+    + std::ops::Sub<Output = Self>
+    + std::ops::Mul<Output = Self>
+    + std::ops::Neg<Output = Self>
+    + std::ops::AddAssign
+    + Send
+    + Sync
+    + 'static
+    + sealed::Sealed
+{
+    /// Zero.
+    const ZERO: Self;
+    /// Positive infinity.
+    const INFINITY: Self;
+    /// The largest n such that every integer up to n is exact in the type.
+    const EXACT_INTEGERS: usize;
+    /// Whether the state's step rows are packed as their difference from the identity, the state
+    /// added back: in f32 a coefficient near 1 would round away most of the step's small part.
+    const INCREMENT: bool;
+    /// The nearest value of the type.
+    fn of(v: f64) -> Self;
+    /// The value as an f64 (exact).
+    fn get(self) -> f64;
+    /// a * b + c, fused.
+    fn mul_add(self, b: Self, c: Self) -> Self;
+    /// The absolute value.
+    fn abs(self) -> Self;
+    /// The larger of the two (either, for a NaN: a NaN lane is caught by the finiteness check).
+    ///
+    /// f64 takes `f64::max`, f32 a compare and select, which the compiler turns into a masked store
+    /// of the lanes that changed: in paired runs of `examples/sweep_kernel` each form was the faster
+    /// for its type (f64 3.39e7-3.50e7 run-steps/s against 3.18e7-3.20e7 with the select; f32
+    /// 6.03e7-6.30e7 against 5.41e7-5.64e7 with `f32::max`).
+    fn max(self, b: Self) -> Self;
+    /// The smaller of the two (as [`Real::max`]).
+    fn min(self, b: Self) -> Self;
+    /// Whether the value is neither infinite nor NaN.
+    fn is_finite(self) -> bool;
+}
+
+mod sealed {
+    /// Only f32 and f64 are [`super::Real`].
+    pub trait Sealed {}
+    impl Sealed for f32 {}
+    impl Sealed for f64 {}
+}
+
+impl Real for f64 {
+    const ZERO: Self = 0.0;
+    const INFINITY: Self = f64::INFINITY;
+    const EXACT_INTEGERS: usize = 1 << f64::MANTISSA_DIGITS;
+    const INCREMENT: bool = false;
+    #[inline(always)]
+    fn of(v: f64) -> Self {
+        v
+    }
+    #[inline(always)]
+    fn get(self) -> f64 {
+        self
+    }
+    #[inline(always)]
+    fn mul_add(self, b: Self, c: Self) -> Self {
+        f64::mul_add(self, b, c)
+    }
+    #[inline(always)]
+    fn abs(self) -> Self {
+        f64::abs(self)
+    }
+    #[inline(always)]
+    fn max(self, b: Self) -> Self {
+        f64::max(self, b)
+    }
+    #[inline(always)]
+    fn min(self, b: Self) -> Self {
+        f64::min(self, b)
+    }
+    #[inline(always)]
+    fn is_finite(self) -> bool {
+        f64::is_finite(self)
+    }
+}
+
+impl Real for f32 {
+    const ZERO: Self = 0.0;
+    const INFINITY: Self = f32::INFINITY;
+    const EXACT_INTEGERS: usize = 1 << f32::MANTISSA_DIGITS;
+    const INCREMENT: bool = true;
+    #[inline(always)]
+    fn of(v: f64) -> Self {
+        v as f32
+    }
+    #[inline(always)]
+    fn get(self) -> f64 {
+        f64::from(self)
+    }
+    #[inline(always)]
+    fn mul_add(self, b: Self, c: Self) -> Self {
+        f32::mul_add(self, b, c)
+    }
+    #[inline(always)]
+    fn abs(self) -> Self {
+        f32::abs(self)
+    }
+    #[inline(always)]
+    fn max(self, b: Self) -> Self {
+        if self > b { self } else { b }
+    }
+    #[inline(always)]
+    fn min(self, b: Self) -> Self {
+        if self < b { self } else { b }
+    }
+    #[inline(always)]
+    fn is_finite(self) -> bool {
+        f32::is_finite(self)
+    }
+}
+
 /// Fused a * b + c where the machine has FMA, else a * b + c.
 #[inline(always)]
-fn fma(a: f64, b: f64, c: f64) -> f64 {
+fn fma<T: Real>(a: T, b: T, c: T) -> T {
     #[cfg(target_feature = "fma")]
     {
         a.mul_add(b, c)
@@ -263,19 +390,19 @@ fn fma(a: f64, b: f64, c: f64) -> f64 {
 /// straddles two lines (`Vec` alone aligns to 16 bytes, which splits every other AVX2 load of a row).
 #[derive(Debug, Clone, Copy, PartialEq)]
 #[repr(C, align(64))]
-struct Lanes<const L: usize>([f64; L]);
+struct Lanes<T, const L: usize>([T; L]);
 
-impl<const L: usize> std::ops::Deref for Lanes<L> {
-    type Target = [f64; L];
+impl<T, const L: usize> std::ops::Deref for Lanes<T, L> {
+    type Target = [T; L];
     #[inline(always)]
-    fn deref(&self) -> &[f64; L] {
+    fn deref(&self) -> &[T; L] {
         &self.0
     }
 }
 
-impl<const L: usize> std::ops::DerefMut for Lanes<L> {
+impl<T, const L: usize> std::ops::DerefMut for Lanes<T, L> {
     #[inline(always)]
-    fn deref_mut(&mut self) -> &mut [f64; L] {
+    fn deref_mut(&mut self) -> &mut [T; L] {
         &mut self.0
     }
 }
@@ -311,23 +438,23 @@ const BLOCK_RUN: usize = 30;
 /// the compiled loop shares between the two columns it takes per turn.
 const BLOCK_COLUMN: usize = 2;
 
-/// The instructions one column of a block of `size` rows costs with `L` lanes (AVX2 vectors of 4): its z
+/// The instructions one column of a block of `size` rows costs with `L` lanes of `T` (in AVX2 vectors of 32 bytes): its z
 /// vectors' loads and, per row, a multiply-add per vector and, for shared coefficients, the
 /// coefficient's broadcast.
-fn column_cost<const L: usize>(size: usize, uniform: bool) -> usize {
-    let vectors = L.div_ceil(4);
+fn column_cost<T, const L: usize>(size: usize, uniform: bool) -> usize {
+    let vectors = (L * std::mem::size_of::<T>()).div_ceil(32);
     BLOCK_COLUMN + vectors + size * (vectors + usize::from(uniform))
 }
 
 /// The instructions of a block of `size` rows over `cols` columns in `runs` runs (see [`column_cost`]).
-fn block_cost<const L: usize>(size: usize, cols: usize, runs: usize, uniform: bool) -> usize {
-    BLOCK_CALL + runs * BLOCK_RUN + cols * column_cost::<L>(size, uniform)
+fn block_cost<T, const L: usize>(size: usize, cols: usize, runs: usize, uniform: bool) -> usize {
+    BLOCK_CALL + runs * BLOCK_RUN + cols * column_cost::<T, L>(size, uniform)
 }
 
 /// The columns of `pattern` (a block's union of nonzero columns) as runs of consecutive columns
 /// (first, count): the maximal runs of nonzero columns, joined across a gap of zero columns when the
 /// gap's multiply-adds cost fewer instructions than another run.
-fn column_runs<const L: usize>(
+fn column_runs<T, const L: usize>(
     pattern: &[bool],
     size: usize,
     uniform: bool,
@@ -336,7 +463,7 @@ fn column_runs<const L: usize>(
     for c in (0..pattern.len()).filter(|&c| pattern[c]) {
         match runs.last_mut() {
             Some((first, count))
-                if (c - (*first + *count)) * column_cost::<L>(size, uniform) < BLOCK_RUN =>
+                if (c - (*first + *count)) * column_cost::<T, L>(size, uniform) < BLOCK_RUN =>
             {
                 *count = c + 1 - *first;
             }
@@ -347,10 +474,10 @@ fn column_runs<const L: usize>(
 }
 
 /// The cost of a block of `size` rows over the nonzero columns `pattern` (see [`column_runs`]).
-fn pattern_cost<const L: usize>(pattern: &[bool], size: usize, uniform: bool) -> usize {
-    let runs = column_runs::<L>(pattern, size, uniform);
+fn pattern_cost<T, const L: usize>(pattern: &[bool], size: usize, uniform: bool) -> usize {
+    let runs = column_runs::<T, L>(pattern, size, uniform);
     let cols = runs.iter().map(|&(_, n)| n).sum();
-    block_cost::<L>(size, cols, runs.len(), uniform)
+    block_cost::<T, L>(size, cols, runs.len(), uniform)
 }
 
 /// One block of [`Rows`]: `size` rows from `row`, over the column runs `runs` (a range of
@@ -371,8 +498,8 @@ struct Block {
 macro_rules! by_size {
     ($size:expr, [$($n:literal),*], $largest:expr, $kernel:ident $args:tt) => {
         match $size {
-            $($n => $kernel::<L, $n> $args,)*
-            _ => $kernel::<L, $largest> $args,
+            $($n => $kernel::<T, L, $n> $args,)*
+            _ => $kernel::<T, L, $largest> $args,
         }
     };
 }
@@ -384,32 +511,69 @@ macro_rules! by_size {
 /// matrix is the same (the lanes of one parameter set), one coefficient per entry instead of one per
 /// lane: one load per coefficient and row for all the lanes, instead of two.
 #[derive(Debug, Clone)]
-struct Rows<const L: usize> {
+struct Rows<T, const L: usize> {
     rows: usize,
     blocks: Vec<Block>,
     /// Every block's column runs, (first column, count).
     runs: Vec<(usize, usize)>,
-    coefs: Vec<Lanes<L>>,
+    coefs: Vec<Lanes<T, L>>,
     /// The coefficients when every lane has the same matrix (then `coefs` is empty).
-    uniform: Option<Vec<f64>>,
+    uniform: Option<Vec<T>>,
+    /// Whether the coefficients are the matrices less [I 0], row r's product starting from z's entry r
+    /// ([`Rows::pack_state`]).
+    increment: bool,
     /// The multiply-adds per lane the rows need: their entries nonzero in some lane (the zeros a block
     /// multiplies, and the copies, not counted).
     fmas: usize,
 }
 
-impl<const L: usize> Rows<L> {
+impl<T: Real, const L: usize> Rows<T, L> {
     /// Packs lane l's matrix `lanes[l]` (all of the same shape) lane-wise.
     fn pack(lanes: [&DMatrix<f64>; L]) -> Self {
-        let same = lanes
+        Self::pack_as(lanes, false)
+    }
+
+    /// Whether every lane has the same matrix (the same one, as a batch of one parameter set has).
+    fn same(lanes: &[&DMatrix<f64>; L]) -> bool {
+        lanes
             .iter()
-            .all(|m| std::ptr::eq(*m, lanes[0]) || *m == lanes[0]);
+            .all(|m| std::ptr::eq(*m, lanes[0]) || *m == lanes[0])
+    }
+
+    /// [`Rows::pack`] of a state's step rows (row r's entry r is the state's step from itself), in a
+    /// type that asks for it ([`Real::INCREMENT`]) as their difference from [I 0], each row's product
+    /// then starting from z's entry of the row instead of from zero: the same product, but a coefficient
+    /// near 1 keeps its small part in f32.
+    fn pack_state(lanes: [&DMatrix<f64>; L]) -> Self {
+        if !T::INCREMENT {
+            return Self::pack(lanes);
+        }
+        let less = |m: &DMatrix<f64>| {
+            let mut d = m.clone();
+            for r in 0..d.nrows().min(d.ncols()) {
+                d[(r, r)] -= 1.0;
+            }
+            d
+        };
+        // One difference for lanes of one matrix, so that the packing sees them as the same.
+        if Self::same(&lanes) {
+            let d = less(lanes[0]);
+            return Self::pack_as([&d; L], true);
+        }
+        let diffs: Vec<DMatrix<f64>> = lanes.iter().map(|m| less(m)).collect();
+        Self::pack_as(std::array::from_fn(|l| &diffs[l]), true)
+    }
+
+    fn pack_as(lanes: [&DMatrix<f64>; L], increment: bool) -> Self {
+        let same = Self::same(&lanes);
         let (rows, width) = lanes[0].shape();
         let limit = if same { BLOCK_UNIFORM } else { BLOCK };
+        let distinct = if same { &lanes[..1] } else { &lanes[..] };
         // Each row's columns nonzero in some lane.
         let patterns: Vec<Vec<bool>> = (0..rows)
             .map(|r| {
                 (0..width)
-                    .map(|c| lanes.iter().any(|m| m[(r, c)] != 0.0))
+                    .map(|c| distinct.iter().any(|m| m[(r, c)] != 0.0))
                     .collect()
             })
             .collect();
@@ -419,7 +583,8 @@ impl<const L: usize> Rows<L> {
             .map(|r| {
                 let p = &patterns[r];
                 let c = p.iter().position(|&b| b)?;
-                (count(p) == 1 && lanes.iter().all(|m| m[(r, c)] == 1.0)).then_some(c)
+                (!increment && count(p) == 1 && distinct.iter().all(|m| m[(r, c)] == 1.0))
+                    .then_some(c)
             })
             .collect();
         let mut out = Rows {
@@ -428,6 +593,7 @@ impl<const L: usize> Rows<L> {
             runs: Vec::new(),
             coefs: Vec::new(),
             uniform: same.then(Vec::new),
+            increment,
             fmas: 0,
         };
         let mut r0 = 0;
@@ -451,8 +617,9 @@ impl<const L: usize> Rows<L> {
             while r0 + size < rows && size < limit && copies[r0 + size].is_none() {
                 let next = &patterns[r0 + size];
                 let merged: Vec<bool> = union.iter().zip(next).map(|(a, b)| *a || *b).collect();
-                if pattern_cost::<L>(&merged, size + 1, same)
-                    >= pattern_cost::<L>(&union, size, same) + pattern_cost::<L>(next, 1, same)
+                if pattern_cost::<T, L>(&merged, size + 1, same)
+                    >= pattern_cost::<T, L>(&union, size, same)
+                        + pattern_cost::<T, L>(next, 1, same)
                 {
                     break;
                 }
@@ -461,15 +628,15 @@ impl<const L: usize> Rows<L> {
             }
             let first_run = out.runs.len();
             let coef = out.uniform.as_ref().map_or(out.coefs.len(), Vec::len);
-            for (first, n) in column_runs::<L>(&union, size, same) {
+            for (first, n) in column_runs::<T, L>(&union, size, same) {
                 out.runs.push((first, n));
                 for c in first..first + n {
                     for r in r0..r0 + size {
                         match &mut out.uniform {
-                            Some(u) => u.push(lanes[0][(r, c)]),
+                            Some(u) => u.push(T::of(lanes[0][(r, c)])),
                             None => out
                                 .coefs
-                                .push(Lanes(std::array::from_fn(|l| lanes[l][(r, c)]))),
+                                .push(Lanes(std::array::from_fn(|l| T::of(lanes[l][(r, c)])))),
                         }
                     }
                 }
@@ -499,9 +666,17 @@ impl<const L: usize> Rows<L> {
         self.fmas
     }
 
-    /// Every row times z into `out` (at least as long as the rows).
+    /// Every row times z into `out` (at least as long as the rows); packed less the identity
+    /// ([`Rows::pack_state`]), plus z's entry of the row.
     #[inline(always)]
-    fn apply(&self, z: &[Lanes<L>], out: &mut [Lanes<L>]) {
+    fn apply(&self, z: &[Lanes<T, L>], out: &mut [Lanes<T, L>]) {
+        self.apply_from(z, self.increment.then_some(z), out);
+    }
+
+    /// Every row times z plus `init`'s entry of the row (when given and `T` packs increments, see
+    /// [`start`]) into `out`.
+    #[inline(always)]
+    fn apply_from(&self, z: &[Lanes<T, L>], init: Option<&[Lanes<T, L>]>, out: &mut [Lanes<T, L>]) {
         for b in &self.blocks {
             if let Some(c) = b.copy {
                 out[b.row] = z[c];
@@ -509,13 +684,14 @@ impl<const L: usize> Rows<L> {
             }
             let runs = &self.runs[b.runs.0..b.runs.1];
             let out = &mut out[b.row..b.row + b.size];
+            let init = init.and_then(|i| i.get(b.row..b.row + b.size));
             if let Some(u) = &self.uniform {
                 let coefs = &u[b.coef..];
                 by_size!(
                     b.size,
                     [1, 2, 3, 4, 5],
                     BLOCK_UNIFORM,
-                    block_uniform(runs, coefs, z, out)
+                    block_uniform(runs, coefs, z, init, out)
                 );
                 continue;
             }
@@ -524,7 +700,7 @@ impl<const L: usize> Rows<L> {
                 b.size,
                 [1, 2, 3, 4, 5, 6],
                 BLOCK,
-                block(runs, coefs, z, out)
+                block(runs, coefs, z, init, out)
             );
         }
     }
@@ -556,17 +732,29 @@ fn for_columns<'a, V: 'a, C, const B: usize>(
     }
 }
 
-/// One block of B rows times z: `coefs` holds B coefficients per column of `runs`. Not inlined: on its
-/// own the compiler keeps the B x L accumulators in registers, one vector load of z and B vector FMAs
-/// per column (inlined into the step loop it was measured to shuffle lanes instead).
+/// The accumulators of a block of B rows: `init`'s B entries (only in a type that packs increments,
+/// [`Rows::pack_state`]), else zero.
+#[inline(always)]
+fn start<T: Real, const L: usize, const B: usize>(init: Option<&[Lanes<T, L>]>) -> [[T; L]; B] {
+    match init {
+        Some(z) if T::INCREMENT && z.len() >= B => std::array::from_fn(|b| z[b].0),
+        _ => [[T::ZERO; L]; B],
+    }
+}
+
+/// One block of B rows times z (plus `init`, when given): `coefs` holds B coefficients per column of
+/// `runs`. Not inlined: on its own the compiler keeps the B x L accumulators in registers, one vector
+/// load of z and B vector FMAs per column (inlined into the step loop it was measured to shuffle lanes
+/// instead).
 #[inline(never)]
-fn block<const L: usize, const B: usize>(
+fn block<T: Real, const L: usize, const B: usize>(
     runs: &[(usize, usize)],
-    coefs: &[Lanes<L>],
-    z: &[Lanes<L>],
-    out: &mut [Lanes<L>],
+    coefs: &[Lanes<T, L>],
+    z: &[Lanes<T, L>],
+    init: Option<&[Lanes<T, L>]>,
+    out: &mut [Lanes<T, L>],
 ) {
-    let mut acc = [[0.0; L]; B];
+    let mut acc = start::<T, L, B>(init);
     for_columns::<_, _, B>(runs, coefs, z, |c, v| {
         for b in 0..B {
             for l in 0..L {
@@ -581,13 +769,14 @@ fn block<const L: usize, const B: usize>(
 
 /// [`block`] with one coefficient for every lane (broadcast).
 #[inline(never)]
-fn block_uniform<const L: usize, const B: usize>(
+fn block_uniform<T: Real, const L: usize, const B: usize>(
     runs: &[(usize, usize)],
-    coefs: &[f64],
-    z: &[Lanes<L>],
-    out: &mut [Lanes<L>],
+    coefs: &[T],
+    z: &[Lanes<T, L>],
+    init: Option<&[Lanes<T, L>]>,
+    out: &mut [Lanes<T, L>],
 ) {
-    let mut acc = [[0.0; L]; B];
+    let mut acc = start::<T, L, B>(init);
     for_columns::<_, _, B>(runs, coefs, z, |c, v| {
         for b in 0..B {
             for l in 0..L {
@@ -606,11 +795,12 @@ fn block_uniform<const L: usize, const B: usize>(
 /// vector of them is a memory operand of its multiply-add (no broadcast), and the columns are implied
 /// (no index loads): this is the filter's step in about half the instructions of [`Rows`] blocks.
 #[derive(Debug, Clone)]
-struct Pairs<const L: usize> {
+struct Pairs<T, const L: usize> {
     n: usize,
     tail: usize,
+
     /// Per row: its two block coefficients, then its `tail` coefficients.
-    coefs: Vec<Lanes<L>>,
+    coefs: Vec<Lanes<T, L>>,
 }
 
 /// The longest tail [`Pairs`] takes: its unrolled forms' (a longer one packs as [`Rows`]).
@@ -621,9 +811,11 @@ fn in_block(r: usize, c: usize) -> bool {
     r / 2 == c / 2
 }
 
-impl<const L: usize> Pairs<L> {
+impl<T: Real, const L: usize> Pairs<T, L> {
     /// Packs the first `n` rows of the lanes' matrices (columns: n blocked, then `tail`), or `None` when
-    /// a lane has an entry outside the 2x2 diagonal blocks or the tail is longer than [`PAIRS_TAIL`].
+    /// a lane has an entry outside the 2x2 diagonal blocks or the tail is longer than [`PAIRS_TAIL`]. The
+    /// rows are a state's step (row r's entry r is the state's step from itself): in a type that asks
+    /// for it ([`Real::INCREMENT`]) they are packed less the identity, as [`Rows::pack_state`].
     fn pack(lanes: [&DMatrix<f64>; L], n: usize, tail: usize) -> Option<Self> {
         if n == 0
             || tail > PAIRS_TAIL
@@ -641,19 +833,23 @@ impl<const L: usize> Pairs<L> {
             }
         }
         let mut coefs = Vec::with_capacity(n * (2 + tail));
+        let entry = |l: usize, r: usize, c: usize| {
+            let v = lanes[l][(r, c)];
+            T::of(if T::INCREMENT && r == c { v - 1.0 } else { v })
+        };
         for r in 0..n {
             let k = r & !1;
             let other = (k + 1).min(n - 1);
-            coefs.push(Lanes(std::array::from_fn(|l| lanes[l][(r, k)])));
+            coefs.push(Lanes(std::array::from_fn(|l| entry(l, r, k))));
             coefs.push(Lanes(std::array::from_fn(|l| {
                 if other == k {
-                    0.0
+                    T::ZERO
                 } else {
-                    lanes[l][(r, other)]
+                    entry(l, r, other)
                 }
             })));
             for t in 0..tail {
-                coefs.push(Lanes(std::array::from_fn(|l| lanes[l][(r, n + t)])));
+                coefs.push(Lanes(std::array::from_fn(|l| entry(l, r, n + t))));
             }
         }
         Some(Pairs { n, tail, coefs })
@@ -666,33 +862,48 @@ impl<const L: usize> Pairs<L> {
 
     /// The rows times z into `out`.
     #[inline(always)]
-    fn apply(&self, z: &[Lanes<L>], out: &mut [Lanes<L>]) {
+    fn apply(&self, z: &[Lanes<T, L>], out: &mut [Lanes<T, L>]) {
         let (n, coefs) = (self.n, &self.coefs[..]);
         match self.tail {
-            0 => pairs::<L, 2>(coefs, z, n, out),
-            1 => pairs::<L, 3>(coefs, z, n, out),
-            2 => pairs::<L, 4>(coefs, z, n, out),
-            _ => pairs::<L, { 2 + PAIRS_TAIL }>(coefs, z, n, out),
+            0 => pairs::<T, L, 2>(coefs, z, n, out),
+            1 => pairs::<T, L, 3>(coefs, z, n, out),
+            2 => pairs::<T, L, 4>(coefs, z, n, out),
+            _ => pairs::<T, L, { 2 + PAIRS_TAIL }>(coefs, z, n, out),
         }
     }
 }
 
 /// [`Pairs::apply`] with W = 2 + the tail's length coefficients per row, unrolled, a block's two rows
-/// per turn (they read the same two columns; the tail's columns are the same for every row).
+/// per turn (they read the same two columns; the tail's columns are the same for every row); with
+/// `T` packing increments ([`Real::INCREMENT`]), each row's own column of z added.
 #[inline(never)]
-fn pairs<const L: usize, const W: usize>(
-    coefs: &[Lanes<L>],
-    z: &[Lanes<L>],
+fn pairs<T: Real, const L: usize, const W: usize>(
+    coefs: &[Lanes<T, L>],
+    z: &[Lanes<T, L>],
     n: usize,
-    out: &mut [Lanes<L>],
+    out: &mut [Lanes<T, L>],
 ) {
     let Some(tail) = z.get(n..n + (W - 2)) else {
         return;
     };
-    let row = |c: &[Lanes<L>; W], q0: &Lanes<L>, q1: &Lanes<L>| -> [f64; L] {
-        let mut acc = [0.0; L];
-        for l in 0..L {
-            acc[l] = fma(c[0][l], q0[l], c[1][l] * q1[l]);
+    // A function, not a closure: the closure was not inlined in f32.
+    #[inline(always)]
+    fn row<T: Real, const L: usize, const W: usize>(
+        tail: &[Lanes<T, L>],
+        c: &[Lanes<T, L>; W],
+        q0: &Lanes<T, L>,
+        q1: &Lanes<T, L>,
+        own: &Lanes<T, L>,
+    ) -> [T; L] {
+        let mut acc = [T::ZERO; L];
+        if T::INCREMENT {
+            for l in 0..L {
+                acc[l] = fma(c[0][l], q0[l], fma(c[1][l], q1[l], own[l]));
+            }
+        } else {
+            for l in 0..L {
+                acc[l] = fma(c[0][l], q0[l], c[1][l] * q1[l]);
+            }
         }
         for a in 2..W {
             let v = &tail[a - 2];
@@ -701,61 +912,70 @@ fn pairs<const L: usize, const W: usize>(
             }
         }
         acc
-    };
+    }
     let (rows, _) = coefs.as_chunks::<W>();
     let n = n.min(rows.len()).min(out.len());
     let (blocks, last) = rows[..n].as_chunks::<2>();
     let (outs, last_out) = out[..n].as_chunks_mut::<2>();
     let (columns, last_column) = z[..n].as_chunks::<2>();
     for ((c, o), q) in blocks.iter().zip(outs).zip(columns) {
-        o[0].0 = row(&c[0], &q[0], &q[1]);
-        o[1].0 = row(&c[1], &q[0], &q[1]);
+        o[0].0 = row(tail, &c[0], &q[0], &q[1], &q[0]);
+        o[1].0 = row(tail, &c[1], &q[0], &q[1], &q[1]);
     }
     // The last 1x1 block of an odd count: its second coefficient is zero.
     if let ([c], [o], [q]) = (last, last_out, last_column) {
-        o.0 = row(c, q, q);
+        o.0 = row(tail, c, q, q, q);
     }
 }
 
-/// The ISO 2631 filter's step in a batch: its state rows in 2x2 blocks where its realisation has them,
-/// and its output row (or every row as [`Rows`]).
+/// The ISO 2631 filter's state rows in a batch: in 2x2 blocks where its realisation has them, else as
+/// [`Rows`]; less the identity when `T` asks for it ([`Real::INCREMENT`]).
 #[derive(Debug, Clone)]
-enum FilterRows<const L: usize> {
-    Pairs { state: Pairs<L>, output: Rows<L> },
-    Rows(Rows<L>),
+enum FilterState<T, const L: usize> {
+    Pairs(Pairs<T, L>),
+    Rows(Rows<T, L>),
 }
 
-impl<const L: usize> FilterRows<L> {
+/// The ISO 2631 filter's step in a batch: its state rows and its output row.
+#[derive(Debug, Clone)]
+struct FilterRows<T, const L: usize> {
+    order: usize,
+    state: FilterState<T, L>,
+    output: Rows<T, L>,
+}
+
+impl<T: Real, const L: usize> FilterRows<T, L> {
     fn pack(f: &Filter) -> Self {
         let m = f.order;
-        match Pairs::pack([&f.step; L], m, 2) {
-            Some(state) => FilterRows::Pairs {
-                state,
-                output: Rows::pack([&f.step.rows(m, 1).into_owned(); L]),
-            },
-            None => FilterRows::Rows(Rows::pack([&f.step; L])),
+        let state = match Pairs::pack([&f.step; L], m, 2) {
+            Some(p) => FilterState::Pairs(p),
+            None => FilterState::Rows(Rows::pack_state([&f.step.rows(0, m).into_owned(); L])),
+        };
+        FilterRows {
+            order: m,
+            state,
+            output: Rows::pack([&f.step.rows(m, 1).into_owned(); L]),
         }
     }
 
     /// Multiply-adds per lane of one [`FilterRows::apply`].
     fn fmas(&self) -> usize {
-        match self {
-            FilterRows::Pairs { state, output } => state.fmas() + output.fmas(),
-            FilterRows::Rows(r) => r.fmas(),
-        }
+        self.output.fmas()
+            + match &self.state {
+                FilterState::Pairs(p) => p.fmas(),
+                FilterState::Rows(r) => r.fmas(),
+            }
     }
 
     /// The filter's new state and output (rows 0..m, then m) from its z.
     #[inline(always)]
-    fn apply(&self, z: &[Lanes<L>], out: &mut [Lanes<L>]) {
-        match self {
-            FilterRows::Pairs { state, output } => {
-                let (states, rest) = out.split_at_mut(state.n);
-                state.apply(z, states);
-                output.apply(z, rest);
-            }
-            FilterRows::Rows(r) => r.apply(z, out),
+    fn apply(&self, z: &[Lanes<T, L>], out: &mut [Lanes<T, L>]) {
+        let (states, rest) = out.split_at_mut(self.order.min(out.len()));
+        match &self.state {
+            FilterState::Pairs(p) => p.apply(z, states),
+            FilterState::Rows(r) => r.apply(z, states),
         }
+        self.output.apply(z, rest);
     }
 }
 
@@ -903,20 +1123,30 @@ pub struct StepWork {
 
 /// Running statistics of one probe, per lane.
 #[derive(Debug, Clone, Copy)]
-struct Stats<const L: usize> {
-    max: [f64; L],
-    min: [f64; L],
-    peak: [f64; L],
-    sum_sq: [f64; L],
+struct Stats<T, const L: usize> {
+    max: [T; L],
+    min: [T; L],
+    peak: [T; L],
+    sum_sq: [T; L],
 }
 
-impl<const L: usize> Stats<L> {
+impl<T: Real, const L: usize> Stats<T, L> {
     fn new() -> Self {
         Stats {
-            max: [f64::NEG_INFINITY; L],
-            min: [f64::INFINITY; L],
-            peak: [0.0; L],
-            sum_sq: [0.0; L],
+            max: [-T::INFINITY; L],
+            min: [T::INFINITY; L],
+            peak: [T::ZERO; L],
+            sum_sq: [T::ZERO; L],
+        }
+    }
+
+    /// The statistics in f64 (exact).
+    fn widen(&self) -> Stats<f64, L> {
+        Stats {
+            max: self.max.map(T::get),
+            min: self.min.map(T::get),
+            peak: self.peak.map(T::get),
+            sum_sq: self.sum_sq.map(T::get),
         }
     }
 }
@@ -1023,16 +1253,16 @@ impl<'m> Plan<'m> {
         let sensors = if *run.controller.law() == Law::Passive {
             0
         } else {
-            Rows::<1>::pack([&sensor_matrix(run.controller, lay)]).fmas()
+            Rows::<f64, 1>::pack([&sensor_matrix(run.controller, lay)]).fmas()
         };
         StepWork {
-            step: Rows::<1>::pack([&s]).fmas(),
-            probes: Rows::<1>::pack([&p]).fmas(),
+            step: Rows::<f64, 1>::pack([&s]).fmas(),
+            probes: Rows::<f64, 1>::pack([&p]).fmas(),
             sensors,
             filter: self
                 .comfort
                 .as_ref()
-                .map_or(0, |(_, f)| FilterRows::<1>::pack(f).fmas()),
+                .map_or(0, |(_, f)| FilterRows::<f64, 1>::pack(f).fmas()),
             states: lay.n,
             width: lay.width(),
         }
@@ -1071,6 +1301,11 @@ impl<'m> Plan<'m> {
     /// Simulates `runs` (any number, `L` at a time) and gives each its outcome, in order; each run is
     /// set up on its own ([`Plan::setup`]).
     pub fn run<const L: usize>(&self, runs: &[Run<'_>]) -> Vec<Outcome> {
+        self.run_in::<f64, L>(runs)
+    }
+
+    /// [`Plan::run`] in `T` (see [`Plan::run_lanes_in`]).
+    pub fn run_in<T: Real, const L: usize>(&self, runs: &[Run<'_>]) -> Vec<Outcome> {
         const { assert!(L > 0, "a batch needs at least one lane") };
         // The scalar path's checks, in its order: the road's channels, then the step.
         let setups: Vec<Result<Setup, SimulateError>> = runs
@@ -1097,7 +1332,7 @@ impl<'m> Plan<'m> {
                 })
             })
             .collect();
-        let mut done = self.run_lanes::<L>(&lanes).into_iter();
+        let mut done = self.run_lanes_in::<T, L>(&lanes).into_iter();
         setups
             .into_iter()
             .map(|s| match s {
@@ -1109,10 +1344,22 @@ impl<'m> Plan<'m> {
 
     /// Simulates set-up `lanes` (any number, `L` at a time) and gives each its outcome, in order.
     pub fn run_lanes<const L: usize>(&self, lanes: &[Lane<'_>]) -> Vec<Outcome> {
+        self.run_lanes_in::<f64, L>(lanes)
+    }
+
+    /// [`Plan::run_lanes`] with the state, the matrices and the statistics in `T`.
+    ///
+    /// In f32 ([`LANES_F32`] lanes, two AVX2 registers per entry as f64's [`LANES`]) a vector
+    /// instruction advances twice the runs. The set-up (step matrices, RK4's check) stays in f64, the
+    /// state's and the Wk filter's step rows are packed less the identity ([`Real::INCREMENT`]), and the
+    /// metrics are finished in f64; what is left is f32's rounding of the state, the coefficients and
+    /// the running sums, which the tests hold to 1e-3 relative of each metric's scale (see
+    /// `tests/batch.rs`). A run longer than `T` counts exactly (2^24 samples in f32) runs in f64.
+    pub fn run_lanes_in<T: Real, const L: usize>(&self, lanes: &[Lane<'_>]) -> Vec<Outcome> {
         const { assert!(L > 0, "a batch needs at least one lane") };
         let mut out = Vec::with_capacity(lanes.len());
         for chunk in lanes.chunks(L.max(1)) {
-            out.extend(self.batch::<L>(chunk));
+            out.extend(self.batch::<T, L>(chunk));
         }
         out
     }
@@ -1131,7 +1378,7 @@ impl<'m> Plan<'m> {
     }
 
     /// Up to L set-up lanes as one batch.
-    fn batch<const L: usize>(&self, runs: &[Lane<'_>]) -> Vec<Outcome> {
+    fn batch<T: Real, const L: usize>(&self, runs: &[Lane<'_>]) -> Vec<Outcome> {
         let steps = match self.options.checked_steps() {
             Ok(s) => s,
             Err(e) => return runs.iter().map(|_| Outcome::Failed(e.clone())).collect(),
@@ -1158,7 +1405,12 @@ impl<'m> Plan<'m> {
         }
         // Lane l runs live[l]; the lanes beyond are copies of the last live run, their results dropped.
         let lanes: [Lane<'_>; L] = std::array::from_fn(|l| runs[live[l.min(live.len() - 1)]]);
-        let metrics = self.simulate::<L>(&lanes, lay, steps);
+        // The lift-off test counts samples in T.
+        let metrics = if steps < T::EXACT_INTEGERS {
+            self.simulate::<T, L>(&lanes, lay, steps)
+        } else {
+            self.simulate::<f64, L>(&lanes, lay, steps)
+        };
         for (l, &k) in live.iter().enumerate() {
             outcomes[k] = Some(metrics[l].clone());
         }
@@ -1277,7 +1529,7 @@ impl<'m> Plan<'m> {
     }
 
     /// Simulates L lanes (all set up) and reduces their metrics.
-    fn simulate<const L: usize>(
+    fn simulate<T: Real, const L: usize>(
         &self,
         lanes: &[Lane<'_>; L],
         lay: Layout,
@@ -1287,8 +1539,8 @@ impl<'m> Plan<'m> {
         let rk4 = lay.rk4;
         let (n, nu, nr) = (lay.n, lay.nu, lay.nr);
         let width = lay.width();
-        let step = Rows::<L>::pack(std::array::from_fn(|l| &lanes[l].setup.step));
-        let probes = Rows::<L>::pack(std::array::from_fn(|l| &lanes[l].setup.probes));
+        let step = Rows::<T, L>::pack_state(std::array::from_fn(|l| &lanes[l].setup.step));
+        let probes = Rows::<T, L>::pack(std::array::from_fn(|l| &lanes[l].setup.probes));
         let statics: [&Option<Vec<f64>>; L] = std::array::from_fn(|l| &lanes[l].setup.statics);
         let (nv, na) = (self.values.len(), self.accelerations.len());
         let ns = if self.suspension {
@@ -1304,9 +1556,10 @@ impl<'m> Plan<'m> {
             .iter()
             .map(|run| sensor_matrix(run.controller, lay))
             .collect();
-        let sensors = Rows::<L>::pack(std::array::from_fn(|l| &sensor_mats[l]));
+        let sensors = Rows::<T, L>::pack(std::array::from_fn(|l| &sensor_mats[l]));
         let gains: [Gains; L] = std::array::from_fn(|l| Gains::of(lanes[l].controller));
-        let lane = |f: fn(&Gains) -> f64| -> [f64; L] { std::array::from_fn(|l| f(&gains[l])) };
+        let lane =
+            |f: fn(&Gains) -> f64| -> [T; L] { std::array::from_fn(|l| T::of(f(&gains[l]))) };
         let (sky_gain, ground_gain) = (lane(|g| g.sky_gain), lane(|g| g.ground_gain));
         let (sky_weight, ground_weight) = (lane(|g| g.sky_weight), lane(|g| g.ground_weight));
         let max_force = lane(|g| g.max_force);
@@ -1323,12 +1576,12 @@ impl<'m> Plan<'m> {
         let mut heights = vec![0.0; nr];
         let mut rates = vec![0.0; nr];
         // Writes road point k into z's columns at `hcol` (heights) and `rcol` (velocities, if any).
-        let mut road_point = |z: &mut [Lanes<L>], k: usize, hcol: usize, rcol: Option<usize>| {
+        let mut road_point = |z: &mut [Lanes<T, L>], k: usize, hcol: usize, rcol: Option<usize>| {
             if let Some(t) = table {
                 for ch in 0..nr {
-                    z[hcol + ch] = Lanes([t.heights[k * nr + ch]; L]);
+                    z[hcol + ch] = Lanes([T::of(t.heights[k * nr + ch]); L]);
                     if let Some(rc) = rcol {
-                        z[rc + ch] = Lanes([t.rates[k * nr + ch]; L]);
+                        z[rc + ch] = Lanes([T::of(t.rates[k * nr + ch]); L]);
                     }
                 }
             } else if shared {
@@ -1336,18 +1589,18 @@ impl<'m> Plan<'m> {
                     .road
                     .sample(point_time(k, dt), &mut heights, &mut rates);
                 for ch in 0..nr {
-                    z[hcol + ch] = Lanes([heights[ch]; L]);
+                    z[hcol + ch] = Lanes([T::of(heights[ch]); L]);
                     if let Some(rc) = rcol {
-                        z[rc + ch] = Lanes([rates[ch]; L]);
+                        z[rc + ch] = Lanes([T::of(rates[ch]); L]);
                     }
                 }
             } else {
                 for (l, run) in lanes.iter().enumerate() {
                     run.road.sample(point_time(k, dt), &mut heights, &mut rates);
                     for ch in 0..nr {
-                        z[hcol + ch][l] = heights[ch];
+                        z[hcol + ch][l] = T::of(heights[ch]);
                         if let Some(rc) = rcol {
-                            z[rc + ch][l] = rates[ch];
+                            z[rc + ch][l] = T::of(rates[ch]);
                         }
                     }
                 }
@@ -1355,26 +1608,31 @@ impl<'m> Plan<'m> {
         };
 
         // State and trackers.
-        let mut z = vec![Lanes([0.0; L]); width];
-        let mut next = vec![Lanes([0.0; L]); width];
-        let mut pv = vec![Lanes([0.0; L]); probes.len()];
-        let mut sv = vec![Lanes([0.0; L]); 2 * nu];
-        let mut value_stats = vec![Stats::<L>::new(); nv];
-        let mut acc_stats = vec![Stats::<L>::new(); na];
-        let mut sus = Stats::<L>::new();
-        let mut tyre_stats = vec![Stats::<L>::new(); self.tyres.len()];
+        let mut z = vec![Lanes([T::ZERO; L]); width];
+        let mut next = vec![Lanes([T::ZERO; L]); width];
+        // What the compensated state addition lost (only where T packs increments).
+        let mut carry = vec![Lanes([T::ZERO; L]); if T::INCREMENT { n } else { 0 }];
+        let mut pv = vec![Lanes([T::ZERO; L]); probes.len()];
+        let mut sv = vec![Lanes([T::ZERO; L]); 2 * nu];
+        let mut value_stats = vec![Stats::<T, L>::new(); nv];
+        let mut acc_stats = vec![Stats::<T, L>::new(); na];
+        let mut sus = Stats::<T, L>::new();
+        let mut tyre_stats = vec![Stats::<T, L>::new(); self.tyres.len()];
+        // The static loads in f64 for the metrics, in T for the lift-off test.
         let static_load: Vec<[f64; L]> = (0..self.tyres.len())
             .map(|t| std::array::from_fn(|l| statics[l].as_ref().map_or(f64::INFINITY, |s| s[t])))
             .collect();
-        let mut lift_off = vec![[f64::INFINITY; L]; self.tyres.len()];
-        let mut force = [0.0f64; L];
+        let static_lanes: Vec<[T; L]> = static_load.iter().map(|s| s.map(T::of)).collect();
+        let mut lift_off = vec![[T::INFINITY; L]; self.tyres.len()];
+        let mut force = [T::ZERO; L];
         let filter = self.comfort.as_ref().map(|(_, f)| f);
-        let filter_rows = filter.map(FilterRows::<L>::pack);
+        let filter_rows = filter.map(FilterRows::<T, L>::pack);
+        let filter_d = T::of(filter.map_or(0.0, |f| f.d));
         let fm = filter.map_or(0, |f| f.order);
         // The filter's z: its state, the previous input, the input; and its step's result.
-        let mut fz = vec![Lanes([0.0; L]); fm + 2];
-        let mut fout = vec![Lanes([0.0; L]); fm + 1];
-        let (mut c_sum_sq, mut c_sum_4, mut c_peak) = ([0.0f64; L], [0.0f64; L], [0.0f64; L]);
+        let mut fz = vec![Lanes([T::ZERO; L]); fm + 2];
+        let mut fout = vec![Lanes([T::ZERO; L]); fm + 1];
+        let (mut c_sum_sq, mut c_sum_4, mut c_peak) = ([T::ZERO; L], [T::ZERO; L], [T::ZERO; L]);
         let mut finite = [true; L];
 
         road_point(&mut z, 0, lay.w(), Some(lay.rate()));
@@ -1384,23 +1642,23 @@ impl<'m> Plan<'m> {
                 sensors.apply(&z, &mut sv);
                 for a in 0..nu {
                     let (vs, vu) = (sv[2 * a], sv[2 * a + 1]);
-                    let mut u = [0.0; L];
+                    let mut u = [T::ZERO; L];
                     for l in 0..L {
                         let rate = vs[l] - vu[l];
                         let q = if paper[l] { vu[l] } else { rate };
-                        let sky = if vs[l] * q > 0.0 {
+                        let sky = if vs[l] * q > T::ZERO {
                             sky_gain[l] * vs[l]
                         } else {
-                            0.0
+                            T::ZERO
                         };
-                        let ground = if -vu[l] * rate > 0.0 {
+                        let ground = if -vu[l] * rate > T::ZERO {
                             -ground_gain[l] * vu[l]
                         } else {
-                            0.0
+                            T::ZERO
                         };
                         let mut f = sky_weight[l] * sky + ground_weight[l] * ground;
-                        if semi[l] && f * rate < 0.0 {
-                            f = 0.0;
+                        if semi[l] && f * rate < T::ZERO {
+                            f = T::ZERO;
                         }
                         u[l] = min(max(f, -max_force[l]), max_force[l]);
                     }
@@ -1411,13 +1669,13 @@ impl<'m> Plan<'m> {
             // statistics: the step's multiply-adds, which do not need the probes, run while the
             // probes' and the filter's chains finish, instead of the statistics waiting on them.
             probes.apply(&z, &mut pv);
-            let comfort = if let (Some(f), Some(rows)) = (filter, &filter_rows) {
+            let comfort = if let Some(rows) = &filter_rows {
                 let a = pv[comfort_probe];
                 if i > 0 {
                     fz[fm + 1] = a;
                     rows.apply(&fz, &mut fout);
                 } else {
-                    fout[fm] = Lanes(std::array::from_fn(|l| f.d * a[l]));
+                    fout[fm] = Lanes(std::array::from_fn(|l| filter_d * a[l]));
                 }
                 Some(a)
             } else {
@@ -1439,7 +1697,26 @@ impl<'m> Plan<'m> {
                 }
                 // The step writes the new state into the other buffer, which then takes this step's
                 // end road samples (the controls are recomputed, the later samples rewritten, next step).
-                step.apply(&z, &mut next[..n]);
+                if T::INCREMENT {
+                    // The state's change (with the rounding the last addition lost), then the new
+                    // state by a compensated addition (Fast2Sum): the error of x + change, which
+                    // in f32 is much of a small step's change, carried to the next step instead of
+                    // accumulating (measured: metrics 5e-4 relative of f64's at dt = 1e-4 without).
+                    step.apply_from(&z, Some(&carry), &mut next[..n]);
+                    for ((x, new), c) in z[..n].iter().zip(&mut next[..n]).zip(&mut carry) {
+                        let (x, d) = (x.0, new.0);
+                        let mut sum = [T::ZERO; L];
+                        let mut lost = [T::ZERO; L];
+                        for l in 0..L {
+                            sum[l] = x[l] + d[l];
+                            lost[l] = d[l] - (sum[l] - x[l]);
+                        }
+                        new.0 = sum;
+                        c.0 = lost;
+                    }
+                } else {
+                    step.apply(&z, &mut next[..n]);
+                }
                 if rk4 {
                     for ch in 0..nr {
                         next[lay.w() + ch] = z[lay.extra() + 2 * nr + ch];
@@ -1449,30 +1726,38 @@ impl<'m> Plan<'m> {
                     road_point(&mut next, 2 * i + 2, lay.w(), Some(lay.rate()));
                 }
             }
-            // The statistics of this sample.
+            // The statistics of this sample. The probe is read by value, so that the compiler knows the
+            // stores below do not alias it: it then vectorises these updates (by reference it did them
+            // lane by lane). Each statistic is updated in a copy and stored whole, so that a running
+            // max is a vector max and one store, not a compare and a masked store of the lanes that
+            // changed (which f32 lanes were compiled to, and which stall the next load on this CPU).
             for (k, s) in value_stats.iter_mut().enumerate() {
-                // By value, so that the compiler knows the stores below do not alias it: it then
-                // vectorises these updates (by reference it did them lane by lane).
                 let v = pv[k].0;
+                let mut t = *s;
                 for l in 0..L {
-                    s.max[l] = max(s.max[l], v[l]);
-                    s.min[l] = min(s.min[l], v[l]);
-                    s.sum_sq[l] = fma(v[l], v[l], s.sum_sq[l]);
+                    t.max[l] = max(t.max[l], v[l]);
+                    t.min[l] = min(t.min[l], v[l]);
+                    t.sum_sq[l] = fma(v[l], v[l], t.sum_sq[l]);
                 }
+                *s = t;
             }
             for (k, s) in acc_stats.iter_mut().enumerate() {
                 let v = pv[nv + k].0;
+                let mut t = *s;
                 for l in 0..L {
-                    s.peak[l] = max(s.peak[l], v[l].abs());
-                    s.sum_sq[l] = fma(v[l], v[l], s.sum_sq[l]);
+                    t.peak[l] = max(t.peak[l], v[l].abs());
+                    t.sum_sq[l] = fma(v[l], v[l], t.sum_sq[l]);
                 }
+                *s = t;
             }
             for v in &pv[nv + na..nv + na + ns] {
                 let v = v.0;
+                let mut t = sus;
                 for l in 0..L {
-                    sus.max[l] = max(sus.max[l], v[l]);
-                    sus.min[l] = min(sus.min[l], v[l]);
+                    t.max[l] = max(t.max[l], v[l]);
+                    t.min[l] = min(t.min[l], v[l]);
                 }
+                sus = t;
             }
             if let Some(a) = comfort {
                 if i > 0 {
@@ -1492,28 +1777,32 @@ impl<'m> Plan<'m> {
             if self.force {
                 for a in 0..nu {
                     let u = z[lay.u() + a].0;
+                    let mut f = force;
                     for l in 0..L {
-                        force[l] = max(force[l], u[l].abs());
+                        f[l] = max(f[l], u[l].abs());
                     }
+                    force = f;
                 }
             }
-            let now = i as f64;
+            // Exact: a run longer than T counts exactly runs in f64 (see `batch`).
+            let now = T::of(i as f64);
             for (t, s) in tyre_stats.iter_mut().enumerate() {
                 let d = pv[tyre_probe + t].0;
-                let st = static_load[t];
-                let lift = &mut lift_off[t];
+                let st = static_lanes[t];
+                let (mut u, mut lift) = (*s, lift_off[t]);
                 for l in 0..L {
-                    s.peak[l] = max(s.peak[l], d[l].abs());
-                    s.min[l] = min(s.min[l], d[l]);
-                    s.sum_sq[l] = fma(d[l], d[l], s.sum_sq[l]);
+                    u.peak[l] = max(u.peak[l], d[l].abs());
+                    u.min[l] = min(u.min[l], d[l]);
+                    u.sum_sq[l] = fma(d[l], d[l], u.sum_sq[l]);
                     // The first sample with a negative total load (samples count up), as a select.
-                    let at = if st[l] + d[l] < 0.0 {
+                    let at = if st[l] + d[l] < T::ZERO {
                         now
                     } else {
-                        f64::INFINITY
+                        T::INFINITY
                     };
                     lift[l] = min(lift[l], at);
                 }
+                (*s, lift_off[t]) = (u, lift);
             }
             if last {
                 break;
@@ -1533,7 +1822,18 @@ impl<'m> Plan<'m> {
             }
         }
 
-        // The metrics, as the scalar reducer finishes them.
+        // The metrics, as the scalar reducer finishes them, in f64.
+        let value_stats: Vec<Stats<f64, L>> = value_stats.iter().map(Stats::widen).collect();
+        let acc_stats: Vec<Stats<f64, L>> = acc_stats.iter().map(Stats::widen).collect();
+        let tyre_stats: Vec<Stats<f64, L>> = tyre_stats.iter().map(Stats::widen).collect();
+        let sus = sus.widen();
+        let lift_off: Vec<[f64; L]> = lift_off.iter().map(|t| t.map(T::get)).collect();
+        let (force, c_sum_sq, c_sum_4, c_peak) = (
+            force.map(T::get),
+            c_sum_sq.map(T::get),
+            c_sum_4.map(T::get),
+            c_peak.map(T::get),
+        );
         let samples = (steps + 1) as f64;
         let rms = |sum_sq: f64| (sum_sq / samples).sqrt();
         let metric_dt = self.metric_dt;
@@ -1618,7 +1918,7 @@ mod tests {
     use super::*;
 
     /// The rows times z, densely, lane by lane.
-    fn dense<const L: usize>(m: [&DMatrix<f64>; L], z: &[Lanes<L>]) -> Vec<[f64; L]> {
+    fn dense<const L: usize>(m: [&DMatrix<f64>; L], z: &[Lanes<f64, L>]) -> Vec<[f64; L]> {
         (0..m[0].nrows())
             .map(|r| {
                 std::array::from_fn(|l| (0..m[l].ncols()).map(|c| m[l][(r, c)] * z[c][l]).sum())
@@ -1626,16 +1926,16 @@ mod tests {
             .collect()
     }
 
-    fn check<const L: usize>(m: [&DMatrix<f64>; L], uniform: bool) -> Rows<L> {
+    fn check<const L: usize>(m: [&DMatrix<f64>; L], uniform: bool) -> Rows<f64, L> {
         let width = m[0].ncols();
-        let z: Vec<Lanes<L>> = (0..width)
+        let z: Vec<Lanes<f64, L>> = (0..width)
             .map(|c| {
                 Lanes(std::array::from_fn(|l| {
                     0.5 + c as f64 * 0.25 - l as f64 * 0.125
                 }))
             })
             .collect();
-        let rows = Rows::<L>::pack(m);
+        let rows = Rows::<f64, L>::pack(m);
         assert_eq!(rows.uniform.is_some(), uniform);
         let mut out = vec![Lanes([f64::NAN; L]); rows.len()];
         rows.apply(&z, &mut out);
@@ -1644,7 +1944,11 @@ mod tests {
     }
 
     /// `out` is the lanes' matrices `m` times `z`, to 1e-12 relative (or absolute below 1), row by row.
-    fn assert_like_dense<const L: usize>(out: &[Lanes<L>], m: [&DMatrix<f64>; L], z: &[Lanes<L>]) {
+    fn assert_like_dense<const L: usize>(
+        out: &[Lanes<f64, L>],
+        m: [&DMatrix<f64>; L],
+        z: &[Lanes<f64, L>],
+    ) {
         let want = dense(m, z);
         assert_eq!(out.len(), want.len());
         for (r, (got, want)) in out.iter().zip(want).enumerate() {
@@ -1652,6 +1956,93 @@ mod tests {
                 assert!(
                     (got[l] - want[l]).abs() <= 1e-12 * want[l].abs().max(1.0),
                     "row {r}"
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn f32_state_rows_keep_the_small_part_of_a_step_near_the_identity() {
+        // A step I + 1e-6 K over [x, u]: in f32 an entry 1 - 1e-6 k keeps the small part to only about
+        // 6e-8 / 1e-6 = 6% of itself, its difference from the identity to f32's 6e-8 of itself.
+        let small = 1e-6;
+        let m = DMatrix::from_fn(6, 8, |r, c| {
+            let k = 1.0 + 0.37 * r as f64 - 0.21 * c as f64;
+            let k = if (r / 2 == c / 2) || c >= 6 { k } else { 0.0 };
+            f64::from(u8::from(r == c)) + small * k
+        });
+        let z32: Vec<Lanes<f32, 16>> = (0..8)
+            .map(|c| {
+                Lanes(std::array::from_fn(|l| {
+                    0.5 + 0.25 * c as f32 - 0.03 * l as f32
+                }))
+            })
+            .collect();
+        let z64: Vec<Lanes<f64, 16>> = z32.iter().map(|v| Lanes(v.0.map(f64::from))).collect();
+        let want = dense([&m; 16], &z64);
+        // The step's coefficients rounded to f32 as they are (not less the identity) give the change
+        // to about 6e-8 / 1e-6 of itself: what the packing less the identity avoids.
+        let mut rounded = 0.0f64;
+        for r in 0..6 {
+            for l in 0..16 {
+                let got: f64 = (0..8)
+                    .map(|c| f64::from(m[(r, c)] as f32) * z64[c][l])
+                    .sum::<f64>();
+                let change = want[r][l] - z64[r][l];
+                rounded = rounded.max((got - z64[r][l] - change).abs() / change.abs());
+            }
+        }
+        assert!(rounded > 1e-3, "{rounded}");
+        // Less the identity, the product's sum is the change plus z's entry: compare before that sum.
+        let mut changes = vec![Lanes([f32::NAN; 16]); 6];
+        let zero = vec![Lanes([0.0f32; 16]); 6];
+        Rows::<f32, 16>::pack_state([&m; 16]).apply_from(&z32, Some(&zero), &mut changes);
+        let mut worst = 0.0f64;
+        for r in 0..6 {
+            for l in 0..16 {
+                let change = want[r][l] - z64[r][l];
+                worst = worst.max((f64::from(changes[r][l]) - change).abs() / change.abs());
+            }
+        }
+        assert!(worst < 1e-5, "the change to {worst} relative");
+        // And the whole product, the change added to z's entry, is that to f32's rounding of the sum
+        // (one rounding per multiply-add into it, at most 4 columns per row).
+        let mut out = vec![Lanes([f32::NAN; 16]); 6];
+        Rows::<f32, 16>::pack_state([&m; 16]).apply(&z32, &mut out);
+        for r in 0..6 {
+            for l in 0..16 {
+                let error = (f64::from(out[r][l]) - want[r][l]).abs();
+                let bound = 4.0 * f64::from(f32::EPSILON) * want[r][l].abs();
+                assert!(error <= bound, "row {r} lane {l}: {error}");
+            }
+        }
+        // In f64 the state rows pack plainly, the product the dense one.
+        let packed = Rows::<f64, 16>::pack_state([&m; 16]);
+        assert!(!packed.increment);
+        let mut out = vec![Lanes([f64::NAN; 16]); 6];
+        packed.apply(&z64, &mut out);
+        assert_like_dense(&out, [&m; 16], &z64);
+        // The Wk filter's pairs in f32, less the identity: each row's change to f32's precision.
+        let f = Filter::new(&WeightingFilter::new(&crate::iso2631::WK, 1e-4));
+        let rows = FilterRows::<f32, 16>::pack(&f);
+        assert!(matches!(rows.state, FilterState::Pairs(_)));
+        let fz32: Vec<Lanes<f32, 16>> = (0..f.order + 2)
+            .map(|c| {
+                Lanes(std::array::from_fn(|l| {
+                    1.0 - 0.1 * c as f32 + 0.01 * l as f32
+                }))
+            })
+            .collect();
+        let fz64: Vec<Lanes<f64, 16>> = fz32.iter().map(|v| Lanes(v.0.map(f64::from))).collect();
+        let mut fout = vec![Lanes([f32::NAN; 16]); f.order + 1];
+        rows.apply(&fz32, &mut fout);
+        let want = dense([&f.step; 16], &fz64);
+        for r in 0..=f.order {
+            for l in 0..16 {
+                let scale = want[r][l].abs().max(fz64[r.min(f.order - 1)][l].abs());
+                assert!(
+                    (f64::from(fout[r][l]) - want[r][l]).abs() <= 1e-6 * scale,
+                    "filter row {r}"
                 );
             }
         }
@@ -1669,10 +2060,10 @@ mod tests {
         });
         let other = m.map(|v| -3.0 * v);
         let lanes = [&m, &other, &m, &other];
-        let z: Vec<Lanes<4>> = (0..7)
+        let z: Vec<Lanes<f64, 4>> = (0..7)
             .map(|c| Lanes(std::array::from_fn(|l| 0.3 + c as f64 - 0.7 * l as f64)))
             .collect();
-        let pairs = Pairs::<4>::pack(lanes, 5, 2).expect("block diagonal");
+        let pairs = Pairs::<f64, 4>::pack(lanes, 5, 2).expect("block diagonal");
         assert_eq!(pairs.fmas(), 5 * 4);
         let mut out = vec![Lanes([f64::NAN; 4]); 5];
         pairs.apply(&z, &mut out);
@@ -1685,28 +2076,28 @@ mod tests {
                 0.0
             }
         });
-        assert!(Pairs::<4>::pack([&wide; 4], 5, 5).is_none());
+        assert!(Pairs::<f64, 4>::pack([&wide; 4], 5, 5).is_none());
         // The longest it takes, multiplied like the dense rows.
         let three = wide.columns(0, 5 + PAIRS_TAIL).into_owned();
-        let z3: Vec<Lanes<4>> = (0..three.ncols())
+        let z3: Vec<Lanes<f64, 4>> = (0..three.ncols())
             .map(|c| {
                 Lanes(std::array::from_fn(|l| {
                     1.5 - 0.2 * c as f64 + 0.3 * l as f64
                 }))
             })
             .collect();
-        let pairs = Pairs::<4>::pack([&three; 4], 5, PAIRS_TAIL).expect("block diagonal");
+        let pairs = Pairs::<f64, 4>::pack([&three; 4], 5, PAIRS_TAIL).expect("block diagonal");
         let mut out = vec![Lanes([f64::NAN; 4]); 5];
         pairs.apply(&z3, &mut out);
         assert_like_dense(&out, [&three; 4], &z3);
         let mut coupled = m.clone();
         coupled[(1, 2)] = 1e-3;
-        assert!(Pairs::<4>::pack([&m, &coupled, &m, &m], 5, 2).is_none());
+        assert!(Pairs::<f64, 4>::pack([&m, &coupled, &m, &m], 5, 2).is_none());
         // The Wk filter's partial-fraction realisation is block diagonal: its state rows pack as pairs.
         let f = Filter::new(&WeightingFilter::new(&crate::iso2631::WK, 1e-3));
-        let packed = FilterRows::<4>::pack(&f);
-        assert!(matches!(packed, FilterRows::Pairs { .. }));
-        let z: Vec<Lanes<4>> = (0..f.order + 2)
+        let packed = FilterRows::<f64, 4>::pack(&f);
+        assert!(matches!(packed.state, FilterState::Pairs(_)));
+        let z: Vec<Lanes<f64, 4>> = (0..f.order + 2)
             .map(|c| Lanes(std::array::from_fn(|l| 1.0 - 0.1 * c as f64 + l as f64)))
             .collect();
         let mut out = vec![Lanes([f64::NAN; 4]); f.order + 1];
@@ -1727,13 +2118,13 @@ mod tests {
         });
         // The packing's instruction estimate is below both keeping the pairs apart (4 blocks of 2 rows
         // and the dense row) and every row alone (9 blocks).
-        let cost = |rows: &Rows<4>, uniform: bool| -> usize {
+        let cost = |rows: &Rows<f64, 4>, uniform: bool| -> usize {
             rows.blocks
                 .iter()
                 .map(|b| {
                     let runs = &rows.runs[b.runs.0..b.runs.1];
                     let cols = runs.iter().map(|&(_, n)| n).sum();
-                    block_cost::<4>(b.size, cols, runs.len(), uniform)
+                    block_cost::<f64, 4>(b.size, cols, runs.len(), uniform)
                 })
                 .sum()
         };
@@ -1741,13 +2132,13 @@ mod tests {
         let other = m.map(|v| 2.0 * v);
         for (lanes, uniform) in [([&m; 4], true), ([&m, &other, &m, &m], false)] {
             let packed = check::<4>(lanes, uniform);
-            let last = pattern_cost::<4>(&pattern(8), 1, uniform);
+            let last = pattern_cost::<f64, 4>(&pattern(8), 1, uniform);
             let pairs_apart: usize = (0..4)
-                .map(|k| pattern_cost::<4>(&pattern(2 * k), 2, uniform))
+                .map(|k| pattern_cost::<f64, 4>(&pattern(2 * k), 2, uniform))
                 .sum::<usize>()
                 + last;
             let rows_alone: usize = (0..8)
-                .map(|r| pattern_cost::<4>(&pattern(r), 1, uniform))
+                .map(|r| pattern_cost::<f64, 4>(&pattern(r), 1, uniform))
                 .sum::<usize>()
                 + last;
             assert!(cost(&packed, uniform) <= pairs_apart.min(rows_alone));
@@ -1761,10 +2152,13 @@ mod tests {
         // A gap of zero columns inside a block's columns is multiplied when that is cheaper than a
         // second run: two columns for one row (a few instructions each), not for six.
         let gapped = [true, false, false, true];
-        assert!(2 * column_cost::<8>(1, true) < BLOCK_RUN);
-        assert!(2 * column_cost::<8>(6, true) >= BLOCK_RUN);
-        assert_eq!(column_runs::<8>(&gapped, 1, true), vec![(0, 4)]);
-        assert_eq!(column_runs::<8>(&gapped, 6, true), vec![(0, 1), (3, 1)]);
+        assert!(2 * column_cost::<f64, 8>(1, true) < BLOCK_RUN);
+        assert!(2 * column_cost::<f64, 8>(6, true) >= BLOCK_RUN);
+        assert_eq!(column_runs::<f64, 8>(&gapped, 1, true), vec![(0, 4)]);
+        assert_eq!(
+            column_runs::<f64, 8>(&gapped, 6, true),
+            vec![(0, 1), (3, 1)]
+        );
         // Row 3 copies column 4 (its only entry, 1 in every lane): a copy, no multiply-add.
         let mut sparse = DMatrix::zeros(4, 9);
         for (r, c) in [(0, 0), (0, 2), (1, 8), (2, 0), (2, 5)] {

@@ -5,7 +5,7 @@
 //! beyond RK4's limit giving the scalar path's outcome; and the two step propagators against
 //! `Rk4::step` and `Hold::step`.
 
-use qov_core::batch::{Outcome, Plan, Run, Unsupported};
+use qov_core::batch::{LANES_F32, Outcome, Plan, Real, Run, Unsupported};
 use qov_core::control::{Law, Limits, SkyhookVariant, Suspension};
 use qov_core::evaluate::{NumericSystem, ParameterSet};
 use qov_core::integrate::{Hold, HoldStep, Rk4, Rk4Step};
@@ -119,40 +119,81 @@ fn runs(lanes: &[Lane]) -> Vec<Run<'_>> {
 
 /// Runs the case through the batch with L lanes and the scalar path; checks every metric of every run.
 fn check<const L: usize>(case: &Case<'_>) -> usize {
+    check_in::<f64, L>(case, None).0
+}
+
+/// [`check`] with the batch in `T`; with `tolerance`, each metric within it times the metric's scale
+/// (its largest magnitude over the case's runs; plus 1e-12) of the scalar path's instead of [`close`],
+/// and a time within one step. Gives the metrics compared and the largest error relative to the scale.
+fn check_in<T: Real, const L: usize>(case: &Case<'_>, tolerance: Option<f64>) -> (usize, f64) {
     let model = load(case.text);
     let transient = case.profile.transient().is_some();
     let selection = supported(&model, transient, case.options.dt);
     let lanes = lanes(&model, case);
     let plan = Plan::new(&model, &selection, case.options).unwrap();
-    let batched = plan.run::<L>(&runs(&lanes));
+    let batched = plan.run_in::<T, L>(&runs(&lanes));
     assert_eq!(batched.len(), lanes.len());
-    let mut compared = 0;
-    for (k, (lane, outcome)) in lanes.iter().zip(&batched).enumerate() {
-        let scalar = study::simulate(
-            &lane.system,
-            &model,
-            &lane.values,
-            &lane.road,
-            lane.controller.clone(),
-            case.options,
-            &selection,
-        )
-        .unwrap();
+    let scalar: Vec<Vec<Option<f64>>> = lanes
+        .iter()
+        .map(|lane| {
+            study::simulate(
+                &lane.system,
+                &model,
+                &lane.values,
+                &lane.road,
+                lane.controller.clone(),
+                case.options,
+                &selection,
+            )
+            .unwrap()
+        })
+        .collect();
+    let scale: Vec<f64> = (0..selection.len())
+        .map(|m| {
+            scalar
+                .iter()
+                .filter_map(|s| s[m])
+                .fold(0.0, |a: f64, v| a.max(v.abs()))
+        })
+        .collect();
+    let (mut compared, mut worst) = (0, 0.0f64);
+    for (k, (outcome, scalar)) in batched.iter().zip(&scalar).enumerate() {
         let Outcome::Metrics(metrics) = outcome else {
             panic!("run {k}: {outcome:?}");
         };
-        for ((name, s), b) in selection.names().zip(&scalar).zip(metrics) {
-            match (s, b) {
-                (None, None) => {}
-                (Some(s), Some(b)) => {
+        for (m, ((name, s), b)) in selection.names().zip(scalar).zip(metrics).enumerate() {
+            match (s, b, tolerance) {
+                (None, None, _) => {}
+                (Some(s), Some(b), None) => {
                     assert!(close(*s, *b), "run {k} {name}: scalar {s} batched {b}");
+                    compared += 1;
+                }
+                (Some(s), Some(b), Some(tol)) => {
+                    let error = (s - b).abs();
+                    if name.ends_with("_time") {
+                        assert!(
+                            error <= case.options.dt * (1.0 + 1e-9),
+                            "run {k} {name}: {s} {b}"
+                        );
+                    } else {
+                        // A metric zero in every run (a roll the symmetry keeps at zero) is held to
+                        // 1e-12 absolute, as `close` holds it.
+                        assert!(
+                            error <= tol * scale[m] + 1e-12,
+                            "run {k} {name}: scalar {s} batched {b} (scale {})",
+                            scale[m]
+                        );
+                        if scale[m] > 0.0 {
+                            worst = worst.max(error / scale[m]);
+                        }
+                    }
                     compared += 1;
                 }
                 _ => panic!("run {k} {name}: scalar {s:?} batched {b:?}"),
             }
         }
     }
-    compared
+    (compared, worst)
 }
 
 fn rk4(dt: f64) -> Options {
@@ -511,4 +552,127 @@ fn lanes_sharing_their_parameters_agree_with_the_scalar_path() {
         });
         assert!(n > 13 * 20, "{n}");
     }
+}
+
+/// The f32 batch's tolerance: each metric within 1e-4 of its scale (its largest magnitude over the
+/// runs) of the f64 scalar path's. At dt = 1e-4 over 1 s, without the compensated state addition
+/// the errors were 5e-4 to 1.1e-3 (measured through `qov sweep --precision f32`), with it 4e-5.
+const F32_TOLERANCE: f64 = 1e-4;
+
+/// The f32 batch on `case`: every metric within [`F32_TOLERANCE`], and f32's rounding visible (so the
+/// batch did run in f32).
+fn check_f32(case: &Case<'_>) -> usize {
+    let (n, worst) = check_in::<f32, LANES_F32>(case, Some(F32_TOLERANCE));
+    assert!(worst > 1e-9, "no f32 rounding: {worst}");
+    n
+}
+
+#[test]
+fn f32_lanes_agree_with_the_scalar_path_to_their_tolerance() {
+    // Long runs at a small step (the hardest case for f32: 10 000 steps, each changing the state by
+    // little), per-lane parameters, 20 runs (a second, partial batch of 4).
+    let long = Options {
+        dt: 1e-4,
+        duration: 1.0,
+        integrator: Integrator::Rk4,
+    };
+    let n = check_f32(&Case {
+        text: QUARTER_7DOF,
+        law: skyhook(SkyhookVariant::Classical),
+        limits: LIMITS,
+        options: long,
+        profile: Profile::Bump(Bump::default()),
+        right: None,
+        perturb: &[],
+        spread: 0.2,
+        runs: 20,
+        seed: 11,
+    });
+    assert!(n > 20 * 20, "{n}");
+    // Lanes sharing their parameters (one coefficient for all lanes), the exact hold, passive.
+    for (law, options) in [
+        (skyhook(SkyhookVariant::Paper), long),
+        (Law::Groundhook { gain: 3000.0 }, zoh(1e-4)),
+        (Law::Passive, rk4(1e-3)),
+    ] {
+        check_f32(&Case {
+            text: QUARTER_7DOF,
+            law,
+            limits: LIMITS,
+            options,
+            profile: Profile::Bump(Bump::default()),
+            right: None,
+            perturb: &["no parameter has this name"],
+            spread: 0.0,
+            runs: 17,
+            seed: 12,
+        });
+    }
+}
+
+#[test]
+fn f32_lanes_on_the_full_car_agree_with_the_scalar_path() {
+    // 24 states, per-lane roads (the speed varies), the hybrid law without semi-active limits.
+    check_f32(&Case {
+        text: FULL_CAR_PASSENGER,
+        law: Law::Hybrid {
+            sky_gain: 5000.0,
+            ground_gain: 2000.0,
+            alpha: 0.3,
+            variant: SkyhookVariant::Classical,
+        },
+        limits: Limits {
+            semi_active: false,
+            max_force: Some(500.0),
+        },
+        options: zoh(1e-3),
+        profile: Profile::Bump(Bump::default()),
+        right: Some(Profile::Sine(Sine::default())),
+        perturb: &["speed", "a", "ksp", "csp", "mu", "m2", "c3", "cst"],
+        spread: 0.3,
+        runs: 18,
+        seed: 13,
+    });
+    check_f32(&Case {
+        text: FULL_CAR_PASSENGER,
+        law: Law::Groundhook { gain: 3000.0 },
+        limits: LIMITS,
+        options: rk4(1e-3),
+        profile: Profile::Bump(Bump::default()),
+        right: None,
+        perturb: &["mb", "Ix", "ksp", "csp", "kt", "m1", "k4", "kst", "xd"],
+        spread: 0.2,
+        runs: 16,
+        seed: 14,
+    });
+}
+
+#[test]
+fn an_f32_run_longer_than_f32_counts_runs_in_f64() {
+    // 2^24 + 1 samples: beyond the integers f32 holds exactly (the lift-off test counts samples), so
+    // the batch runs it in f64, and agrees with the scalar path as the f64 batch does.
+    let steps = 1usize << f32::MANTISSA_DIGITS;
+    assert!(steps >= f32::EXACT_INTEGERS);
+    let dt = 1e-3;
+    let n = check_in::<f32, 1>(
+        &Case {
+            text: QUARTER_7DOF,
+            law: skyhook(SkyhookVariant::Classical),
+            limits: LIMITS,
+            options: Options {
+                dt,
+                duration: steps as f64 * dt,
+                integrator: Integrator::Zoh,
+            },
+            profile: Profile::Bump(Bump::default()),
+            right: None,
+            perturb: &[],
+            spread: 0.1,
+            runs: 1,
+            seed: 15,
+        },
+        None,
+    )
+    .0;
+    assert!(n > 20, "{n}");
 }

@@ -20,7 +20,7 @@ use super::error::CliError;
 use super::load::{self, Loaded, Origin};
 use super::sim::{self, ControllerFile, ControllerKind, IntegratorArg, SimArgs};
 use qov::ParameterSet;
-use qov::core::batch::{LANES, Lane, Outcome, Plan, Setup};
+use qov::core::batch::{LANES, LANES_F32, Lane, Outcome, Plan, Setup};
 use qov::core::control::{Law, Suspension};
 use qov::core::evaluate::NumericSystem;
 use qov::core::model::Role;
@@ -152,6 +152,10 @@ pub struct SweepArgs {
     /// `scalar` one run at a time, `auto` the batched one whenever the metrics allow it.
     #[arg(long, value_enum, default_value_t = KernelArg::Auto)]
     pub kernel: KernelArg,
+    /// The batched kernel's arithmetic: `f64`, or `f32` for twice the runs per vector instruction
+    /// (metrics to about 1e-4 relative of f64's; batched kernel only).
+    #[arg(long, value_enum, default_value_t = PrecisionArg::F64)]
+    pub precision: PrecisionArg,
     /// Print the simulation's wall time and throughput as one JSON object to stderr (for benches/peers).
     #[arg(long, hide = true)]
     pub timing: bool,
@@ -163,7 +167,7 @@ pub struct SweepArgs {
         conflicts_with_all = [
             "model", "vary", "samples", "seed", "controller", "csky", "cgnd", "alpha", "variant",
             "semi_active", "max_force", "set", "params", "metrics", "list_metrics", "comfort_at", "shard",
-            "kernel", "timing",
+            "kernel", "precision", "timing",
         ]
     )]
     pub merge: Vec<PathBuf>,
@@ -179,6 +183,33 @@ pub enum KernelArg {
     Batched,
     /// One run at a time, through the same simulation as `qov sim`.
     Scalar,
+}
+
+/// The batched kernel's floating-point type.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum PrecisionArg {
+    /// f64, 8 runs per step.
+    F64,
+    /// f32, 16 runs per step ([`qov::core::batch::Plan::run_lanes_in`]).
+    F32,
+}
+
+impl PrecisionArg {
+    /// The name the CSV header and the timing JSON give.
+    fn name(self) -> &'static str {
+        match self {
+            PrecisionArg::F64 => "f64",
+            PrecisionArg::F32 => "f32",
+        }
+    }
+
+    /// The runs a batch advances together.
+    fn lanes(self) -> usize {
+        match self {
+            PrecisionArg::F64 => LANES,
+            PrecisionArg::F32 => LANES_F32,
+        }
+    }
 }
 
 /// The controller settings a sweep can vary besides the model's parameters.
@@ -514,18 +545,20 @@ impl Study<'_> {
             known.extend(fresh.drain());
             setups
         };
-        // Batches: each parameter set's runs in lanes of LANES, then the rest of every set mixed.
+        // Batches: each parameter set's runs in lanes of `width`, then the rest of every set mixed.
+        let precision = self.args.precision;
+        let width = precision.lanes();
         let mut batches: Vec<Vec<(usize, usize)>> = Vec::new();
         let mut rest: Vec<(usize, usize)> = Vec::new();
         for (g, (_, members)) in groups.iter().enumerate() {
             if setups[g].is_none() {
                 continue;
             }
-            let mut chunks = members.chunks_exact(LANES);
+            let mut chunks = members.chunks_exact(width);
             batches.extend(chunks.by_ref().map(|c| c.iter().map(|&k| (g, k)).collect()));
             rest.extend(chunks.remainder().iter().map(|&k| (g, k)));
         }
-        batches.extend(rest.chunks(LANES).map(<[_]>::to_vec));
+        batches.extend(rest.chunks(width).map(<[_]>::to_vec));
         let done: Vec<Vec<(usize, Outcome)>> = batches
             .par_iter()
             .map(|batch| {
@@ -540,7 +573,10 @@ impl Study<'_> {
                         }
                     })
                     .collect();
-                let outcomes = plan.run_lanes::<LANES>(&lanes);
+                let outcomes = match precision {
+                    PrecisionArg::F64 => plan.run_lanes::<LANES>(&lanes),
+                    PrecisionArg::F32 => plan.run_lanes_in::<f32, LANES_F32>(&lanes),
+                };
                 batch.iter().map(|&(_, k)| k).zip(outcomes).collect()
             })
             .collect();
@@ -879,12 +915,13 @@ fn comments(study: &Study<'_>, engine: &str, kernel: &str) -> Vec<String> {
         o.steps() as f64 * o.dt,
         o.steps()
     ));
+    let precision = study.args.precision;
     out.push(format!(
         "kernel: {kernel}{}",
-        if kernel == "batched" {
-            format!(" ({LANES} runs per step)")
-        } else {
-            String::new()
+        match (kernel, precision) {
+            ("batched", PrecisionArg::F64) => format!(" ({LANES} runs per step)"),
+            ("batched", p) => format!(", {} ({} runs per step)", p.name(), p.lanes()),
+            _ => String::new(),
         }
     ));
     if let Some(j) = study.selection.comfort_dof()
@@ -995,6 +1032,19 @@ pub fn run(args: SweepArgs) -> Result<String, CliError> {
         ),
     };
     let kernel = if plan.is_some() { "batched" } else { "scalar" };
+    if args.precision != PrecisionArg::F64 && plan.is_none() {
+        let why = match args.kernel {
+            KernelArg::Scalar => "the scalar kernel runs in f64".to_string(),
+            _ => Plan::new(&loaded.model, &study.selection, study.options)
+                .err()
+                .map_or_else(String::new, |e| e.to_string()),
+        };
+        return Err(CliError::Invalid(format!(
+            "--precision {} runs on the batched kernel only, and {why}; drop --precision or choose \
+             batched metrics",
+            args.precision.name()
+        )));
+    }
 
     let total = study.runs.len();
     let slice = shard.runs(total);
@@ -1074,6 +1124,7 @@ pub fn run(args: SweepArgs) -> Result<String, CliError> {
                 "run_steps_per_second": run_steps / seconds.max(1e-12),
                 "threads": rayon::current_num_threads(),
                 "kernel": kernel,
+                "precision": if plan.is_some() { args.precision.name() } else { "f64" },
             })
         );
     }
@@ -1082,7 +1133,7 @@ pub fn run(args: SweepArgs) -> Result<String, CliError> {
         return Ok(csv);
     }
     Ok(format!(
-        "{}: {} runs{} of {} steps in {:.3} s on {} threads, {kernel} kernel ({:.3e} run-steps/s); wrote {}\n",
+        "{}: {} runs{} of {} steps in {:.3} s on {} threads, {kernel} kernel{} ({:.3e} run-steps/s); wrote {}\n",
         study.loaded.model.name,
         slice.len(),
         if shard == Shard::WHOLE {
@@ -1093,6 +1144,10 @@ pub fn run(args: SweepArgs) -> Result<String, CliError> {
         steps,
         seconds,
         rayon::current_num_threads(),
+        match args.precision {
+            PrecisionArg::F64 => "",
+            PrecisionArg::F32 => " in f32",
+        },
         run_steps / seconds.max(1e-9),
         out_path(&args)
             .map(|p| p.display().to_string())
