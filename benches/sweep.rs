@@ -11,7 +11,8 @@
 //! radius bound decides (`rk4_largest_stable_dt`).
 //!
 //! Then the same sweep on the batched kernel (`qov::core::batch`, what `qov sweep --kernel auto` picks
-//! for these metrics), 8 and 4 runs per step, side by side with the scalar path: the whole sweep with
+//! for these metrics), 8 and 4 runs per step, and in f32 16 (`--precision f32`), side by side with the
+//! scalar path: the whole sweep with
 //! each run set up as `qov sweep` sets it up, and the kernel alone on runs set up beforehand. And its
 //! bound: the multiply-adds one lane does per step (counted from the packed matrices: the dense RK4 step
 //! over [x, u, roads], the metrics' probes, the controller's measurements) against this CPU's FMA
@@ -19,7 +20,7 @@
 //! measured here on a chain-free FMA loop written like the kernel's lanes.
 
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
-use qov::core::batch::{Lane, Outcome, Plan, Run, Setup};
+use qov::core::batch::{LANES_F32, Lane, Outcome, Plan, Real, Run, Setup};
 use qov::core::control::{Law, Limits, SkyhookVariant, Suspension};
 use qov::core::evaluate::{NumericSystem, ParameterSet};
 use qov::core::integrate::rk4_largest_stable_dt;
@@ -207,9 +208,9 @@ fn total(outcomes: &[Outcome]) -> f64 {
         .sum()
 }
 
-/// The whole sweep on the batched kernel, L runs per step, on every core, each run set up as
+/// The whole sweep on the batched kernel, L runs per step in `T`, on every core, each run set up as
 /// `qov sweep` sets it up.
-fn run_batched<const L: usize>(s: &Sweep, plan: &Plan<'_>) -> f64 {
+fn run_batched<T: Real, const L: usize>(s: &Sweep, plan: &Plan<'_>) -> f64 {
     let mut sum = 0.0;
     study::run_ordered(
         0..s.runs.len().div_ceil(L),
@@ -218,7 +219,7 @@ fn run_batched<const L: usize>(s: &Sweep, plan: &Plan<'_>) -> f64 {
             let prepared: Vec<_> = (b * L..((b + 1) * L).min(s.runs.len()))
                 .map(|run| prepare(s, run))
                 .collect();
-            Ok::<_, ()>(total(&plan.run::<L>(&as_runs(&prepared))))
+            Ok::<_, ()>(total(&plan.run_in::<T, L>(&as_runs(&prepared))))
         },
         |_, v| {
             sum += v;
@@ -239,11 +240,11 @@ fn kernel<const L: usize>(plan: &Plan<'_>, runs: &[Run<'_>]) -> f64 {
 
 /// The kernel alone on lanes whose setups are shared as `qov sweep` shares them: the runs of one
 /// stiffness (they differ in csky only) take one [`Setup`], so a batch's lanes share its matrices.
-fn kernel_shared<const L: usize>(plan: &Plan<'_>, lanes: &[Lane<'_>]) -> f64 {
+fn kernel_shared<T: Real, const L: usize>(plan: &Plan<'_>, lanes: &[Lane<'_>]) -> f64 {
     use rayon::prelude::*;
     lanes
         .par_chunks(L * 16)
-        .map(|chunk| total(&plan.run_lanes::<L>(chunk)))
+        .map(|chunk| total(&plan.run_lanes_in::<T, L>(chunk)))
         .sum()
 }
 
@@ -267,6 +268,25 @@ fn fma_throughput() -> f64 {
         black_box(acc).iter().flatten().sum()
     });
     (ITERS * CHAINS * 8) as f64 / seconds
+}
+
+/// [`fma_throughput`] on `[f32; 16]` chains, the f32 kernel's lanes (the same twelve AVX2 registers).
+fn fma_throughput_f32() -> f64 {
+    const CHAINS: usize = 6;
+    const ITERS: usize = 20_000_000;
+    let (a, b) = (black_box(0.999_999f32), black_box(1e-9f32));
+    let seconds = best_of(3, || {
+        let mut acc = [[1.0f32; 16]; CHAINS];
+        for _ in 0..ITERS {
+            for chain in acc.iter_mut() {
+                for x in chain.iter_mut() {
+                    *x = x.mul_add(a, b);
+                }
+            }
+        }
+        f64::from(black_box(acc).iter().flatten().sum::<f32>())
+    });
+    (ITERS * CHAINS * 16) as f64 / seconds
 }
 
 fn best_of(n: usize, f: impl Fn() -> f64) -> f64 {
@@ -294,10 +314,13 @@ fn bench(c: &mut Criterion) {
     );
     let plan = Plan::new(&s.model, &s.selection, options(DURATION)).expect("batched metrics");
     group.bench_function("batched L=8, set up per run as qov sweep", |b| {
-        b.iter(|| run_batched::<8>(&s, &plan))
+        b.iter(|| run_batched::<f64, 8>(&s, &plan))
     });
     group.bench_function("batched L=4, set up per run as qov sweep", |b| {
-        b.iter(|| run_batched::<4>(&s, &plan))
+        b.iter(|| run_batched::<f64, 4>(&s, &plan))
+    });
+    group.bench_function("batched f32 L=16, set up per run as qov sweep", |b| {
+        b.iter(|| run_batched::<f32, LANES_F32>(&s, &plan))
     });
     group.finish();
 
@@ -335,8 +358,9 @@ fn bench(c: &mut Criterion) {
             .sum()
     }) / matrices.len() as f64;
     // The batched kernel, side by side with the scalar runs above.
-    let batched8 = best_of(3, || run_batched::<8>(&s, &plan));
-    let batched4 = best_of(3, || run_batched::<4>(&s, &plan));
+    let batched8 = best_of(3, || run_batched::<f64, 8>(&s, &plan));
+    let batched4 = best_of(3, || run_batched::<f64, 4>(&s, &plan));
+    let batched_f32 = best_of(3, || run_batched::<f32, LANES_F32>(&s, &plan));
     let kernel_runs = 2000;
     let prepared: Vec<_> = (0..kernel_runs).map(|run| prepare(&s, run)).collect();
     let lanes = as_runs(&prepared);
@@ -363,7 +387,8 @@ fn bench(c: &mut Criterion) {
             road: &prepared[k].2,
         })
         .collect();
-    let k8_shared = best_of(3, || kernel_shared::<8>(&plan, &shared));
+    let k8_shared = best_of(3, || kernel_shared::<f64, 8>(&plan, &shared));
+    let k16_shared_f32 = best_of(3, || kernel_shared::<f32, LANES_F32>(&plan, &shared));
     let work = plan.work(&lanes[0]);
     let fmas = work.step + work.probes + work.sensors + work.filter;
     let ghz = 3.5;
@@ -375,6 +400,7 @@ fn bench(c: &mut Criterion) {
     };
     let peak = threads as f64 * 2.0 * width * ghz * 1e9;
     let measured = fma_throughput() * threads as f64;
+    let measured_f32 = fma_throughput_f32() * threads as f64;
     let steady = kernel_steps / (k8 - k8_setup).max(1e-12);
     println!(
         "batched kernel (qov::core::batch), same sweep: L=8 {batched8:.3} s = {:.3e} run-steps/s, L=4 {batched4:.3} s = {:.3e} run-steps/s; {:.2}x and {:.2}x the scalar path ({metrics:.3} s)",
@@ -410,6 +436,19 @@ fn bench(c: &mut Criterion) {
         measured / fmas as f64 / steady,
         peak / fmas as f64 / (run_steps / batched8),
         measured / fmas as f64 / (run_steps / batched8),
+    );
+    println!(
+        "f32 lanes (L={LANES_F32}, qov sweep --precision f32), same sweep: {batched_f32:.3} s = {:.3e} run-steps/s, {:.2}x the f64 L=8; kernel alone on the shared setups {:.3e} run-steps/s ({:.2}x f64's)",
+        run_steps / batched_f32,
+        batched8 / batched_f32,
+        kernel_steps / k16_shared_f32,
+        k8_shared / k16_shared_f32,
+    );
+    println!(
+        "  f32 FMA bound on {threads} cores: measured {measured_f32:.3e} lane-FMA/s = {:.3e} run-steps/s; kernel alone (shared setups) {:.2}x it, whole sweep {:.2}x",
+        measured_f32 / fmas as f64,
+        measured_f32 / fmas as f64 / (kernel_steps / k16_shared_f32),
+        measured_f32 / fmas as f64 / (run_steps / batched_f32),
     );
     println!(
         "sweep: {} runs x {steps} steps = {run_steps:.0} run-steps on {threads} threads (RK4, dt = {DT} s, {DURATION} s)",

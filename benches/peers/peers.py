@@ -17,8 +17,9 @@ as ONE markdown table of medians and ratios with the machine it ran on (CPU mode
    --controller skyhook --timing` on all cores against a numpy loop of the same algorithm on every 50th
    frequency (8 of the 400), its time scaled by 400/8. Wall seconds.
 5. A 10 000-run sweep (csky x ksp, 100 x 100, 1 s at dt = 1e-3, skyhook): run-steps per second, from
-   `qov sweep ... --timing` (one JSON line on stderr) or, where the binary has no --timing, the whole
-   command's wall time (said so in the row).
+   `qov sweep ... --timing` (one JSON line on stderr, the median of 5 commands) or, where the binary has
+   no --timing, the whole command's wall time (said so in the row); then the same in f32
+   (`--precision f32`).
 
 qov's times are the command's own timing of the work (`--timing`), not process start-up or model loading:
 each command repeats its work 5 times in one process (`--repeat`, the later calls recording into the
@@ -308,15 +309,16 @@ def sine_sweep():
                   f"largest relative difference of |zsp/zr| to qov on them {worst:.1e}")
 
 
-def sweep():
-    """10 000 runs, csky x ksp: run-steps per second, from --timing where the binary has it."""
+def sweep(precision="f64"):
+    """10 000 runs, csky x ksp: run-steps per second, from --timing where the binary has it; with
+    `precision` f32 the batched kernel in f32 (`--precision f32`, 16 runs per step)."""
     args = [QOV, "sweep", "quarter-7dof", "--controller", "skyhook", "--vary", "csky=1000:8000:100",
             "--vary", "ksp=15000:30000:100", "--duration", "1", "--dt", "1e-3", "--out", os.path.join(tempfile.mkdtemp(), "sweep.csv")]
+    if precision != "f64":
+        args += ["--precision", precision]
     runs = []
-    for _ in range(3):
-        start = time.perf_counter()
+    for _ in range(5):
         done = subprocess.run(args + ["--timing"], capture_output=True, text=True)
-        wall = time.perf_counter() - start
         if done.returncode != 0:
             break
         line = [x for x in done.stderr.splitlines() if x.startswith("{")][-1]
@@ -324,7 +326,10 @@ def sweep():
     if runs:
         r = sorted(runs, key=lambda r: r["run_steps_per_second"])[len(runs) // 2]
         text = (f"{r['run_steps_per_second']:.2e} run-steps/s ({r['runs']} runs x {r['steps_per_run']} steps, "
-                f"{r['seconds']:.3f} s, {r['threads']} threads, kernel {r['kernel']})")
+                f"{r['seconds']:.3f} s, {r['threads']} threads, kernel {r['kernel']} "
+                f"{r.get('precision', 'f64')}; median of {len(runs)})")
+    elif precision != "f64":
+        return  # a binary without --precision
     else:
         walls = []
         for _ in range(3):
@@ -334,7 +339,10 @@ def sweep():
         wall = statistics.median(walls)
         text = (f"{10_000 * 1000 / wall:.2e} run-steps/s (whole command's wall time {wall:.2f} s: this "
                 f"binary has no `sweep --timing`)")
-    row("`qov sweep`, 10 000 runs csky x ksp, 1 s at dt 1e-3", text, "", "", "", ">= 1e8 run-steps/s")
+    what = "`qov sweep`, 10 000 runs csky x ksp, 1 s at dt 1e-3"
+    if precision != "f64":
+        what += f", `--precision {precision}`"
+    row(what, text, "", "", "", ">= 1e8 run-steps/s")
 
 
 def machine():
@@ -367,4 +375,5 @@ if __name__ == "__main__":
     linear_response()
     sine_sweep()
     sweep()
+    sweep("f32")
     print_table()
