@@ -76,6 +76,9 @@ Metrics (--metric NAME, repeatable or comma-separated; --list-metrics lists the 
   for the same settings (to the bit with --kernel scalar; the batched kernel, which --kernel auto picks
   when every metric has a batched form, agrees to 1e-9 relative, and a time such as lift_off_time to
   within one step); an undefined value (not settled by the end, no lift-off) is an empty field.
+  --precision f32 runs the batched kernel in f32, 16 runs per step instead of 8: each metric then
+  agrees with f64's to 1e-4 of its largest magnitude over the runs (measured: 5e-5 at dt = 1e-4 over
+  1 s), a time to within one step; the CSV's `# kernel:` line says so.
 
 CSV (--out FILE.csv, else stdout)
   `# qov sweep`, `# runs: N` and `# ` lines that define the study (model, runs, ranges, road,
