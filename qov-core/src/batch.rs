@@ -661,6 +661,15 @@ impl<T: Real, const L: usize> Rows<T, L> {
         self.rows
     }
 
+    /// The column of z each row copies, when every row is a copy (as a quarter car's velocity
+    /// sensors are): then z's entries can be read in place of the product.
+    fn copied_columns(&self) -> Option<Vec<usize>> {
+        if self.blocks.len() != self.rows {
+            return None;
+        }
+        self.blocks.iter().map(|b| b.copy).collect()
+    }
+
     /// Multiply-adds per lane of one [`Rows::apply`] that its nonzero entries need.
     fn fmas(&self) -> usize {
         self.fmas
@@ -762,8 +771,11 @@ fn block<T: Real, const L: usize, const B: usize>(
             }
         }
     });
-    for (o, a) in out.iter_mut().zip(acc) {
-        o.0 = a;
+    // One length check for the block (its B rows), not one per row.
+    if let Some(out) = out.first_chunk_mut::<B>() {
+        for (o, a) in out.iter_mut().zip(acc) {
+            o.0 = a;
+        }
     }
 }
 
@@ -784,8 +796,11 @@ fn block_uniform<T: Real, const L: usize, const B: usize>(
             }
         }
     });
-    for (o, a) in out.iter_mut().zip(acc) {
-        o.0 = a;
+    // One length check for the block (its B rows), not one per row.
+    if let Some(out) = out.first_chunk_mut::<B>() {
+        for (o, a) in out.iter_mut().zip(acc) {
+            o.0 = a;
+        }
     }
 }
 
@@ -1557,6 +1572,8 @@ impl<'m> Plan<'m> {
             .map(|run| sensor_matrix(run.controller, lay))
             .collect();
         let sensors = Rows::<T, L>::pack(std::array::from_fn(|l| &sensor_mats[l]));
+        // Velocities that are states are read from z, not copied.
+        let sensor_columns = sensors.copied_columns();
         let gains: [Gains; L] = std::array::from_fn(|l| Gains::of(lanes[l].controller));
         let lane =
             |f: fn(&Gains) -> f64| -> [T; L] { std::array::from_fn(|l| T::of(f(&gains[l]))) };
@@ -1639,9 +1656,14 @@ impl<'m> Plan<'m> {
         for i in 0..=steps {
             // Controls at this sample.
             if !passive {
-                sensors.apply(&z, &mut sv);
+                if sensor_columns.is_none() {
+                    sensors.apply(&z, &mut sv);
+                }
                 for a in 0..nu {
-                    let (vs, vu) = (sv[2 * a], sv[2 * a + 1]);
+                    let (vs, vu) = match &sensor_columns {
+                        Some(c) => (z[c[2 * a]], z[c[2 * a + 1]]),
+                        None => (sv[2 * a], sv[2 * a + 1]),
+                    };
                     let mut u = [T::ZERO; L];
                     for l in 0..L {
                         let rate = vs[l] - vu[l];
@@ -1705,14 +1727,9 @@ impl<'m> Plan<'m> {
                     step.apply_from(&z, Some(&carry), &mut next[..n]);
                     for ((x, new), c) in z[..n].iter().zip(&mut next[..n]).zip(&mut carry) {
                         let (x, d) = (x.0, new.0);
-                        let mut sum = [T::ZERO; L];
-                        let mut lost = [T::ZERO; L];
-                        for l in 0..L {
-                            sum[l] = x[l] + d[l];
-                            lost[l] = d[l] - (sum[l] - x[l]);
-                        }
+                        let sum: [T; L] = std::array::from_fn(|l| x[l] + d[l]);
+                        c.0 = std::array::from_fn(|l| d[l] - (sum[l] - x[l]));
                         new.0 = sum;
-                        c.0 = lost;
                     }
                 } else {
                     step.apply(&z, &mut next[..n]);
