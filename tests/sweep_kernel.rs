@@ -426,6 +426,23 @@ fn f32_shards_merge_into_the_whole_study_and_say_their_precision() {
 }
 
 #[test]
+fn f32_runs_whose_statistics_overflow_f32_get_the_scalar_kernels_numbers() {
+    // A 1e17 m bump: the accelerations' squares overflow f32 (not f64), so every run is handed back to
+    // the scalar kernel, whose numbers the CSV then has, bit for bit.
+    let extra = ["--controller", "skyhook", "--road", "bump:height=1e17"];
+    let scalar = ok(&study("scalar", &extra));
+    let mut f32 = extra.to_vec();
+    f32.extend(["--precision", "f32"]);
+    let f32 = ok(&study("batched", &f32));
+    assert!(f32.contains("# kernel: batched, f32"), "{f32}");
+    let (h1, r1) = table(&f32);
+    let (h2, r2) = table(&scalar);
+    assert_eq!((h1, r1), (h2, r2));
+    // The numbers are finite and large (no inf from f32).
+    assert!(!scalar.contains("inf") && scalar.contains("e2"), "{scalar}");
+}
+
+#[test]
 fn f32_without_the_batched_kernel_is_a_clear_error() {
     let e = fails_with(1, &study("scalar", &["--precision", "f32"]));
     assert!(

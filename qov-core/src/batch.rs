@@ -44,7 +44,13 @@
 //! window per lane) have no batched form: [`Plan::new`] refuses a selection with them and the study runs
 //! through the scalar path. Everything else of [`Selection`] is supported.
 //!
-//! # Agreement with the scalar path
+//! # In f32
+//!
+//! The kernel is generic over [`Real`]: in f32 ([`Plan::run_lanes_in`], [`LANES_F32`] lanes) a vector
+//! instruction advances twice the runs, the set-up and the metrics' finish staying in f64; see
+//! [`Plan::run_lanes_in`] for what keeps its rounding small and how it is tested.
+//!
+//! # Agreement with the scalar path (f64)
 //!
 //! The same samples and definitions, but the operations are ordered differently (the step is one matrix
 //! product instead of four derivative evaluations, fused multiply-adds where the machine has them), so the
@@ -270,8 +276,10 @@ pub trait Real:
     const ZERO: Self;
     /// Positive infinity.
     const INFINITY: Self;
-    /// The largest n such that every integer up to n is exact in the type.
-    const EXACT_INTEGERS: usize;
+    /// Whether the type is narrower than f64, the scalar path's: its running sums are then folded into
+    /// f64 every [`FOLD`] samples, and a statistic that is not finite hands the run back (it may be
+    /// finite in f64).
+    const NARROW: bool;
     /// Whether the state's step rows are packed as their difference from the identity, the state
     /// added back: in f32 a coefficient near 1 would round away most of the step's small part.
     const INCREMENT: bool;
@@ -285,10 +293,11 @@ pub trait Real:
     fn abs(self) -> Self;
     /// The larger of the two (either, for a NaN: a NaN lane is caught by the finiteness check).
     ///
-    /// f64 takes `f64::max`, f32 a compare and select, which the compiler turns into a masked store
-    /// of the lanes that changed: in paired runs of `examples/sweep_kernel` each form was the faster
-    /// for its type (f64 3.39e7-3.50e7 run-steps/s against 3.18e7-3.20e7 with the select; f32
-    /// 6.03e7-6.30e7 against 5.41e7-5.64e7 with `f32::max`).
+    /// f64 takes `f64::max`, as the scalar reducer does (it can differ from a compare and select only
+    /// in the sign of a zero tie and for a NaN); f32 a compare and select, which the compiler turns
+    /// into a masked store of the lanes that changed. In paired runs of `examples/sweep_kernel` each
+    /// form was the faster for its type (f64 3.39e7-3.50e7 run-steps/s against 3.18e7-3.20e7 with the
+    /// select; f32 6.03e7-6.30e7 against 5.41e7-5.64e7 with `f32::max`).
     fn max(self, b: Self) -> Self;
     /// The smaller of the two (as [`Real::max`]).
     fn min(self, b: Self) -> Self;
@@ -306,7 +315,7 @@ mod sealed {
 impl Real for f64 {
     const ZERO: Self = 0.0;
     const INFINITY: Self = f64::INFINITY;
-    const EXACT_INTEGERS: usize = 1 << f64::MANTISSA_DIGITS;
+    const NARROW: bool = false;
     const INCREMENT: bool = false;
     #[inline(always)]
     fn of(v: f64) -> Self {
@@ -341,7 +350,7 @@ impl Real for f64 {
 impl Real for f32 {
     const ZERO: Self = 0.0;
     const INFINITY: Self = f32::INFINITY;
-    const EXACT_INTEGERS: usize = 1 << f32::MANTISSA_DIGITS;
+    const NARROW: bool = true;
     const INCREMENT: bool = true;
     #[inline(always)]
     fn of(v: f64) -> Self {
@@ -370,6 +379,19 @@ impl Real for f32 {
     #[inline(always)]
     fn is_finite(self) -> bool {
         f32::is_finite(self)
+    }
+}
+
+/// The samples a narrow [`Real`]'s running sums take before they are folded into f64: few enough
+/// that their rounding stays at f32's precision of a sum of 64 terms (about 4e-6 relative at worst).
+const FOLD: usize = 64;
+
+/// Adds the lanes' running sums `sums` into `into` (f64) and zeroes them.
+#[inline(always)]
+fn fold<T: Real, const L: usize>(sums: &mut [T; L], into: &mut [f64; L]) {
+    for l in 0..L {
+        into[l] += sums[l].get();
+        sums[l] = T::ZERO;
     }
 }
 
@@ -548,6 +570,10 @@ impl<T: Real, const L: usize> Rows<T, L> {
         if !T::INCREMENT {
             return Self::pack(lanes);
         }
+        debug_assert!(
+            lanes.iter().all(|m| m.nrows() <= m.ncols()),
+            "a state's step rows have at least as many columns as rows"
+        );
         let less = |m: &DMatrix<f64>| {
             let mut d = m.clone();
             for r in 0..d.nrows().min(d.ncols()) {
@@ -1365,11 +1391,15 @@ impl<'m> Plan<'m> {
     /// [`Plan::run_lanes`] with the state, the matrices and the statistics in `T`.
     ///
     /// In f32 ([`LANES_F32`] lanes, two AVX2 registers per entry as f64's [`LANES`]) a vector
-    /// instruction advances twice the runs. The set-up (step matrices, RK4's check) stays in f64, the
-    /// state's and the Wk filter's step rows are packed less the identity ([`Real::INCREMENT`]), and the
-    /// metrics are finished in f64; what is left is f32's rounding of the state, the coefficients and
-    /// the running sums, which the tests hold to 1e-3 relative of each metric's scale (see
-    /// `tests/batch.rs`). A run longer than `T` counts exactly (2^24 samples in f32) runs in f64.
+    /// instruction advances twice the runs. The set-up (step matrices, RK4's check) stays in f64; the
+    /// state's and the Wk filter's step rows are packed less the identity ([`Real::INCREMENT`]), the
+    /// state is advanced by a compensated sum, the running sums are folded into f64 every [`FOLD`]
+    /// samples and the lift-off sample is counted in f64, and the metrics are finished in f64. What is
+    /// left is f32's rounding of the state, the coefficients and the probes, which the tests hold to 1e-4
+    /// of each metric's largest magnitude over the runs (see `tests/batch.rs`; a time to one step,
+    /// except where a tyre only grazes zero load, whose first negative sample f32's rounding can move).
+    /// A run whose metrics are not all finite in f32 (a statistic that overflows f32's 3.4e38) is
+    /// [`Outcome::NonFinite`], for the scalar path.
     pub fn run_lanes_in<T: Real, const L: usize>(&self, lanes: &[Lane<'_>]) -> Vec<Outcome> {
         const { assert!(L > 0, "a batch needs at least one lane") };
         let mut out = Vec::with_capacity(lanes.len());
@@ -1420,12 +1450,7 @@ impl<'m> Plan<'m> {
         }
         // Lane l runs live[l]; the lanes beyond are copies of the last live run, their results dropped.
         let lanes: [Lane<'_>; L] = std::array::from_fn(|l| runs[live[l.min(live.len() - 1)]]);
-        // The lift-off test counts samples in T.
-        let metrics = if steps < T::EXACT_INTEGERS {
-            self.simulate::<T, L>(&lanes, lay, steps)
-        } else {
-            self.simulate::<f64, L>(&lanes, lay, steps)
-        };
+        let metrics = self.simulate::<T, L>(&lanes, lay, steps);
         for (l, &k) in live.iter().enumerate() {
             outcomes[k] = Some(metrics[l].clone());
         }
@@ -1640,7 +1665,8 @@ impl<'m> Plan<'m> {
             .map(|t| std::array::from_fn(|l| statics[l].as_ref().map_or(f64::INFINITY, |s| s[t])))
             .collect();
         let static_lanes: Vec<[T; L]> = static_load.iter().map(|s| s.map(T::of)).collect();
-        let mut lift_off = vec![[T::INFINITY; L]; self.tyres.len()];
+        // The first lift-off sample, counted in f64 whatever T is (f32 would count exactly only to 2^24).
+        let mut lift_off = vec![[f64::INFINITY; L]; self.tyres.len()];
         let mut force = [T::ZERO; L];
         let filter = self.comfort.as_ref().map(|(_, f)| f);
         let filter_rows = filter.map(FilterRows::<T, L>::pack);
@@ -1650,6 +1676,12 @@ impl<'m> Plan<'m> {
         let mut fz = vec![Lanes([T::ZERO; L]); fm + 2];
         let mut fout = vec![Lanes([T::ZERO; L]); fm + 1];
         let (mut c_sum_sq, mut c_sum_4, mut c_peak) = ([T::ZERO; L], [T::ZERO; L], [T::ZERO; L]);
+        // In a narrow T, the running sums folded into f64 every FOLD samples (else unused), so that
+        // their rounding does not grow with the run's length.
+        let mut value_folded = vec![[0.0f64; L]; nv];
+        let mut acc_folded = vec![[0.0f64; L]; na];
+        let mut tyre_folded = vec![[0.0f64; L]; self.tyres.len()];
+        let (mut c_folded_sq, mut c_folded_4) = ([0.0f64; L], [0.0f64; L]);
         let mut finite = [true; L];
 
         road_point(&mut z, 0, lay.w(), Some(lay.rate()));
@@ -1724,6 +1756,10 @@ impl<'m> Plan<'m> {
                     // state by a compensated addition (Fast2Sum): the error of x + change, which
                     // in f32 is much of a small step's change, carried to the next step instead of
                     // accumulating (measured: metrics 5e-4 relative of f64's at dt = 1e-4 without).
+                    // Fast2Sum's lost part is exact when x's exponent is at least the change's, as a
+                    // state's is over its small step; where it is not (a state at or crossing zero)
+                    // the part is at most half a unit of the sum's last place off, and the sum itself
+                    // is still the rounded x + change: no worse than without the compensation.
                     step.apply_from(&z, Some(&carry), &mut next[..n]);
                     for ((x, new), c) in z[..n].iter().zip(&mut next[..n]).zip(&mut carry) {
                         let (x, d) = (x.0, new.0);
@@ -1745,9 +1781,8 @@ impl<'m> Plan<'m> {
             }
             // The statistics of this sample. The probe is read by value, so that the compiler knows the
             // stores below do not alias it: it then vectorises these updates (by reference it did them
-            // lane by lane). Each statistic is updated in a copy and stored whole, so that a running
-            // max is a vector max and one store, not a compare and a masked store of the lanes that
-            // changed (which f32 lanes were compiled to, and which stall the next load on this CPU).
+            // lane by lane). Each statistic is updated in a copy and stored whole (fewer instructions
+            // than the updates in place; how a running max compiles is `Real::max`'s choice).
             for (k, s) in value_stats.iter_mut().enumerate() {
                 let v = pv[k].0;
                 let mut t = *s;
@@ -1801,8 +1836,7 @@ impl<'m> Plan<'m> {
                     force = f;
                 }
             }
-            // Exact: a run longer than T counts exactly runs in f64 (see `batch`).
-            let now = T::of(i as f64);
+            let now = i as f64;
             for (t, s) in tyre_stats.iter_mut().enumerate() {
                 let d = pv[tyre_probe + t].0;
                 let st = static_lanes[t];
@@ -1815,11 +1849,24 @@ impl<'m> Plan<'m> {
                     let at = if st[l] + d[l] < T::ZERO {
                         now
                     } else {
-                        T::INFINITY
+                        f64::INFINITY
                     };
                     lift[l] = min(lift[l], at);
                 }
                 (*s, lift_off[t]) = (u, lift);
+            }
+            if T::NARROW && (i % FOLD == FOLD - 1 || last) {
+                for (s, f) in value_stats.iter_mut().zip(&mut value_folded) {
+                    fold(&mut s.sum_sq, f);
+                }
+                for (s, f) in acc_stats.iter_mut().zip(&mut acc_folded) {
+                    fold(&mut s.sum_sq, f);
+                }
+                for (s, f) in tyre_stats.iter_mut().zip(&mut tyre_folded) {
+                    fold(&mut s.sum_sq, f);
+                }
+                fold(&mut c_sum_sq, &mut c_folded_sq);
+                fold(&mut c_sum_4, &mut c_folded_4);
             }
             if last {
                 break;
@@ -1839,18 +1886,29 @@ impl<'m> Plan<'m> {
             }
         }
 
-        // The metrics, as the scalar reducer finishes them, in f64.
-        let value_stats: Vec<Stats<f64, L>> = value_stats.iter().map(Stats::widen).collect();
-        let acc_stats: Vec<Stats<f64, L>> = acc_stats.iter().map(Stats::widen).collect();
-        let tyre_stats: Vec<Stats<f64, L>> = tyre_stats.iter().map(Stats::widen).collect();
+        // The metrics, as the scalar reducer finishes them, in f64 (a narrow T's sums all folded).
+        let widen = |s: &[Stats<T, L>], folded: &[[f64; L]]| -> Vec<Stats<f64, L>> {
+            s.iter()
+                .zip(folded)
+                .map(|(s, f)| {
+                    let mut w = s.widen();
+                    if T::NARROW {
+                        w.sum_sq = *f;
+                    }
+                    w
+                })
+                .collect()
+        };
+        let value_stats = widen(&value_stats, &value_folded);
+        let acc_stats = widen(&acc_stats, &acc_folded);
+        let tyre_stats = widen(&tyre_stats, &tyre_folded);
         let sus = sus.widen();
-        let lift_off: Vec<[f64; L]> = lift_off.iter().map(|t| t.map(T::get)).collect();
-        let (force, c_sum_sq, c_sum_4, c_peak) = (
-            force.map(T::get),
-            c_sum_sq.map(T::get),
-            c_sum_4.map(T::get),
-            c_peak.map(T::get),
-        );
+        let (force, c_peak) = (force.map(T::get), c_peak.map(T::get));
+        let (c_sum_sq, c_sum_4) = if T::NARROW {
+            (c_folded_sq, c_folded_4)
+        } else {
+            (c_sum_sq.map(T::get), c_sum_4.map(T::get))
+        };
         let samples = (steps + 1) as f64;
         let rms = |sum_sq: f64| (sum_sq / samples).sqrt();
         let metric_dt = self.metric_dt;
@@ -1924,7 +1982,12 @@ impl<'m> Plan<'m> {
                     }
                     Pick::Undefined => None,
                 })
-                .collect();
+                .collect::<Vec<Option<f64>>>();
+            // A narrow T's statistic can overflow where f64's would not: hand the run back, for the
+            // scalar path (in f64) to give its numbers or its error.
+            if T::NARROW && values.iter().flatten().any(|v| !v.is_finite()) {
+                return Outcome::NonFinite;
+            }
             Outcome::Metrics(values)
         })
     }
@@ -2039,7 +2102,8 @@ mod tests {
         let mut out = vec![Lanes([f64::NAN; 16]); 6];
         packed.apply(&z64, &mut out);
         assert_like_dense(&out, [&m; 16], &z64);
-        // The Wk filter's pairs in f32, less the identity: each row's change to f32's precision.
+        // The Wk filter's pairs in f32, less the identity (the own column added back): the same product,
+        // to f32's rounding of it.
         let f = Filter::new(&WeightingFilter::new(&crate::iso2631::WK, 1e-4));
         let rows = FilterRows::<f32, 16>::pack(&f);
         assert!(matches!(rows.state, FilterState::Pairs(_)));

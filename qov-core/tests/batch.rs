@@ -556,7 +556,7 @@ fn lanes_sharing_their_parameters_agree_with_the_scalar_path() {
 
 /// The f32 batch's tolerance: each metric within 1e-4 of its scale (its largest magnitude over the
 /// runs) of the f64 scalar path's. At dt = 1e-4 over 1 s, without the compensated state addition
-/// the errors were 5e-4 to 1.1e-3 (measured through `qov sweep --precision f32`), with it 4e-5.
+/// the errors were 5e-4 to 1.1e-3 (measured through `qov sweep --precision f32`), with it 4.9e-5.
 const F32_TOLERANCE: f64 = 1e-4;
 
 /// The f32 batch on `case`: every metric within [`F32_TOLERANCE`], and f32's rounding visible (so the
@@ -648,31 +648,40 @@ fn f32_lanes_on_the_full_car_agree_with_the_scalar_path() {
 }
 
 #[test]
-fn an_f32_run_longer_than_f32_counts_runs_in_f64() {
-    // 2^24 + 1 samples: beyond the integers f32 holds exactly (the lift-off test counts samples), so
-    // the batch runs it in f64, and agrees with the scalar path as the f64 batch does.
-    let steps = 1usize << f32::MANTISSA_DIGITS;
-    assert!(steps >= f32::EXACT_INTEGERS);
-    let dt = 1e-3;
-    let n = check_in::<f32, 1>(
-        &Case {
-            text: QUARTER_7DOF,
-            law: skyhook(SkyhookVariant::Classical),
-            limits: LIMITS,
-            options: Options {
-                dt,
-                duration: steps as f64 * dt,
-                integrator: Integrator::Zoh,
-            },
-            profile: Profile::Bump(Bump::default()),
-            right: None,
-            perturb: &[],
-            spread: 0.1,
-            runs: 1,
-            seed: 15,
-        },
-        None,
-    )
-    .0;
-    assert!(n > 20, "{n}");
+fn an_f32_statistic_that_overflows_hands_the_run_back() {
+    // A 1e17 m bump: the states (about 1e17) are finite in f32, but the accelerations' squares
+    // (about 1e41) overflow f32's 3.4e38, where f64 holds them. The f32 batch hands every run back, for
+    // the scalar path; the f64 batch finishes them.
+    let model = load(QUARTER_7DOF);
+    let case = Case {
+        text: QUARTER_7DOF,
+        law: skyhook(SkyhookVariant::Classical),
+        limits: Limits::default(),
+        options: rk4(1e-3),
+        profile: Profile::Bump(Bump {
+            height: 1e17,
+            ..Bump::default()
+        }),
+        right: None,
+        perturb: &[],
+        spread: 0.1,
+        runs: 3,
+        seed: 15,
+    };
+    let selection = supported(&model, true, 1e-3);
+    let lanes = lanes(&model, &case);
+    let plan = Plan::new(&model, &selection, case.options).unwrap();
+    let f32 = plan.run_in::<f32, LANES_F32>(&runs(&lanes));
+    assert!(f32.iter().all(|o| *o == Outcome::NonFinite), "{f32:?}");
+    for o in plan.run::<8>(&runs(&lanes)) {
+        let Outcome::Metrics(m) = o else {
+            panic!("{o:?}");
+        };
+        assert!(m.iter().flatten().all(|v| v.is_finite()), "{m:?}");
+        // A metric whose square (as its running sum of squares holds it) is beyond f32's range.
+        assert!(
+            m.iter().flatten().any(|v| v * v > f64::from(f32::MAX)),
+            "{m:?}"
+        );
+    }
 }

@@ -78,7 +78,8 @@ Metrics (--metric NAME, repeatable or comma-separated; --list-metrics lists the 
   within one step); an undefined value (not settled by the end, no lift-off) is an empty field.
   --precision f32 runs the batched kernel in f32, 16 runs per step instead of 8: each metric then
   agrees with f64's to 1e-4 of its largest magnitude over the runs (measured: 5e-5 at dt = 1e-4 over
-  1 s), a time to within one step; the CSV's `# kernel:` line says so.
+  1 s), a time to within one step (unless a tyre only grazes zero load); a run whose statistics
+  overflow f32 runs on the scalar kernel; the CSV's `# kernel:` line says f32.
 
 CSV (--out FILE.csv, else stdout)
   `# qov sweep`, `# runs: N` and `# ` lines that define the study (model, runs, ranges, road,
@@ -151,7 +152,8 @@ pub struct SweepArgs {
     /// Run only the K-th of N contiguous slices of the runs (1 <= K <= N).
     #[arg(long, value_name = "K/N")]
     pub shard: Option<String>,
-    /// The simulation kernel: `batched` advances 8 runs at once (not every metric has a batched form),
+    /// The simulation kernel: `batched` advances 8 runs at once, 16 in f32 (not every metric has a
+    /// batched form),
     /// `scalar` one run at a time, `auto` the batched one whenever the metrics allow it.
     #[arg(long, value_enum, default_value_t = KernelArg::Auto)]
     pub kernel: KernelArg,
@@ -1011,6 +1013,32 @@ pub fn run(args: SweepArgs) -> Result<String, CliError> {
         Some(text) => Shard::parse(text).map_err(|e| CliError::Invalid(format!("--shard: {e}")))?,
         None => Shard::WHOLE,
     };
+    // The kernel, before the output is opened: a precision the kernel cannot give is an error.
+    let batch = match args.kernel {
+        KernelArg::Scalar => None,
+        _ => Some(Plan::new(&loaded.model, &study.selection, study.options)),
+    };
+    let precision = args.precision.name();
+    let plan = match (args.kernel, batch, args.precision) {
+        (KernelArg::Scalar, _, PrecisionArg::F32) => {
+            return Err(CliError::Invalid(format!(
+                "--precision {precision} runs on the batched kernel only (the scalar kernel runs in \
+                 f64): drop --kernel scalar or --precision {precision}"
+            )));
+        }
+        (_, Some(Err(e)), PrecisionArg::F32) => {
+            return Err(CliError::Invalid(format!(
+                "--precision {precision} runs on the batched kernel only, and metric `{}` has no \
+                 batched form ({}): drop that metric or --precision {precision}",
+                e.metric, e.reason
+            )));
+        }
+        (KernelArg::Batched, Some(Err(e)), _) => {
+            return Err(CliError::Invalid(format!("--kernel batched: {e}")));
+        }
+        (_, batch, _) => batch.and_then(Result::ok),
+    };
+    let kernel = if plan.is_some() { "batched" } else { "scalar" };
     let out = out_path(&args).map(OutFile::open).transpose()?;
 
     // Every corner of the parameter box, set up as a run would be, before any work.
@@ -1024,29 +1052,6 @@ pub fn run(args: SweepArgs) -> Result<String, CliError> {
             ))
         })?;
         engine = e;
-    }
-
-    let plan = match args.kernel {
-        KernelArg::Scalar => None,
-        KernelArg::Auto => Plan::new(&loaded.model, &study.selection, study.options).ok(),
-        KernelArg::Batched => Some(
-            Plan::new(&loaded.model, &study.selection, study.options)
-                .map_err(|e| CliError::Invalid(format!("--kernel batched: {e}")))?,
-        ),
-    };
-    let kernel = if plan.is_some() { "batched" } else { "scalar" };
-    if args.precision != PrecisionArg::F64 && plan.is_none() {
-        let why = match args.kernel {
-            KernelArg::Scalar => "the scalar kernel runs in f64".to_string(),
-            _ => Plan::new(&loaded.model, &study.selection, study.options)
-                .err()
-                .map_or_else(String::new, |e| e.to_string()),
-        };
-        return Err(CliError::Invalid(format!(
-            "--precision {} runs on the batched kernel only, and {why}; drop --precision or choose \
-             batched metrics",
-            args.precision.name()
-        )));
     }
 
     let total = study.runs.len();
@@ -1127,7 +1132,7 @@ pub fn run(args: SweepArgs) -> Result<String, CliError> {
                 "run_steps_per_second": run_steps / seconds.max(1e-12),
                 "threads": rayon::current_num_threads(),
                 "kernel": kernel,
-                "precision": if plan.is_some() { args.precision.name() } else { "f64" },
+                "precision": precision,
             })
         );
     }
