@@ -2130,6 +2130,76 @@ mod tests {
     }
 
     #[test]
+    fn f32_state_rows_of_distinct_lanes_and_a_dense_filter_multiply_like_the_dense_rows() {
+        // Per-lane matrices near the identity, packed less it: the product to f32's rounding of it.
+        let near = |scale: f64| {
+            DMatrix::from_fn(5, 7, |r, c| {
+                f64::from(u8::from(r == c)) + scale * (0.3 + 0.1 * r as f64 - 0.05 * c as f64)
+            })
+        };
+        let (a, b) = (near(1e-4), near(-2e-4));
+        let lanes: [&DMatrix<f64>; 16] = std::array::from_fn(|l| if l % 3 == 0 { &a } else { &b });
+        let rows = Rows::<f32, 16>::pack_state(lanes);
+        assert!(rows.increment && rows.uniform.is_none());
+        let z32: Vec<Lanes<f32, 16>> = (0..7)
+            .map(|c| {
+                Lanes(std::array::from_fn(|l| {
+                    0.2 + 0.3 * c as f32 - 0.02 * l as f32
+                }))
+            })
+            .collect();
+        let z64: Vec<Lanes<f64, 16>> = z32.iter().map(|v| Lanes(v.0.map(f64::from))).collect();
+        let mut out = vec![Lanes([f32::NAN; 16]); 5];
+        rows.apply(&z32, &mut out);
+        let want = dense(lanes, &z64);
+        for r in 0..5 {
+            for l in 0..16 {
+                let bound = 8.0 * f64::from(f32::EPSILON) * want[r][l].abs();
+                assert!(
+                    (f64::from(out[r][l]) - want[r][l]).abs() <= bound,
+                    "row {r} lane {l}"
+                );
+            }
+        }
+        // A filter whose state rows are not block diagonal takes `Rows` for them, less the identity in
+        // f32, its output row plain.
+        let step = DMatrix::from_fn(4, 5, |r, c| {
+            let v = 0.01 * (1.0 + r as f64 + 0.5 * c as f64);
+            if r < 3 && r == c { 1.0 - v } else { v }
+        });
+        let f = Filter {
+            order: 3,
+            d: 0.25,
+            step,
+        };
+        let packed = FilterRows::<f32, 16>::pack(&f);
+        let FilterState::Rows(state) = &packed.state else {
+            panic!("a dense filter's state rows are not pairs");
+        };
+        assert!(state.increment && !packed.output.increment);
+        let fz32: Vec<Lanes<f32, 16>> = (0..5)
+            .map(|c| {
+                Lanes(std::array::from_fn(|l| {
+                    1.0 - 0.2 * c as f32 + 0.05 * l as f32
+                }))
+            })
+            .collect();
+        let fz64: Vec<Lanes<f64, 16>> = fz32.iter().map(|v| Lanes(v.0.map(f64::from))).collect();
+        let mut fout = vec![Lanes([f32::NAN; 16]); 4];
+        packed.apply(&fz32, &mut fout);
+        let want = dense([&f.step; 16], &fz64);
+        for r in 0..4 {
+            for l in 0..16 {
+                let bound = 8.0 * f64::from(f32::EPSILON) * want[r][l].abs().max(1.0);
+                assert!(
+                    (f64::from(fout[r][l]) - want[r][l]).abs() <= bound,
+                    "row {r} lane {l}"
+                );
+            }
+        }
+    }
+
+    #[test]
     fn pairs_multiply_like_the_dense_rows_and_refuse_entries_off_their_blocks() {
         // Five blocked columns (two 2x2 blocks and a last 1x1) and a tail of two.
         let m = DMatrix::from_fn(5, 7, |r, c| {
