@@ -248,45 +248,38 @@ fn kernel_shared<T: Real, const L: usize>(plan: &Plan<'_>, lanes: &[Lane<'_>]) -
         .sum()
 }
 
-/// Lane-FMAs per second of one thread on independent chains of `[f64; 8]` fused multiply-adds, as the
-/// kernel writes its lanes (whatever vector width the compiler picks for them). Six chains: twelve
-/// AVX2 accumulators, enough to cover the FMA latency and few enough to stay in the sixteen registers
-/// (twelve chains spill and measured half the rate).
-fn fma_throughput() -> f64 {
-    const CHAINS: usize = 6;
-    const ITERS: usize = 20_000_000;
-    let (a, b) = (black_box(0.999_999_9), black_box(1e-9));
-    let seconds = best_of(3, || {
-        let mut acc = [[1.0f64; 8]; CHAINS];
-        for _ in 0..ITERS {
-            for chain in acc.iter_mut() {
-                for x in chain.iter_mut() {
-                    *x = x.mul_add(a, b);
+/// Lane-FMAs per second of one thread on independent chains of `[$t; $lanes]` fused multiply-adds, as
+/// the kernel writes its lanes (whatever vector width the compiler picks for them). Six chains: twelve
+/// AVX2 accumulators for 8 f64 or 16 f32 lanes, enough to cover the FMA latency and few enough to stay
+/// in the sixteen registers (twelve chains spill and measured half the rate).
+macro_rules! fma_throughput {
+    ($t:ty, $lanes:expr, $a:expr, $b:expr) => {{
+        const CHAINS: usize = 6;
+        const ITERS: usize = 20_000_000;
+        let (a, b): ($t, $t) = (black_box($a), black_box($b));
+        let seconds = best_of(3, || {
+            let mut acc = [[1.0 as $t; $lanes]; CHAINS];
+            for _ in 0..ITERS {
+                for chain in acc.iter_mut() {
+                    for x in chain.iter_mut() {
+                        *x = x.mul_add(a, b);
+                    }
                 }
             }
-        }
-        black_box(acc).iter().flatten().sum()
-    });
-    (ITERS * CHAINS * 8) as f64 / seconds
+            f64::from(black_box(acc).iter().flatten().sum::<$t>())
+        });
+        (ITERS * CHAINS * $lanes) as f64 / seconds
+    }};
 }
 
-/// [`fma_throughput`] on `[f32; 16]` chains, the f32 kernel's lanes (the same twelve AVX2 registers).
+/// [`fma_throughput!`] on the f64 kernel's lanes, `[f64; 8]`.
+fn fma_throughput() -> f64 {
+    fma_throughput!(f64, 8, 0.999_999_9, 1e-9)
+}
+
+/// [`fma_throughput!`] on the f32 kernel's lanes, `[f32; 16]` (the same twelve AVX2 registers).
 fn fma_throughput_f32() -> f64 {
-    const CHAINS: usize = 6;
-    const ITERS: usize = 20_000_000;
-    let (a, b) = (black_box(0.999_999f32), black_box(1e-9f32));
-    let seconds = best_of(3, || {
-        let mut acc = [[1.0f32; 16]; CHAINS];
-        for _ in 0..ITERS {
-            for chain in acc.iter_mut() {
-                for x in chain.iter_mut() {
-                    *x = x.mul_add(a, b);
-                }
-            }
-        }
-        f64::from(black_box(acc).iter().flatten().sum::<f32>())
-    });
-    (ITERS * CHAINS * 16) as f64 / seconds
+    fma_throughput!(f32, 16, 0.999_999, 1e-9)
 }
 
 fn best_of(n: usize, f: impl Fn() -> f64) -> f64 {

@@ -212,6 +212,20 @@ fn a_sweep_varying_the_gains_agrees_too() {
     }
 }
 
+/// Runs `base` as `n` shards into `{prefix}-K.csv`; gives the files and the commands' summaries.
+fn shards(base: &[&str], n: usize, prefix: &str) -> (Vec<String>, Vec<String>) {
+    (1..=n)
+        .map(|k| {
+            let file = format!("{prefix}-{k}.csv");
+            let shard = format!("{k}/{n}");
+            let mut args = base.to_vec();
+            args.extend(["--shard", &shard, "--out", &file]);
+            let summary = ok(&args);
+            (file, summary)
+        })
+        .unzip()
+}
+
 #[test]
 fn batched_shards_merge_into_the_whole_study_byte_for_byte() {
     // Shards group the runs into other batches of eight; a run's lanes never mix with its neighbours'.
@@ -239,15 +253,7 @@ fn batched_shards_merge_into_the_whole_study_byte_for_byte() {
         ("gains", gains),
     ] {
         let whole = ok(&base);
-        let mut files = Vec::new();
-        for k in 1..=3 {
-            let file = path(&format!("{name}-{k}.csv"));
-            let shard = format!("{k}/3");
-            let mut args = base.clone();
-            args.extend(["--shard", &shard, "--out", &file]);
-            ok(&args);
-            files.push(file);
-        }
+        let (files, _) = shards(&base, 3, &path(name));
         let mut args = vec!["sweep", "--merge"];
         args.extend(files.iter().map(String::as_str));
         assert_eq!(ok(&args), whole, "{name}");
@@ -394,15 +400,9 @@ fn f32_shards_merge_into_the_whole_study_and_say_their_precision() {
         &["--controller", "skyhook", "--precision", "f32"],
     );
     let whole = ok(&base);
-    let mut files = Vec::new();
-    for k in 1..=2 {
-        let file = path(&format!("f32-{k}.csv"));
-        let shard = format!("{k}/2");
-        let mut args = base.clone();
-        args.extend(["--shard", &shard, "--out", &file]);
-        let summary = ok(&args);
+    let (files, summaries) = shards(&base, 2, &path("f32"));
+    for summary in summaries {
         assert!(summary.contains("batched kernel in f32"), "{summary}");
-        files.push(file);
     }
     let mut args = vec!["sweep", "--merge"];
     args.extend(files.iter().map(String::as_str));

@@ -312,75 +312,55 @@ mod sealed {
     impl Sealed for f64 {}
 }
 
-impl Real for f64 {
-    const ZERO: Self = 0.0;
-    const INFINITY: Self = f64::INFINITY;
-    const NARROW: bool = false;
-    const INCREMENT: bool = false;
-    #[inline(always)]
-    fn of(v: f64) -> Self {
-        v
-    }
-    #[inline(always)]
-    fn get(self) -> f64 {
-        self
-    }
-    #[inline(always)]
-    fn mul_add(self, b: Self, c: Self) -> Self {
-        f64::mul_add(self, b, c)
-    }
-    #[inline(always)]
-    fn abs(self) -> Self {
-        f64::abs(self)
-    }
-    #[inline(always)]
-    fn max(self, b: Self) -> Self {
-        f64::max(self, b)
-    }
-    #[inline(always)]
-    fn min(self, b: Self) -> Self {
-        f64::min(self, b)
-    }
-    #[inline(always)]
-    fn is_finite(self) -> bool {
-        f64::is_finite(self)
-    }
+/// [`Real`] for a float type: `$of` converts from f64, `$max` and `$min` are its running max and min
+/// (see [`Real::max`]).
+macro_rules! real {
+    ($t:ident, narrow: $narrow:expr, of: $of:expr, max: $max:expr, min: $min:expr) => {
+        impl Real for $t {
+            const ZERO: Self = 0.0;
+            const INFINITY: Self = $t::INFINITY;
+            const NARROW: bool = $narrow;
+            const INCREMENT: bool = $narrow;
+            #[inline(always)]
+            fn of(v: f64) -> Self {
+                ($of)(v)
+            }
+            #[inline(always)]
+            fn get(self) -> f64 {
+                f64::from(self)
+            }
+            #[inline(always)]
+            fn mul_add(self, b: Self, c: Self) -> Self {
+                $t::mul_add(self, b, c)
+            }
+            #[inline(always)]
+            fn abs(self) -> Self {
+                $t::abs(self)
+            }
+            #[inline(always)]
+            fn max(self, b: Self) -> Self {
+                ($max)(self, b)
+            }
+            #[inline(always)]
+            fn min(self, b: Self) -> Self {
+                ($min)(self, b)
+            }
+            #[inline(always)]
+            fn is_finite(self) -> bool {
+                $t::is_finite(self)
+            }
+        }
+    };
 }
 
-impl Real for f32 {
-    const ZERO: Self = 0.0;
-    const INFINITY: Self = f32::INFINITY;
-    const NARROW: bool = true;
-    const INCREMENT: bool = true;
-    #[inline(always)]
-    fn of(v: f64) -> Self {
-        v as f32
-    }
-    #[inline(always)]
-    fn get(self) -> f64 {
-        f64::from(self)
-    }
-    #[inline(always)]
-    fn mul_add(self, b: Self, c: Self) -> Self {
-        f32::mul_add(self, b, c)
-    }
-    #[inline(always)]
-    fn abs(self) -> Self {
-        f32::abs(self)
-    }
-    #[inline(always)]
-    fn max(self, b: Self) -> Self {
-        if self > b { self } else { b }
-    }
-    #[inline(always)]
-    fn min(self, b: Self) -> Self {
-        if self < b { self } else { b }
-    }
-    #[inline(always)]
-    fn is_finite(self) -> bool {
-        f32::is_finite(self)
-    }
-}
+real!(f64, narrow: false, of: |v: f64| v, max: f64::max, min: f64::min);
+real!(
+    f32,
+    narrow: true,
+    of: |v: f64| v as f32,
+    max: |a: f32, b: f32| if a > b { a } else { b },
+    min: |a: f32, b: f32| if a < b { a } else { b }
+);
 
 /// The samples a narrow [`Real`]'s running sums take before they are folded into f64: few enough
 /// that their rounding stays at f32's precision of a sum of 64 terms (about 4e-6 relative at worst).

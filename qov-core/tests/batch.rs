@@ -218,6 +218,18 @@ fn skyhook(variant: SkyhookVariant) -> Law {
     }
 }
 
+/// A classical hybrid law (alpha 0.3), and the limits of an active damper of 500 N.
+const HYBRID: Law = Law::Hybrid {
+    sky_gain: 5000.0,
+    ground_gain: 2000.0,
+    alpha: 0.3,
+    variant: SkyhookVariant::Classical,
+};
+const ACTIVE_500: Limits = Limits {
+    semi_active: false,
+    max_force: Some(500.0),
+};
+
 const LIMITS: Limits = Limits {
     semi_active: true,
     max_force: Some(800.0),
@@ -321,16 +333,8 @@ fn full_car_skyhook_zoh_per_lane_roads() {
 fn full_car_hybrid_rk4_classical() {
     check::<4>(&Case {
         text: FULL_CAR_PASSENGER,
-        law: Law::Hybrid {
-            sky_gain: 5000.0,
-            ground_gain: 2000.0,
-            alpha: 0.3,
-            variant: SkyhookVariant::Classical,
-        },
-        limits: Limits {
-            semi_active: false,
-            max_force: Some(500.0),
-        },
+        law: HYBRID,
+        limits: ACTIVE_500,
         options: rk4(1e-3),
         profile: Profile::Bump(Bump::default()),
         right: None,
@@ -615,16 +619,8 @@ fn f32_lanes_on_the_full_car_agree_with_the_scalar_path() {
     // 24 states, per-lane roads (the speed varies), the hybrid law without semi-active limits.
     check_f32(&Case {
         text: FULL_CAR_PASSENGER,
-        law: Law::Hybrid {
-            sky_gain: 5000.0,
-            ground_gain: 2000.0,
-            alpha: 0.3,
-            variant: SkyhookVariant::Classical,
-        },
-        limits: Limits {
-            semi_active: false,
-            max_force: Some(500.0),
-        },
+        law: HYBRID,
+        limits: ACTIVE_500,
         options: zoh(1e-3),
         profile: Profile::Bump(Bump::default()),
         right: Some(Profile::Sine(Sine::default())),
