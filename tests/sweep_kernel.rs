@@ -45,11 +45,26 @@ fn study<'a>(kernel: &'a str, extra: &[&'a str]) -> Vec<&'a str> {
 fn assert_close(batched: &str, scalar: &str, what: &str) {
     assert!(batched.contains("# kernel: batched"), "{what}:\n{batched}");
     assert!(scalar.contains("# kernel: scalar"), "{what}:\n{scalar}");
+    assert!(table(batched).1.len() >= 9, "{what}");
+    compare(batched, scalar, what, |_, x, y, scale| {
+        1e-9 * x.abs().max(y.abs()) + 1e-12 * scale
+    });
+}
+
+/// The two CSVs have the same header and rows, every entry within `bound(column, x, y, scale)` (scale:
+/// the column's largest magnitude in `scalar`), an empty entry in both or neither. Gives the largest
+/// difference relative to its column's scale.
+fn compare(
+    batched: &str,
+    scalar: &str,
+    what: &str,
+    bound: impl Fn(&str, f64, f64, f64) -> f64,
+) -> f64 {
     let (h1, r1) = table(batched);
     let (h2, r2) = table(scalar);
     assert_eq!(h1, h2, "{what}");
-    assert!(r1.len() >= 9, "{what}");
     assert_eq!(r1.len(), r2.len(), "{what}");
+    let mut worst = 0.0f64;
     for c in 0..h1.len() {
         let scale = r2
             .iter()
@@ -63,13 +78,17 @@ fn assert_close(batched: &str, scalar: &str, what: &str) {
             }
             let (x, y): (f64, f64) = (x.parse().unwrap(), y.parse().unwrap());
             assert!(
-                (x - y).abs() <= 1e-9 * x.abs().max(y.abs()) + 1e-12 * scale,
-                "{what}: run {}: {}: batched {x:e}, scalar {y:e}",
+                (x - y).abs() <= bound(&h1[c], x, y, scale),
+                "{what}: run {}: {}: batched {x:e}, scalar {y:e} (scale {scale:e})",
                 a[0],
                 h1[c]
             );
+            if scale > 0.0 {
+                worst = worst.max((x - y).abs() / scale);
+            }
         }
     }
+    worst
 }
 
 #[test]
@@ -353,38 +372,13 @@ fn f32_lanes_give_the_f64_metrics_to_their_tolerance() {
             );
             // `auto` picks the batched kernel, in f32.
             assert_eq!(ok(&study("auto", &extra)), f32, "{what}");
-            let (h1, r1) = table(&f32);
-            let (h2, r2) = table(&scalar);
-            assert_eq!(h1, h2, "{what}");
-            assert_eq!(r1.len(), r2.len(), "{what}");
-            let mut worst = 0.0f64;
-            for c in 3..h1.len() {
-                let scale = r2
-                    .iter()
-                    .filter_map(|r| r[c].parse::<f64>().ok())
-                    .fold(0.0f64, |m, v| m.max(v.abs()));
-                for (a, b) in r1.iter().zip(&r2) {
-                    if a[c].is_empty() || b[c].is_empty() {
-                        assert_eq!(a[c], b[c], "{what}: {} defined in one kernel only", h1[c]);
-                        continue;
-                    }
-                    let (x, y): (f64, f64) = (a[c].parse().unwrap(), b[c].parse().unwrap());
-                    let bound = if h1[c].ends_with("_time") {
-                        1e-3 * (1.0 + 1e-9)
-                    } else {
-                        1e-4 * scale + 1e-12
-                    };
-                    assert!(
-                        (x - y).abs() <= bound,
-                        "{what}: run {}: {}: f32 {x:e}, scalar {y:e} (scale {scale:e})",
-                        a[0],
-                        h1[c]
-                    );
-                    if scale > 0.0 {
-                        worst = worst.max((x - y).abs() / scale);
-                    }
+            let worst = compare(&f32, &scalar, &what, |column, _, _, scale| {
+                if column.ends_with("_time") {
+                    1e-3 * (1.0 + 1e-9)
+                } else {
+                    1e-4 * scale + 1e-12
                 }
-            }
+            });
             // The columns really come from f32 arithmetic.
             assert!(worst > 1e-9, "{what}: {worst}");
         }

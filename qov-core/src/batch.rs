@@ -1977,6 +1977,18 @@ impl<'m> Plan<'m> {
 mod tests {
     use super::*;
 
+    /// z of `columns` entries in 16 f32 lanes, entry (c, l) = `value(c, l)`, and the same values in f64.
+    fn f32_z(
+        columns: std::ops::Range<usize>,
+        value: impl Fn(usize, usize) -> f32,
+    ) -> (Vec<Lanes<f32, 16>>, Vec<Lanes<f64, 16>>) {
+        let z32: Vec<Lanes<f32, 16>> = columns
+            .map(|c| Lanes(std::array::from_fn(|l| value(c, l))))
+            .collect();
+        let z64 = z32.iter().map(|v| Lanes(v.0.map(f64::from))).collect();
+        (z32, z64)
+    }
+
     /// The rows times z, densely, lane by lane.
     fn dense<const L: usize>(m: [&DMatrix<f64>; L], z: &[Lanes<f64, L>]) -> Vec<[f64; L]> {
         (0..m[0].nrows())
@@ -2031,14 +2043,7 @@ mod tests {
             let k = if (r / 2 == c / 2) || c >= 6 { k } else { 0.0 };
             f64::from(u8::from(r == c)) + small * k
         });
-        let z32: Vec<Lanes<f32, 16>> = (0..8)
-            .map(|c| {
-                Lanes(std::array::from_fn(|l| {
-                    0.5 + 0.25 * c as f32 - 0.03 * l as f32
-                }))
-            })
-            .collect();
-        let z64: Vec<Lanes<f64, 16>> = z32.iter().map(|v| Lanes(v.0.map(f64::from))).collect();
+        let (z32, z64) = f32_z(0..8, |c, l| 0.5 + 0.25 * c as f32 - 0.03 * l as f32);
         let want = dense([&m; 16], &z64);
         // The step's coefficients rounded to f32 as they are (not less the identity) give the change
         // to about 6e-8 / 1e-6 of itself: what the packing less the identity avoids.
@@ -2087,14 +2092,9 @@ mod tests {
         let f = Filter::new(&WeightingFilter::new(&crate::iso2631::WK, 1e-4));
         let rows = FilterRows::<f32, 16>::pack(&f);
         assert!(matches!(rows.state, FilterState::Pairs(_)));
-        let fz32: Vec<Lanes<f32, 16>> = (0..f.order + 2)
-            .map(|c| {
-                Lanes(std::array::from_fn(|l| {
-                    1.0 - 0.1 * c as f32 + 0.01 * l as f32
-                }))
-            })
-            .collect();
-        let fz64: Vec<Lanes<f64, 16>> = fz32.iter().map(|v| Lanes(v.0.map(f64::from))).collect();
+        let (fz32, fz64) = f32_z(0..f.order + 2, |c, l| {
+            1.0 - 0.1 * c as f32 + 0.01 * l as f32
+        });
         let mut fout = vec![Lanes([f32::NAN; 16]); f.order + 1];
         rows.apply(&fz32, &mut fout);
         let want = dense([&f.step; 16], &fz64);
@@ -2121,14 +2121,7 @@ mod tests {
         let lanes: [&DMatrix<f64>; 16] = std::array::from_fn(|l| if l % 3 == 0 { &a } else { &b });
         let rows = Rows::<f32, 16>::pack_state(lanes);
         assert!(rows.increment && rows.uniform.is_none());
-        let z32: Vec<Lanes<f32, 16>> = (0..7)
-            .map(|c| {
-                Lanes(std::array::from_fn(|l| {
-                    0.2 + 0.3 * c as f32 - 0.02 * l as f32
-                }))
-            })
-            .collect();
-        let z64: Vec<Lanes<f64, 16>> = z32.iter().map(|v| Lanes(v.0.map(f64::from))).collect();
+        let (z32, z64) = f32_z(0..7, |c, l| 0.2 + 0.3 * c as f32 - 0.02 * l as f32);
         let mut out = vec![Lanes([f32::NAN; 16]); 5];
         rows.apply(&z32, &mut out);
         let want = dense(lanes, &z64);
@@ -2157,14 +2150,7 @@ mod tests {
             panic!("a dense filter's state rows are not pairs");
         };
         assert!(state.increment && !packed.output.increment);
-        let fz32: Vec<Lanes<f32, 16>> = (0..5)
-            .map(|c| {
-                Lanes(std::array::from_fn(|l| {
-                    1.0 - 0.2 * c as f32 + 0.05 * l as f32
-                }))
-            })
-            .collect();
-        let fz64: Vec<Lanes<f64, 16>> = fz32.iter().map(|v| Lanes(v.0.map(f64::from))).collect();
+        let (fz32, fz64) = f32_z(0..5, |c, l| 1.0 - 0.2 * c as f32 + 0.05 * l as f32);
         let mut fout = vec![Lanes([f32::NAN; 16]); 4];
         packed.apply(&fz32, &mut fout);
         let want = dense([&f.step; 16], &fz64);

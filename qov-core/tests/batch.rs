@@ -312,21 +312,32 @@ fn full_car_groundhook_rk4_shared_road() {
     });
 }
 
-#[test]
-fn full_car_skyhook_zoh_per_lane_roads() {
-    // The speed varies, so the rear wheels' delay differs per lane: each lane samples its own road.
-    check::<8>(&Case {
+/// Full-car-passenger with the exact hold over a bump and (right) a sine, the speed and wheelbase among
+/// the perturbed parameters, so that the rear wheels' delay, and so the road, differs per lane.
+fn full_car_per_lane_roads(law: Law, limits: Limits, runs: usize, seed: u64) -> Case<'static> {
+    Case {
         text: FULL_CAR_PASSENGER,
-        law: skyhook(SkyhookVariant::Classical),
-        limits: LIMITS,
+        law,
+        limits,
         options: zoh(1e-3),
         profile: Profile::Bump(Bump::default()),
         right: Some(Profile::Sine(Sine::default())),
         perturb: &["speed", "a", "ksp", "csp", "mu", "m2", "c3", "cst"],
         spread: 0.3,
-        runs: 9,
-        seed: 5,
-    });
+        runs,
+        seed,
+    }
+}
+
+#[test]
+fn full_car_skyhook_zoh_per_lane_roads() {
+    // The speed varies, so the rear wheels' delay differs per lane: each lane samples its own road.
+    check::<8>(&full_car_per_lane_roads(
+        skyhook(SkyhookVariant::Classical),
+        LIMITS,
+        9,
+        5,
+    ));
 }
 
 #[test]
@@ -617,18 +628,7 @@ fn f32_lanes_agree_with_the_scalar_path_to_their_tolerance() {
 #[test]
 fn f32_lanes_on_the_full_car_agree_with_the_scalar_path() {
     // 24 states, per-lane roads (the speed varies), the hybrid law without semi-active limits.
-    check_f32(&Case {
-        text: FULL_CAR_PASSENGER,
-        law: HYBRID,
-        limits: ACTIVE_500,
-        options: zoh(1e-3),
-        profile: Profile::Bump(Bump::default()),
-        right: Some(Profile::Sine(Sine::default())),
-        perturb: &["speed", "a", "ksp", "csp", "mu", "m2", "c3", "cst"],
-        spread: 0.3,
-        runs: 18,
-        seed: 13,
-    });
+    check_f32(&full_car_per_lane_roads(HYBRID, ACTIVE_500, 18, 13));
     check_f32(&Case {
         text: FULL_CAR_PASSENGER,
         law: Law::Groundhook { gain: 3000.0 },
