@@ -554,23 +554,16 @@ impl<T: Real, const L: usize> Rows<T, L> {
             lanes.iter().all(|m| m.nrows() <= m.ncols()),
             "a state's step rows have at least as many columns as rows"
         );
-        let less = |m: &DMatrix<f64>| {
-            let mut d = m.clone();
-            for r in 0..d.nrows().min(d.ncols()) {
-                d[(r, r)] -= 1.0;
-            }
-            d
-        };
-        // One difference for lanes of one matrix, so that the packing sees them as the same.
-        if Self::same(&lanes) {
-            let d = less(lanes[0]);
-            return Self::pack_as([&d; L], true);
-        }
-        let diffs: Vec<DMatrix<f64>> = lanes.iter().map(|m| less(m)).collect();
-        Self::pack_as(std::array::from_fn(|l| &diffs[l]), true)
+        Self::pack_as(lanes, true)
     }
 
+    /// [`Rows::pack`], with `increment` of the matrices less [I 0] (subtracted as the entries are read,
+    /// as [`Pairs::pack`] does).
     fn pack_as(lanes: [&DMatrix<f64>; L], increment: bool) -> Self {
+        let entry = |m: &DMatrix<f64>, r: usize, c: usize| {
+            let v = m[(r, c)];
+            if increment && r == c { v - 1.0 } else { v }
+        };
         let same = Self::same(&lanes);
         let (rows, width) = lanes[0].shape();
         let limit = if same { BLOCK_UNIFORM } else { BLOCK };
@@ -579,7 +572,7 @@ impl<T: Real, const L: usize> Rows<T, L> {
         let patterns: Vec<Vec<bool>> = (0..rows)
             .map(|r| {
                 (0..width)
-                    .map(|c| distinct.iter().any(|m| m[(r, c)] != 0.0))
+                    .map(|c| distinct.iter().any(|m| entry(m, r, c) != 0.0))
                     .collect()
             })
             .collect();
@@ -639,10 +632,10 @@ impl<T: Real, const L: usize> Rows<T, L> {
                 for c in first..first + n {
                     for r in r0..r0 + size {
                         match &mut out.uniform {
-                            Some(u) => u.push(T::of(lanes[0][(r, c)])),
+                            Some(u) => u.push(T::of(entry(lanes[0], r, c))),
                             None => out
                                 .coefs
-                                .push(Lanes(std::array::from_fn(|l| T::of(lanes[l][(r, c)])))),
+                                .push(Lanes(std::array::from_fn(|l| T::of(entry(lanes[l], r, c))))),
                         }
                     }
                 }
