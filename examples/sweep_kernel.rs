@@ -5,7 +5,8 @@
 //! `cargo run --release --example sweep_kernel` prints the median run-steps per second of 9 passes;
 //! `benches/instructions.sh` runs one pass under callgrind and gives the instructions per 8-lane step.
 //! Set `PASSES=N` for another number of passes, `METRICS=a,b` for other metrics than the defaults,
-//! `PRECISION=f32` for the f32 kernel (16 lanes).
+//! `PRECISION=f32` for the f32 kernel ([`LANES_F32`] lanes), `DISTINCT=1` for a stiffness per run (every
+//! batch's coefficients per lane).
 #![forbid(unsafe_code)]
 
 use qov::core::batch::{LANES, LANES_F32, Lane, Outcome, Plan, Setup};
@@ -48,17 +49,21 @@ fn main() {
             s.numeric()
         }
     }
+    // DISTINCT=1 gives every run a stiffness of its own (a setup per run, per-lane coefficients).
+    let distinct = std::env::var("DISTINCT").is_ok_and(|d| d == "1");
     let mut setups: Vec<Setup> = Vec::new();
     let mut runs: Vec<(Suspension, RoadInput)> = Vec::new();
     for k in 0..STIFFNESSES {
         let mut p = ParameterSet::defaults(&model);
-        p.set(&model, "ksp", 15000.0 + 1500.0 * k as f64)
-            .expect("ksp");
-        let numeric = with_generated("quarter-7dof", p.iter(), Numeric)
-            .expect("built-in")
-            .expect("parameters");
-        setups.push(plan.setup(&numeric, p.values()).expect("setup"));
         for g in 0..GAINS {
+            if g == 0 || distinct {
+                p.set(&model, "ksp", 15000.0 + 1500.0 * k as f64 + g as f64)
+                    .expect("ksp");
+                let numeric = with_generated("quarter-7dof", p.iter(), Numeric)
+                    .expect("built-in")
+                    .expect("parameters");
+                setups.push(plan.setup(&numeric, p.values()).expect("setup"));
+            }
             let law = Law::Skyhook {
                 gain: 1000.0 + 50.0 * g as f64,
                 variant: SkyhookVariant::default(),
@@ -74,7 +79,7 @@ fn main() {
         .iter()
         .enumerate()
         .map(|(i, (controller, road))| Lane {
-            setup: &setups[i / GAINS],
+            setup: &setups[if distinct { i } else { i / GAINS }],
             controller,
             road,
         })

@@ -202,11 +202,10 @@ fn min<T: Real>(a: T, b: T) -> T {
 }
 
 /// The road samples of a run at every step's start and middle: point 2i is step i's start, 2i + 1 its
-/// middle.
+/// middle; point k's nr heights, then its nr velocities, from 2 nr k on.
 #[derive(Debug, Clone)]
 struct RoadTable {
-    heights: Vec<f64>,
-    rates: Vec<f64>,
+    points: Vec<f64>,
 }
 
 /// The time of road point k (2i: the start of step i, 2i + 1: its middle), as the scalar path computes it.
@@ -226,16 +225,12 @@ impl RoadTable {
     fn new(road: &RoadInput, steps: usize, dt: f64) -> Self {
         let nr = road.channels();
         let points = 2 * steps + 1;
-        let mut heights = vec![0.0; points * nr];
-        let mut rates = vec![0.0; points * nr];
-        for k in 0..points {
-            road.sample(
-                point_time(k, dt),
-                &mut heights[k * nr..(k + 1) * nr],
-                &mut rates[k * nr..(k + 1) * nr],
-            );
+        let mut table = vec![0.0; 2 * points * nr];
+        for (k, point) in table.chunks_exact_mut(2 * nr.max(1)).enumerate() {
+            let (heights, rates) = point.split_at_mut(nr);
+            road.sample(point_time(k, dt), heights, rates);
         }
-        RoadTable { heights, rates }
+        RoadTable { points: table }
     }
 }
 
@@ -423,6 +418,23 @@ const BLOCK: usize = 7;
 /// Chosen by that count, not by a measurement of 5, 6 and 7 against each other.
 const BLOCK_UNIFORM: usize = 6;
 
+/// The AVX2 registers (32 bytes each) one entry of `L` lanes of `T` takes.
+fn vectors<T, const L: usize>() -> usize {
+    (L * std::mem::size_of::<T>()).div_ceil(32)
+}
+
+/// The most rows a block of [`Rows`] takes with `L` lanes of `T`: its rows' accumulators, z's column
+/// and (for shared coefficients) the broadcast coefficient in the sixteen AVX2 registers, as [`BLOCK`]
+/// and [`BLOCK_UNIFORM`] are for entries of two registers ([`LANES`] of f64, [`LANES_F32`] of f32);
+/// with four (32 f32 lanes), 3 rows per lane, 2 shared. (32 f32 lanes, measured: 13% fewer
+/// instructions per run-step on shared setups, but no faster than 16 through `qov sweep`, and slower on
+/// per-lane ones, whose coefficients then outgrow the L1 cache.)
+fn block_limit<T, const L: usize>(uniform: bool) -> usize {
+    let v = vectors::<T, L>();
+    let free = 16usize.saturating_sub(v + usize::from(uniform));
+    (free / v).clamp(1, if uniform { BLOCK_UNIFORM } else { BLOCK })
+}
+
 /// The instructions of one block call of [`Rows`] beside its runs' and columns' (the call, the
 /// accumulators' set-up and stores, the dispatch), counted in the compiled block (about 40). The packing
 /// merges rows into a block, and bridges gaps between column runs, when that costs fewer instructions:
@@ -444,7 +456,7 @@ const BLOCK_COLUMN: usize = 2;
 /// vectors' loads and, per row, a multiply-add per vector and, for shared coefficients, the
 /// coefficient's broadcast.
 fn column_cost<T, const L: usize>(size: usize, uniform: bool) -> usize {
-    let vectors = (L * std::mem::size_of::<T>()).div_ceil(32);
+    let vectors = vectors::<T, L>();
     BLOCK_COLUMN + vectors + size * (vectors + usize::from(uniform))
 }
 
@@ -566,7 +578,7 @@ impl<T: Real, const L: usize> Rows<T, L> {
         };
         let same = Self::same(&lanes);
         let (rows, width) = lanes[0].shape();
-        let limit = if same { BLOCK_UNIFORM } else { BLOCK };
+        let limit = block_limit::<T, L>(same);
         let distinct = if same { &lanes[..1] } else { &lanes[..] };
         // Each row's columns nonzero in some lane.
         let patterns: Vec<Vec<bool>> = (0..rows)
@@ -613,7 +625,12 @@ impl<T: Real, const L: usize> Rows<T, L> {
             // the two apart.
             let mut union = patterns[r0].clone();
             let mut size = 1;
-            while r0 + size < rows && size < limit && copies[r0 + size].is_none() {
+            // At most `limit` rows, and rows spread evenly over the blocks that many rows need (14 rows
+            // of at most 6 as 5, 5 and 4, not 6, 6 and 2, whose two rows' 4 accumulators would wait on
+            // their multiply-adds' latency instead of filling the FMA units).
+            let left = rows - r0;
+            let even = left.div_ceil(left.div_ceil(limit));
+            while r0 + size < rows && size < even && copies[r0 + size].is_none() {
                 let next = &patterns[r0 + size];
                 let merged: Vec<bool> = union.iter().zip(next).map(|(a, b)| *a || *b).collect();
                 if pattern_cost::<T, L>(&merged, size + 1, same)
@@ -710,6 +727,31 @@ impl<T: Real, const L: usize> Rows<T, L> {
                 BLOCK,
                 block(runs, coefs, z, init, out)
             );
+        }
+    }
+}
+
+/// Writes road point k of `points` (its `nr` heights, then velocities, from 2 nr k on) into z's columns
+/// from `hcol` (heights) and `rcol` (velocities, if any), broadcast to every lane.
+#[inline(always)]
+fn broadcast_point<T: Real, const L: usize>(
+    z: &mut [Lanes<T, L>],
+    points: &[T],
+    nr: usize,
+    k: usize,
+    hcol: usize,
+    rcol: Option<usize>,
+) {
+    let Some(p) = points.get(2 * nr * k..2 * nr * (k + 1)) else {
+        return;
+    };
+    let (heights, rates) = p.split_at(nr);
+    for (c, &h) in z[hcol..hcol + nr].iter_mut().zip(heights) {
+        *c = Lanes([h; L]);
+    }
+    if let Some(rc) = rcol {
+        for (c, &r) in z[rc..rc + nr].iter_mut().zip(rates) {
+            *c = Lanes([r; L]);
         }
     }
 }
@@ -1591,14 +1633,12 @@ impl<'m> Plan<'m> {
         let mut heights = vec![0.0; nr];
         let mut rates = vec![0.0; nr];
         // Writes road point k into z's columns at `hcol` (heights) and `rcol` (velocities, if any).
+        // The table in T, point k's heights then velocities at 2 nr k: converted once per batch, so that
+        // a step's samples are broadcasts (`broadcast_point`, inlined; the sampling closure below is not).
+        let points: Option<Vec<T>> = table.map(|t| t.points.iter().map(|&v| T::of(v)).collect());
         let mut road_point = |z: &mut [Lanes<T, L>], k: usize, hcol: usize, rcol: Option<usize>| {
-            if let Some(t) = table {
-                for ch in 0..nr {
-                    z[hcol + ch] = Lanes([T::of(t.heights[k * nr + ch]); L]);
-                    if let Some(rc) = rcol {
-                        z[rc + ch] = Lanes([T::of(t.rates[k * nr + ch]); L]);
-                    }
-                }
+            if let Some(t) = &points {
+                broadcast_point(z, t, nr, k, hcol, rcol);
             } else if shared {
                 lanes[0]
                     .road
@@ -1711,16 +1751,18 @@ impl<'m> Plan<'m> {
             let last = i == steps;
             if !last {
                 // The step's later road samples, then the step.
-                if rk4 {
-                    road_point(&mut z, 2 * i + 1, lay.extra(), Some(lay.extra() + nr));
-                    road_point(
-                        &mut z,
-                        2 * i + 2,
-                        lay.extra() + 2 * nr,
-                        Some(lay.extra() + 3 * nr),
-                    );
-                } else {
-                    road_point(&mut z, 2 * i + 2, lay.extra(), None);
+                let (mid, end) = (lay.extra(), lay.extra() + 2 * nr);
+                match (&points, rk4) {
+                    (Some(t), true) => {
+                        broadcast_point(&mut z, t, nr, 2 * i + 1, mid, Some(mid + nr));
+                        broadcast_point(&mut z, t, nr, 2 * i + 2, end, Some(end + nr));
+                    }
+                    (Some(t), false) => broadcast_point(&mut z, t, nr, 2 * i + 2, mid, None),
+                    (None, true) => {
+                        road_point(&mut z, 2 * i + 1, mid, Some(mid + nr));
+                        road_point(&mut z, 2 * i + 2, end, Some(end + nr));
+                    }
+                    (None, false) => road_point(&mut z, 2 * i + 2, mid, None),
                 }
                 // The step writes the new state into the other buffer, which then takes this step's
                 // end road samples (the controls are recomputed, the later samples rewritten, next step).
@@ -1748,6 +1790,8 @@ impl<'m> Plan<'m> {
                         next[lay.w() + ch] = z[lay.extra() + 2 * nr + ch];
                         next[lay.rate() + ch] = z[lay.extra() + 3 * nr + ch];
                     }
+                } else if let Some(t) = &points {
+                    broadcast_point(&mut next, t, nr, 2 * i + 2, lay.w(), Some(lay.rate()));
                 } else {
                     road_point(&mut next, 2 * i + 2, lay.w(), Some(lay.rate()));
                 }

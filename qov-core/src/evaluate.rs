@@ -37,7 +37,8 @@ pub enum ParameterError {
 /// Values for every parameter of one model, in declaration order.
 #[derive(Debug, Clone, PartialEq)]
 pub struct ParameterSet {
-    names: Vec<String>,
+    /// Shared between the sets cloned from one (a sweep clones one per run).
+    names: std::sync::Arc<[String]>,
     values: Vec<f64>,
 }
 

@@ -477,18 +477,13 @@ impl Study<'_> {
         runs: std::ops::Range<usize>,
     ) -> Result<Vec<String>, CliError> {
         use rayon::prelude::*;
-        type Prepared = (Vec<f64>, Option<(ParameterSet, Suspension, RoadInput)>);
-        let prepared: Vec<Prepared> = runs
-            .clone()
-            .into_par_iter()
-            .map(|run| {
-                let values = self.runs.run_values(run);
-                let ready = self.prepare(&values).ok();
-                (values, ready)
-            })
-            .collect();
-        // The setup depends on the parameters the model's equations use, not on controller gains kept
-        // beside the model (role `Unused`).
+        // A run's values, and when it could be set up its parameters, controller, road and setup key:
+        // the values of the parameters the model's equations use (the setup does not depend on
+        // controller gains kept beside the model, role `Unused`), made here on every core.
+        type Prepared = (
+            Vec<f64>,
+            Option<(ParameterSet, Suspension, RoadInput, Vec<u64>)>,
+        );
         let params = &self.loaded.model.parameters;
         let key = |p: &ParameterSet| {
             params
@@ -498,31 +493,49 @@ impl Study<'_> {
                 .map(|(_, v)| v.to_bits())
                 .collect::<Vec<u64>>()
         };
-        // Runs by parameter set, in order of first appearance; the setups this window still needs.
-        let mut groups: Vec<(Vec<u64>, Vec<usize>)> = Vec::with_capacity(prepared.len());
-        let mut group_of: std::collections::HashMap<Vec<u64>, usize> =
-            std::collections::HashMap::with_capacity(prepared.len());
-        for (k, (_, ready)) in prepared.iter().enumerate() {
-            if let Some((p, _, _)) = ready {
-                let key = key(p);
-                let g = *group_of.entry(key.clone()).or_insert_with(|| {
-                    groups.push((key, Vec::new()));
-                    groups.len() - 1
+        let prepared: Vec<Prepared> = runs
+            .clone()
+            .into_par_iter()
+            .map(|run| {
+                let values = self.runs.run_values(run);
+                let ready = self.prepare(&values).ok().map(|(p, c, r)| {
+                    let k = key(&p);
+                    (p, c, r, k)
                 });
+                (values, ready)
+            })
+            .collect();
+        // Runs by parameter set, in order of first appearance; the setups this window still needs. A
+        // run with its predecessor's key (as a sweep's innermost controller gain gives) joins its group
+        // without a look-up.
+        let mut groups: Vec<(&[u64], Vec<usize>)> = Vec::new();
+        let mut group_of: std::collections::HashMap<&[u64], usize> =
+            std::collections::HashMap::new();
+        let mut last: Option<(&[u64], usize)> = None;
+        for (k, (_, ready)) in prepared.iter().enumerate() {
+            if let Some((_, _, _, key)) = ready {
+                let g = match last {
+                    Some((previous, g)) if previous == key.as_slice() => g,
+                    _ => *group_of.entry(key).or_insert_with(|| {
+                        groups.push((key, Vec::new()));
+                        groups.len() - 1
+                    }),
+                };
+                last = Some((key, g));
                 groups[g].1.push(k);
             }
         }
         let missing: Vec<usize> = {
             let known = cache.lock().map_err(|_| poisoned())?;
             (0..groups.len())
-                .filter(|&g| !known.contains_key(&groups[g].0))
+                .filter(|&g| !known.contains_key(groups[g].0))
                 .collect()
         };
         let built: Vec<(Vec<u64>, Option<Arc<Setup>>)> = missing
             .par_iter()
             .map(|&g| {
                 let (key, members) = &groups[g];
-                let (p, _, _) = prepared[members[0]]
+                let (p, _, _, _) = prepared[members[0]]
                     .1
                     .as_ref()
                     .expect("grouped runs are ready");
@@ -530,7 +543,7 @@ impl Study<'_> {
                     .numeric(p)
                     .and_then(|numeric| plan.setup(&numeric, p.values()).ok())
                     .map(Arc::new);
-                (key.clone(), setup)
+                (key.to_vec(), setup)
             })
             .collect();
         let setups: Vec<Option<Arc<Setup>>> = {
@@ -542,9 +555,9 @@ impl Study<'_> {
                 built.into_iter().collect();
             let setups = groups
                 .iter()
-                .map(|(key, _)| match fresh.get(key) {
+                .map(|(key, _)| match fresh.get(*key) {
                     Some(s) => s.clone(),
-                    None => known.get(key).cloned().flatten(),
+                    None => known.get(*key).cloned().flatten(),
                 })
                 .collect();
             known.extend(fresh.drain());
@@ -570,7 +583,7 @@ impl Study<'_> {
                 let lanes: Vec<Lane<'_>> = batch
                     .iter()
                     .map(|&(g, k)| {
-                        let (_, controller, road) = prepared[k].1.as_ref().expect("ready");
+                        let (_, controller, road, _) = prepared[k].1.as_ref().expect("ready");
                         Lane {
                             setup: setups[g].as_deref().expect("set up"),
                             controller,
