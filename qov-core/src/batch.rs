@@ -121,6 +121,40 @@ pub struct Setup {
     probes: DMatrix<f64>,
     /// The tyres' static loads (`None` when the stiffness matrix is singular).
     statics: Option<Vec<f64>>,
+    /// The step's and the probes' rows as the batches whose lanes all have this setup pack them.
+    packed: PackCache,
+}
+
+impl Setup {
+    /// The cache of this setup's rows packed for `L` lanes of `T`, for the lane counts the sweep uses
+    /// ([`LANES`] of f64, [`LANES_F32`] of f32).
+    fn packed<T: Real, const L: usize>(&self) -> Option<&OnceLock<Packed<T, L>>> {
+        let f64s: &dyn std::any::Any = &self.packed.f64;
+        let f32s: &dyn std::any::Any = &self.packed.f32;
+        f64s.downcast_ref().or_else(|| f32s.downcast_ref())
+    }
+}
+
+/// A setup's step and probe rows packed for `L` lanes of `T`.
+#[derive(Debug)]
+struct Packed<T, const L: usize> {
+    step: Rows<T, L>,
+    probes: Rows<T, L>,
+}
+
+/// A [`Setup`]'s packed rows, made by its first batch of its own (one per lane type) and kept for the
+/// next: for a 1000-step run the packing was about 2% of the batch's instructions.
+#[derive(Debug, Default)]
+struct PackCache {
+    f64: OnceLock<Packed<f64, LANES>>,
+    f32: OnceLock<Packed<f32, LANES_F32>>,
+}
+
+impl Clone for PackCache {
+    /// Empty: a cache, made again when wanted.
+    fn clone(&self) -> Self {
+        Self::default()
+    }
 }
 
 /// One lane of a batch: a run whose parameter setup is done.
@@ -1347,6 +1381,7 @@ impl<'m> Plan<'m> {
         }
         let (probes, statics) = self.probes(numeric, values, lay);
         Ok(Setup {
+            packed: PackCache::default(),
             lay,
             step,
             probes,
@@ -1594,8 +1629,21 @@ impl<'m> Plan<'m> {
         let rk4 = lay.rk4;
         let (n, nu, nr) = (lay.n, lay.nu, lay.nr);
         let width = lay.width();
-        let step = Rows::<T, L>::pack_state(std::array::from_fn(|l| &lanes[l].setup.step));
-        let probes = Rows::<T, L>::pack(std::array::from_fn(|l| &lanes[l].setup.probes));
+        let pack = || Packed {
+            step: Rows::<T, L>::pack_state(std::array::from_fn(|l| &lanes[l].setup.step)),
+            probes: Rows::<T, L>::pack(std::array::from_fn(|l| &lanes[l].setup.probes)),
+        };
+        // A batch of one setup packs as the setup's next such batch would: packed once, kept.
+        let one_setup = lanes.iter().all(|l| std::ptr::eq(l.setup, lanes[0].setup));
+        let fresh;
+        let packed = match lanes[0].setup.packed::<T, L>() {
+            Some(cache) if one_setup => cache.get_or_init(pack),
+            _ => {
+                fresh = pack();
+                &fresh
+            }
+        };
+        let (step, probes) = (&packed.step, &packed.probes);
         let statics: [&Option<Vec<f64>>; L] = std::array::from_fn(|l| &lanes[l].setup.statics);
         let (nv, na) = (self.values.len(), self.accelerations.len());
         let ns = if self.suspension {

@@ -5,7 +5,7 @@
 //! beyond RK4's limit giving the scalar path's outcome; and the two step propagators against
 //! `Rk4::step` and `Hold::step`.
 
-use qov_core::batch::{LANES_F32, Outcome, Plan, Real, Run, Unsupported};
+use qov_core::batch::{LANES, LANES_F32, Lane as BatchLane, Outcome, Plan, Real, Run, Unsupported};
 use qov_core::control::{Law, Limits, SkyhookVariant, Suspension};
 use qov_core::evaluate::{NumericSystem, ParameterSet};
 use qov_core::integrate::{Hold, HoldStep, Rk4, Rk4Step};
@@ -680,4 +680,63 @@ fn an_f32_statistic_that_overflows_hands_the_run_back() {
             "{m:?}"
         );
     }
+}
+
+/// The outcomes of `runs` in batches of L lanes sharing setups as given (`setups[k]` for run k).
+fn shared_batches<T: Real, const L: usize>(
+    plan: &Plan<'_>,
+    lanes: &[Lane],
+    setups: &[&qov_core::batch::Setup],
+) -> Vec<Outcome> {
+    let batch: Vec<BatchLane<'_>> = lanes
+        .iter()
+        .zip(setups)
+        .map(|(l, s)| BatchLane {
+            setup: s,
+            controller: &l.controller,
+            road: &l.road,
+        })
+        .collect();
+    plan.run_lanes_in::<T, L>(&batch)
+}
+
+#[test]
+fn a_setups_packed_rows_kept_for_its_next_batches_give_the_same_bits() {
+    // 2.5 batches of one setup (the last one partial), then the same runs again (the setup's rows now
+    // come from its cache), and with a fresh copy of the setup per run (packed by every batch anew).
+    fn check<T: Real, const L: usize>() {
+        let model = load(QUARTER_7DOF);
+        let case = Case {
+            text: QUARTER_7DOF,
+            law: skyhook(SkyhookVariant::Classical),
+            limits: LIMITS,
+            options: rk4(1e-3),
+            profile: Profile::Bump(Bump::default()),
+            right: None,
+            perturb: &["no parameter has this name"],
+            spread: 0.0,
+            runs: 5 * L / 2,
+            seed: 21,
+        };
+        let lanes = lanes(&model, &case);
+        let plan = Plan::new(&model, &supported(&model, true, 1e-3), case.options).unwrap();
+        let setup = plan.setup(&lanes[0].numeric, &lanes[0].values).unwrap();
+        let copies: Vec<qov_core::batch::Setup> = lanes.iter().map(|_| setup.clone()).collect();
+        let first = shared_batches::<T, L>(&plan, &lanes, &vec![&setup; lanes.len()]);
+        let again = shared_batches::<T, L>(&plan, &lanes, &vec![&setup; lanes.len()]);
+        let fresh = shared_batches::<T, L>(&plan, &lanes, &copies.iter().collect::<Vec<_>>());
+        assert!(first.iter().all(|o| matches!(o, Outcome::Metrics(_))));
+        let bits = |o: &[Outcome]| -> Vec<Vec<Option<u64>>> {
+            o.iter()
+                .map(|o| match o {
+                    Outcome::Metrics(m) => m.iter().map(|v| v.map(f64::to_bits)).collect(),
+                    other => panic!("{other:?}"),
+                })
+                .collect()
+        };
+        assert_eq!(bits(&first), bits(&again));
+        assert_eq!(bits(&first), bits(&fresh));
+    }
+    check::<f64, LANES>();
+    check::<f32, LANES_F32>();
 }

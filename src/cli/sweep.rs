@@ -602,13 +602,16 @@ impl Study<'_> {
         for (k, o) in done.into_iter().flatten() {
             outcomes[k] = Some(o);
         }
-        runs.zip(prepared)
+        prepared
+            .par_iter()
             .zip(outcomes)
-            .collect::<Vec<_>>()
-            .into_par_iter()
-            .map(|((run, (values, _)), outcome)| match outcome {
-                Some(Outcome::Metrics(m)) => Ok(study::csv_row(run, &values, &m)),
-                _ => self.row(run),
+            .enumerate()
+            .map(|(i, ((values, _), outcome))| {
+                let run = runs.start + i;
+                match outcome {
+                    Some(Outcome::Metrics(m)) => Ok(study::csv_row(run, values, &m)),
+                    _ => self.row(run),
+                }
             })
             .collect()
     }
