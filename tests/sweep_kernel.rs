@@ -480,3 +480,46 @@ fn bad_kernel_values_are_clear_errors() {
     let e = fails_with(2, &["sweep", "--merge", "a.csv", "--kernel", "scalar"]);
     assert!(e.contains("cannot be used with"), "{e}");
 }
+
+#[test]
+fn runs_whose_setup_was_cached_before_the_cache_started_over_stay_batched() {
+    // 8 200 stiffnesses under each of two gains: the third window of 4 096 runs brings the cache past its
+    // 8 192 setups while its runs of the second gain have setups the first window made. They must keep
+    // them (before, they went to the scalar kernel): the second half of the study equals its own shard,
+    // whose cache starts empty, byte for byte.
+    let dir = tempfile::tempdir().unwrap();
+    let path = |name: &str| dir.path().join(name).display().to_string();
+    let (whole, half) = (path("whole.csv"), path("half.csv"));
+    let base = [
+        "sweep",
+        "quarter-7dof",
+        "--controller",
+        "skyhook",
+        "--vary",
+        "csky=1000:2000:2",
+        "--vary",
+        "ksp=15000:30000:8200",
+        "--duration",
+        "0.01",
+        "--dt",
+        "1e-3",
+        "--road",
+        "sine:amplitude=0.01,frequency=5",
+        "--metric",
+        "zsp.rms_acceleration",
+    ];
+    ok(&[&base[..], &["--out", &whole]].concat());
+    ok(&[&base[..], &["--shard", "2/2", "--out", &half]].concat());
+    let rows = |file: &str| -> Vec<String> {
+        let text = std::fs::read_to_string(file).unwrap();
+        text.lines()
+            .filter(|l| !l.starts_with('#'))
+            .skip(1)
+            .map(str::to_string)
+            .collect()
+    };
+    let (whole, half) = (rows(&whole), rows(&half));
+    assert_eq!(whole.len(), 16_400);
+    assert_eq!(half.len(), 8_200);
+    assert_eq!(whole[8_200..], half[..]);
+}

@@ -29,7 +29,8 @@
 //!    deflection, a tyre's dynamic load), so only the probes the selection needs are evaluated; and the
 //!    ISO 2631 Wk filter's step, lane-wise.
 //! 3. Road samples: when every lane's [`RoadInput`] is equal, the road is sampled once per study (a
-//!    table of every start and mid-step sample, cached in the [`Plan`]) and broadcast; else each lane
+//!    table of every start and mid-step sample, cached in the [`Plan`], in f32 too when an f32 batch
+//!    wants it) and broadcast; else each lane
 //!    samples its own. The sample times are the scalar path's expressions (`i dt + dt`, `i dt + dt/2`),
 //!    so the road values are the same to the bit. Then the affine step.
 //! 4. The statistics: running max/min/sums per lane of the probes, the filtered acceleration and
@@ -113,7 +114,8 @@ pub struct Run<'a> {
 
 /// The part of a run's setup that depends only on its parameter values: the step matrix (checked
 /// against RK4's stability limit) and the metrics' probes. Runs that share parameters (a sweep over
-/// controller gains, say) share one, which the batch then packs with one coefficient for all lanes.
+/// controller gains, say) share one, which the batch then packs with one coefficient for all lanes
+/// (and keeps, packed, for the setup's next batches).
 #[derive(Debug, Clone)]
 pub struct Setup {
     lay: Layout,
@@ -127,7 +129,7 @@ pub struct Setup {
 
 impl Setup {
     /// The cache of this setup's rows packed for `L` lanes of `T`, for the lane counts the sweep uses
-    /// ([`LANES`] of f64, [`LANES_F32`] of f32).
+    /// ([`LANES`] of f64, [`LANES_F32`] of f32; `None` for any other).
     fn packed<T: Real, const L: usize>(&self) -> Option<&OnceLock<Packed<T, L>>> {
         let f64s: &dyn std::any::Any = &self.packed.f64;
         let f32s: &dyn std::any::Any = &self.packed.f32;
@@ -156,6 +158,12 @@ impl Clone for PackCache {
         Self::default()
     }
 }
+
+// Setups are shared between the sweep's threads: their caches must keep them so.
+const _: () = {
+    const fn shared<S: Send + Sync>() {}
+    shared::<Setup>();
+};
 
 /// One lane of a batch: a run whose parameter setup is done.
 #[derive(Debug, Clone, Copy)]
@@ -240,6 +248,8 @@ fn min<T: Real>(a: T, b: T) -> T {
 #[derive(Debug, Clone)]
 struct RoadTable {
     points: Vec<f64>,
+    /// `points` in f32, made when an f32 batch first wants them.
+    narrow: OnceLock<Vec<f32>>,
 }
 
 /// The time of road point k (2i: the start of step i, 2i + 1: its middle), as the scalar path computes it.
@@ -264,7 +274,22 @@ impl RoadTable {
             let (heights, rates) = point.split_at_mut(nr);
             road.sample(point_time(k, dt), heights, rates);
         }
-        RoadTable { points: table }
+        RoadTable {
+            points: table,
+            narrow: OnceLock::new(),
+        }
+    }
+
+    /// The points in T (f64's own, f32's converted once), or `None` for another type.
+    fn points_in<T: Real>(&self) -> Option<&[T]> {
+        let wide: &dyn std::any::Any = &self.points;
+        if let Some(p) = wide.downcast_ref::<Vec<T>>() {
+            return Some(p);
+        }
+        let narrow: &dyn std::any::Any = self
+            .narrow
+            .get_or_init(|| self.points.iter().map(|&v| v as f32).collect());
+        narrow.downcast_ref::<Vec<T>>().map(Vec::as_slice)
     }
 }
 
@@ -438,15 +463,18 @@ impl<T, const L: usize> std::ops::DerefMut for Lanes<T, L> {
     }
 }
 
-/// The most rows a block of [`Rows`] computes together when the lanes' coefficients differ: one chain
+/// The most rows a block of [`Rows`] computes together when the lanes' coefficients differ, with
+/// entries of two registers (the cap [`block_limit`] takes for them; rows are then spread evenly over
+/// the blocks they need): one chain
 /// of fused multiply-adds per row and lane vector, enough independent chains to cover the FMA latency,
 /// few enough to stay in registers (the coefficients are memory operands): with 8 lanes, 7 rows' 14
 /// accumulators and z's column (2) take the sixteen AVX2 registers, 8 rows' 16 spilled. Measured: a `qov sweep` of 10 000
 /// runs of distinct parameters (every batch per lane) ran at 3.4e7-3.7e7 run-steps/s with 8 rows,
-/// 3.9e7-4.2e7 with 7 and 3.9e7-4.0e7 with 6 (four paired rounds).
+/// 3.9e7-4.2e7 with 7 and 3.9e7-4.0e7 with 6 (four paired rounds, session 7, before the even spread).
 const BLOCK: usize = 7;
 
-/// The most rows a block computes together when every lane has the same coefficients: each coefficient
+/// The most rows a block computes together when every lane has the same coefficients, with entries of
+/// two registers (the cap [`block_limit`] takes for them): each coefficient
 /// is broadcast into a register of its own, so with 8 lanes (two AVX2 registers) the 6 rows' 12
 /// accumulators, the column of z (2) and the broadcast coefficient (1) fit in the sixteen registers.
 /// Chosen by that count, not by a measurement of 5, 6 and 7 against each other.
@@ -460,7 +488,7 @@ fn vectors<T, const L: usize>() -> usize {
 /// The most rows a block of [`Rows`] takes with `L` lanes of `T`: its rows' accumulators, z's column
 /// and (for shared coefficients) the broadcast coefficient in the sixteen AVX2 registers, as [`BLOCK`]
 /// and [`BLOCK_UNIFORM`] are for entries of two registers ([`LANES`] of f64, [`LANES_F32`] of f32);
-/// with four (32 f32 lanes), 3 rows per lane, 2 shared. (32 f32 lanes, measured: 13% fewer
+/// with four (32 f32 lanes), 3 rows with per-lane coefficients, 2 with shared ones. (32 f32 lanes, measured: 13% fewer
 /// instructions per run-step on shared setups, but no faster than 16 through `qov sweep`, and slower on
 /// per-lane ones, whose coefficients then outgrow the L1 cache.)
 fn block_limit<T, const L: usize>(uniform: bool) -> usize {
@@ -552,8 +580,8 @@ macro_rules! by_size {
     };
 }
 
-/// The rows of a per-lane matrix over z, in blocks of consecutive rows (at most [`BLOCK`], grown while
-/// the rows share their columns), each over runs of consecutive columns that cover the columns nonzero
+/// The rows of a per-lane matrix over z, in blocks of consecutive rows (at most [`block_limit`], grown
+/// while the rows share their columns, spread evenly over the blocks needed), each over runs of consecutive columns that cover the columns nonzero
 /// in some row of the block and some lane (a short gap of zeros inside a run is multiplied, not skipped):
 /// no column indices, so a column costs its loads and multiply-adds and little else. When every lane's
 /// matrix is the same (the lanes of one parameter set), one coefficient per entry instead of one per
@@ -777,6 +805,7 @@ fn broadcast_point<T: Real, const L: usize>(
     rcol: Option<usize>,
 ) {
     let Some(p) = points.get(2 * nr * k..2 * nr * (k + 1)) else {
+        debug_assert!(false, "road point {k} is past the table");
         return;
     };
     let (heights, rates) = p.split_at(nr);
@@ -1680,12 +1709,12 @@ impl<'m> Plan<'m> {
         };
         let mut heights = vec![0.0; nr];
         let mut rates = vec![0.0; nr];
+        // The table in T, point k's heights then velocities at 2 nr k (converted once per plan), so that
+        // a step's samples are broadcasts (`broadcast_point`, inlined; the sampling closure is not).
+        let points: Option<&[T]> = table.and_then(RoadTable::points_in::<T>);
         // Writes road point k into z's columns at `hcol` (heights) and `rcol` (velocities, if any).
-        // The table in T, point k's heights then velocities at 2 nr k: converted once per batch, so that
-        // a step's samples are broadcasts (`broadcast_point`, inlined; the sampling closure below is not).
-        let points: Option<Vec<T>> = table.map(|t| t.points.iter().map(|&v| T::of(v)).collect());
         let mut road_point = |z: &mut [Lanes<T, L>], k: usize, hcol: usize, rcol: Option<usize>| {
-            if let Some(t) = &points {
+            if let Some(t) = points {
                 broadcast_point(z, t, nr, k, hcol, rcol);
             } else if shared {
                 lanes[0]
@@ -1800,7 +1829,7 @@ impl<'m> Plan<'m> {
             if !last {
                 // The step's later road samples, then the step.
                 let (mid, end) = (lay.extra(), lay.extra() + 2 * nr);
-                match (&points, rk4) {
+                match (points, rk4) {
                     (Some(t), true) => {
                         broadcast_point(&mut z, t, nr, 2 * i + 1, mid, Some(mid + nr));
                         broadcast_point(&mut z, t, nr, 2 * i + 2, end, Some(end + nr));
@@ -1838,7 +1867,7 @@ impl<'m> Plan<'m> {
                         next[lay.w() + ch] = z[lay.extra() + 2 * nr + ch];
                         next[lay.rate() + ch] = z[lay.extra() + 3 * nr + ch];
                     }
-                } else if let Some(t) = &points {
+                } else if let Some(t) = points {
                     broadcast_point(&mut next, t, nr, 2 * i + 2, lay.w(), Some(lay.rate()));
                 } else {
                     road_point(&mut next, 2 * i + 2, lay.w(), Some(lay.rate()));

@@ -682,7 +682,7 @@ fn an_f32_statistic_that_overflows_hands_the_run_back() {
     }
 }
 
-/// The outcomes of `runs` in batches of L lanes sharing setups as given (`setups[k]` for run k).
+/// The outcomes of `lanes` in batches of L, lane k with setup `setups[k]`.
 fn shared_batches<T: Real, const L: usize>(
     plan: &Plan<'_>,
     lanes: &[Lane],
@@ -718,6 +718,17 @@ fn a_setups_packed_rows_kept_for_its_next_batches_give_the_same_bits() {
             runs: 5 * L / 2,
             seed: 21,
         };
+        let other = lanes(
+            &model,
+            &Case {
+                perturb: &["ksp"],
+                spread: 0.3,
+                runs: 1,
+                profile: case.profile.clone(),
+                right: None,
+                ..case
+            },
+        );
         let lanes = lanes(&model, &case);
         let plan = Plan::new(&model, &supported(&model, true, 1e-3), case.options).unwrap();
         let setup = plan.setup(&lanes[0].numeric, &lanes[0].values).unwrap();
@@ -736,6 +747,26 @@ fn a_setups_packed_rows_kept_for_its_next_batches_give_the_same_bits() {
         };
         assert_eq!(bits(&first), bits(&again));
         assert_eq!(bits(&first), bits(&fresh));
+        // A batch mixing the cached setup (lane 0 and every other lane) with another stiffness's
+        // packs its own rows: the same bits as from fresh copies of both setups.
+        let b = plan.setup(&other[0].numeric, &other[0].values).unwrap();
+        let b_copy = b.clone();
+        let mixed: Vec<&qov_core::batch::Setup> = (0..lanes.len())
+            .map(|k| if k % 2 == 0 { &setup } else { &b })
+            .collect();
+        let mixed_fresh: Vec<&qov_core::batch::Setup> = (0..lanes.len())
+            .map(|k| if k % 2 == 0 { &copies[k] } else { &b_copy })
+            .collect();
+        let cached = shared_batches::<T, L>(&plan, &lanes, &mixed);
+        assert_eq!(
+            bits(&cached),
+            bits(&shared_batches::<T, L>(&plan, &lanes, &mixed_fresh))
+        );
+        assert_ne!(
+            bits(&cached),
+            bits(&first),
+            "the other stiffness changes the odd lanes"
+        );
     }
     check::<f64, LANES>();
     check::<f32, LANES_F32>();

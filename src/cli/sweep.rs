@@ -548,18 +548,24 @@ impl Study<'_> {
             .collect();
         let setups: Vec<Option<Arc<Setup>>> = {
             let mut known = cache.lock().map_err(|_| poisoned())?;
-            if known.len() + built.len() > SETUP_CACHE {
-                known.clear();
-            }
             let mut fresh: std::collections::HashMap<Vec<u64>, Option<Arc<Setup>>> =
                 built.into_iter().collect();
-            let setups = groups
+            // This window's setups are taken before the cache may start over, so that a group it
+            // knew is not left without one (its runs would go to the scalar path).
+            let setups: Vec<Option<Arc<Setup>>> = groups
                 .iter()
                 .map(|(key, _)| match fresh.get(*key) {
                     Some(s) => s.clone(),
                     None => known.get(*key).cloned().flatten(),
                 })
                 .collect();
+            if known.len() + fresh.len() > SETUP_CACHE {
+                // Start over with this window's setups.
+                known.clear();
+                for ((key, _), setup) in groups.iter().zip(&setups) {
+                    known.insert(key.to_vec(), setup.clone());
+                }
+            }
             known.extend(fresh.drain());
             setups
         };
