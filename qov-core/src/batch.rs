@@ -124,16 +124,14 @@ pub struct Setup {
     /// The tyres' static loads (`None` when the stiffness matrix is singular).
     statics: Option<Vec<f64>>,
     /// The step's and the probes' rows as the batches whose lanes all have this setup pack them.
-    packed: PackCache,
+    packed: ByLanes<Packed<f64, LANES>, Packed<f32, LANES_F32>>,
 }
 
 impl Setup {
     /// The cache of this setup's rows packed for `L` lanes of `T`, for the lane counts the sweep uses
     /// ([`LANES`] of f64, [`LANES_F32`] of f32; `None` for any other).
     fn packed<T: Real, const L: usize>(&self) -> Option<&OnceLock<Packed<T, L>>> {
-        let f64s: &dyn std::any::Any = &self.packed.f64;
-        let f32s: &dyn std::any::Any = &self.packed.f32;
-        f64s.downcast_ref().or_else(|| f32s.downcast_ref())
+        self.packed.get()
     }
 }
 
@@ -144,15 +142,34 @@ struct Packed<T, const L: usize> {
     probes: Rows<T, L>,
 }
 
-/// A [`Setup`]'s packed rows, made by its first batch of its own (one per lane type) and kept for the
-/// next: for a 1000-step run the packing was about 2% of the batch's instructions.
-#[derive(Debug, Default)]
-struct PackCache {
-    f64: OnceLock<Packed<f64, LANES>>,
-    f32: OnceLock<Packed<f32, LANES_F32>>,
+/// Values made for the sweep's two lane types ([`LANES`] of f64, [`LANES_F32`] of f32) when a batch first
+/// wants them and kept for the next: a [`Setup`]'s packed rows (for a 1000-step run the packing was about
+/// 2% of the batch's instructions), the Wk filter's.
+#[derive(Debug)]
+struct ByLanes<W, N> {
+    f64: OnceLock<W>,
+    f32: OnceLock<N>,
 }
 
-impl Clone for PackCache {
+impl<W: 'static, N: 'static> ByLanes<W, N> {
+    /// The cell for values of type X (`None` unless X is W or N).
+    fn get<X: 'static>(&self) -> Option<&OnceLock<X>> {
+        let wide: &dyn std::any::Any = &self.f64;
+        let narrow: &dyn std::any::Any = &self.f32;
+        wide.downcast_ref().or_else(|| narrow.downcast_ref())
+    }
+}
+
+impl<W, N> Default for ByLanes<W, N> {
+    fn default() -> Self {
+        ByLanes {
+            f64: OnceLock::new(),
+            f32: OnceLock::new(),
+        }
+    }
+}
+
+impl<W, N> Clone for ByLanes<W, N> {
     /// Empty: a cache, made again when wanted.
     fn clone(&self) -> Self {
         Self::default()
@@ -209,6 +226,8 @@ struct Filter {
     /// One step as rows over [filter state (m), previous input, input]: the m new states, then the
     /// output from the new state (c times the state rows, plus d on the input).
     step: DMatrix<f64>,
+    /// The step packed for the sweep's lane types.
+    packed: ByLanes<FilterRows<f64, LANES>, FilterRows<f32, LANES_F32>>,
 }
 
 impl Filter {
@@ -227,7 +246,12 @@ impl Filter {
                 (0..m).map(|j| c[j] * state(j, k)).sum::<f64>() + if k == m + 1 { d } else { 0.0 }
             }
         });
-        Filter { order: m, d, step }
+        Filter {
+            order: m,
+            d,
+            step,
+            packed: ByLanes::default(),
+        }
     }
 }
 
@@ -1410,7 +1434,7 @@ impl<'m> Plan<'m> {
         }
         let (probes, statics) = self.probes(numeric, values, lay);
         Ok(Setup {
-            packed: PackCache::default(),
+            packed: ByLanes::default(),
             lay,
             step,
             probes,
@@ -1684,11 +1708,18 @@ impl<'m> Plan<'m> {
         let tyre_probe = comfort_probe + usize::from(self.comfort.is_some());
         // Controls: a body and a wheel row per actuator, and the per-lane gains.
         let passive = lanes.iter().all(|r| *r.controller.law() == Law::Passive);
+        // One matrix when every lane measures the same (a sweep over gains), then packed as shared.
+        let same_sensors = lanes
+            .iter()
+            .all(|r| r.controller.sensors() == lanes[0].controller.sensors());
         let sensor_mats: Vec<DMatrix<f64>> = lanes
             .iter()
+            .take(if same_sensors { 1 } else { L })
             .map(|run| sensor_matrix(run.controller, lay))
             .collect();
-        let sensors = Rows::<T, L>::pack(std::array::from_fn(|l| &sensor_mats[l]));
+        let sensors = Rows::<T, L>::pack(std::array::from_fn(|l| {
+            &sensor_mats[l.min(sensor_mats.len() - 1)]
+        }));
         // Velocities that are states are read from z, not copied.
         let sensor_columns = sensors.copied_columns();
         let gains: [Gains; L] = std::array::from_fn(|l| Gains::of(lanes[l].controller));
@@ -1759,7 +1790,18 @@ impl<'m> Plan<'m> {
         let mut lift_off = vec![[f64::INFINITY; L]; self.tyres.len()];
         let mut force = [T::ZERO; L];
         let filter = self.comfort.as_ref().map(|(_, f)| f);
-        let filter_rows = filter.map(FilterRows::<T, L>::pack);
+        // The plan's filter packs the same for every batch: once per lane type.
+        let fresh_filter;
+        let filter_rows: Option<&FilterRows<T, L>> = match filter {
+            None => None,
+            Some(f) => Some(match f.packed.get() {
+                Some(cell) => cell.get_or_init(|| FilterRows::pack(f)),
+                None => {
+                    fresh_filter = FilterRows::pack(f);
+                    &fresh_filter
+                }
+            }),
+        };
         let filter_d = T::of(filter.map_or(0.0, |f| f.d));
         let fm = filter.map_or(0, |f| f.order);
         // The filter's z: its state, the previous input, the input; and its step's result.
@@ -1813,7 +1855,7 @@ impl<'m> Plan<'m> {
             // statistics: the step's multiply-adds, which do not need the probes, run while the
             // probes' and the filter's chains finish, instead of the statistics waiting on them.
             probes.apply(&z, &mut pv);
-            let comfort = if let Some(rows) = &filter_rows {
+            let comfort = if let Some(rows) = filter_rows {
                 let a = pv[comfort_probe];
                 if i > 0 {
                     fz[fm + 1] = a;
