@@ -2300,6 +2300,7 @@ mod tests {
             order: 3,
             d: 0.25,
             step,
+            packed: ByLanes::default(),
         };
         let packed = FilterRows::<f32, 16>::pack(&f);
         let FilterState::Rows(state) = &packed.state else {
