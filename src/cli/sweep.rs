@@ -608,14 +608,16 @@ impl Study<'_> {
         for (k, o) in done.into_iter().flatten() {
             outcomes[k] = Some(o);
         }
+        // By value: each run's preparation is dropped on the core that made its row, not afterwards on
+        // one.
         prepared
-            .par_iter()
+            .into_par_iter()
             .zip(outcomes)
             .enumerate()
             .map(|(i, ((values, _), outcome))| {
                 let run = runs.start + i;
                 match outcome {
-                    Some(Outcome::Metrics(m)) => Ok(study::csv_row(run, values, &m)),
+                    Some(Outcome::Metrics(m)) => Ok(study::csv_row(run, &values, &m)),
                     _ => self.row(run),
                 }
             })
