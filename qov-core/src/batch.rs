@@ -843,6 +843,14 @@ fn broadcast_point<T: Real, const L: usize>(
     }
 }
 
+/// Writes `values` into z's entries `z` (as many as both have), broadcast to every lane.
+#[inline(always)]
+fn broadcast<T: Real, const L: usize>(z: &mut [Lanes<T, L>], values: &[T]) {
+    for (c, &v) in z.iter_mut().zip(values) {
+        *c = Lanes([v; L]);
+    }
+}
+
 /// The columns of the runs `runs` of z with their `B` coefficients each (from the start of `coefs`):
 /// `column(coefficients, z's column)` for each, in order.
 #[inline(always)]
@@ -1873,8 +1881,9 @@ impl<'m> Plan<'m> {
                 let (mid, end) = (lay.extra(), lay.extra() + 2 * nr);
                 match (points, rk4) {
                     (Some(t), true) => {
-                        broadcast_point(&mut z, t, nr, 2 * i + 1, mid, Some(mid + nr));
-                        broadcast_point(&mut z, t, nr, 2 * i + 2, end, Some(end + nr));
+                        // The middle's and the end's heights and velocities: consecutive in the
+                        // table as in z.
+                        broadcast(&mut z[mid..end + 2 * nr], &t[2 * nr * (2 * i + 1)..]);
                     }
                     (Some(t), false) => broadcast_point(&mut z, t, nr, 2 * i + 2, mid, None),
                     (None, true) => {
@@ -1910,7 +1919,7 @@ impl<'m> Plan<'m> {
                         next[lay.rate() + ch] = z[lay.extra() + 3 * nr + ch];
                     }
                 } else if let Some(t) = points {
-                    broadcast_point(&mut next, t, nr, 2 * i + 2, lay.w(), Some(lay.rate()));
+                    broadcast(&mut next[lay.w()..lay.extra()], &t[2 * nr * (2 * i + 2)..]);
                 } else {
                     road_point(&mut next, 2 * i + 2, lay.w(), Some(lay.rate()));
                 }
