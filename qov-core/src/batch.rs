@@ -1914,10 +1914,9 @@ impl<'m> Plan<'m> {
                     step.apply(&z, &mut next[..n]);
                 }
                 if rk4 {
-                    for ch in 0..nr {
-                        next[lay.w() + ch] = z[lay.extra() + 2 * nr + ch];
-                        next[lay.rate() + ch] = z[lay.extra() + 3 * nr + ch];
-                    }
+                    // The end's heights and velocities, the next sample's.
+                    let end = lay.extra() + 2 * nr;
+                    next[lay.w()..lay.extra()].copy_from_slice(&z[end..end + 2 * nr]);
                 } else if let Some(t) = points {
                     broadcast(&mut next[lay.w()..lay.extra()], &t[2 * nr * (2 * i + 2)..]);
                 } else {
