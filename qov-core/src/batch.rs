@@ -142,9 +142,9 @@ struct Packed<T, const L: usize> {
     probes: Rows<T, L>,
 }
 
-/// Values made for the sweep's two lane types ([`LANES`] of f64, [`LANES_F32`] of f32) when a batch first
-/// wants them and kept for the next: a [`Setup`]'s packed rows (for a 1000-step run the packing was about
-/// 2% of the batch's instructions), the Wk filter's.
+/// Values made for the sweep's two lane types ([`LANES`] of f64, [`LANES_F32`] of f32) when a batch
+/// first wants them and kept for the next: a [`Setup`]'s packed rows (for a 1000-step run the packing
+/// was about 2% of the batch's instructions), the Wk filter's.
 #[derive(Debug)]
 struct ByLanes<W, N> {
     f64: OnceLock<W>,
@@ -512,9 +512,9 @@ fn vectors<T, const L: usize>() -> usize {
 /// The most rows a block of [`Rows`] takes with `L` lanes of `T`: its rows' accumulators, z's column
 /// and (for shared coefficients) the broadcast coefficient in the sixteen AVX2 registers, as [`BLOCK`]
 /// and [`BLOCK_UNIFORM`] are for entries of two registers ([`LANES`] of f64, [`LANES_F32`] of f32);
-/// with four (32 f32 lanes), 3 rows with per-lane coefficients, 2 with shared ones. (32 f32 lanes, measured: 13% fewer
-/// instructions per run-step on shared setups, but no faster than 16 through `qov sweep`, and slower on
-/// per-lane ones, whose coefficients then outgrow the L1 cache.)
+/// with four (32 f32 lanes), 3 rows with per-lane coefficients, 2 with shared ones. (32 f32 lanes,
+/// measured: 13% fewer instructions per run-step on shared setups, but no faster than 16 through
+/// `qov sweep`, and slower on per-lane ones, whose coefficients then outgrow the L1 cache.)
 fn block_limit<T, const L: usize>(uniform: bool) -> usize {
     let v = vectors::<T, L>();
     let free = 16usize.saturating_sub(v + usize::from(uniform));
@@ -605,10 +605,10 @@ macro_rules! by_size {
 }
 
 /// The rows of a per-lane matrix over z, in blocks of consecutive rows (at most [`block_limit`], grown
-/// while the rows share their columns, spread evenly over the blocks needed), each over runs of consecutive columns that cover the columns nonzero
-/// in some row of the block and some lane (a short gap of zeros inside a run is multiplied, not skipped):
-/// no column indices, so a column costs its loads and multiply-adds and little else. When every lane's
-/// matrix is the same (the lanes of one parameter set), one coefficient per entry instead of one per
+/// while the rows share their columns, spread evenly over the blocks needed), each over runs of
+/// consecutive columns that cover the columns nonzero in some row of the block and some lane (a short
+/// gap of zeros inside a run is multiplied, not skipped): no column indices, so a column costs its
+/// loads and multiply-adds and little else. When every lane's matrix is the same (the lanes of one parameter set), one coefficient per entry instead of one per
 /// lane: one load per coefficient and row for all the lanes, instead of two.
 #[derive(Debug, Clone)]
 struct Rows<T, const L: usize> {
