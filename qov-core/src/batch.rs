@@ -127,14 +127,6 @@ pub struct Setup {
     packed: ByLanes<Packed<f64, LANES>, Packed<f32, LANES_F32>>,
 }
 
-impl Setup {
-    /// The cache of this setup's rows packed for `L` lanes of `T`, for the lane counts the sweep uses
-    /// ([`LANES`] of f64, [`LANES_F32`] of f32; `None` for any other).
-    fn packed<T: Real, const L: usize>(&self) -> Option<&OnceLock<Packed<T, L>>> {
-        self.packed.get()
-    }
-}
-
 /// A setup's step and probe rows packed for `L` lanes of `T`.
 #[derive(Debug)]
 struct Packed<T, const L: usize> {
@@ -152,11 +144,23 @@ struct ByLanes<W, N> {
 }
 
 impl<W: 'static, N: 'static> ByLanes<W, N> {
-    /// The cell for values of type X (`None` unless X is W or N).
-    fn get<X: 'static>(&self) -> Option<&OnceLock<X>> {
+    /// `make()`'s value: with `keep` and X one of the kept types (W or N), made once and kept; else
+    /// made into `fresh`.
+    fn kept<'a, X: 'static>(
+        &'a self,
+        keep: bool,
+        fresh: &'a mut Option<X>,
+        make: impl FnOnce() -> X,
+    ) -> &'a X {
         let wide: &dyn std::any::Any = &self.f64;
         let narrow: &dyn std::any::Any = &self.f32;
-        wide.downcast_ref().or_else(|| narrow.downcast_ref())
+        match wide
+            .downcast_ref::<OnceLock<X>>()
+            .or_else(|| narrow.downcast_ref())
+        {
+            Some(cell) if keep => cell.get_or_init(make),
+            _ => fresh.insert(make()),
+        }
     }
 }
 
@@ -813,32 +817,6 @@ impl<T: Real, const L: usize> Rows<T, L> {
                 BLOCK,
                 block(runs, coefs, z, init, out)
             );
-        }
-    }
-}
-
-/// Writes road point k of `points` (its `nr` heights, then velocities, from 2 nr k on) into z's columns
-/// from `hcol` (heights) and `rcol` (velocities, if any), broadcast to every lane.
-#[inline(always)]
-fn broadcast_point<T: Real, const L: usize>(
-    z: &mut [Lanes<T, L>],
-    points: &[T],
-    nr: usize,
-    k: usize,
-    hcol: usize,
-    rcol: Option<usize>,
-) {
-    let Some(p) = points.get(2 * nr * k..2 * nr * (k + 1)) else {
-        debug_assert!(false, "road point {k} is past the table");
-        return;
-    };
-    let (heights, rates) = p.split_at(nr);
-    for (c, &h) in z[hcol..hcol + nr].iter_mut().zip(heights) {
-        *c = Lanes([h; L]);
-    }
-    if let Some(rc) = rcol {
-        for (c, &r) in z[rc..rc + nr].iter_mut().zip(rates) {
-            *c = Lanes([r; L]);
         }
     }
 }
@@ -1696,14 +1674,8 @@ impl<'m> Plan<'m> {
         };
         // A batch of one setup packs as the setup's next such batch would: packed once, kept.
         let one_setup = lanes.iter().all(|l| std::ptr::eq(l.setup, lanes[0].setup));
-        let fresh;
-        let packed = match lanes[0].setup.packed::<T, L>() {
-            Some(cache) if one_setup => cache.get_or_init(pack),
-            _ => {
-                fresh = pack();
-                &fresh
-            }
-        };
+        let mut fresh = None;
+        let packed = lanes[0].setup.packed.kept(one_setup, &mut fresh, pack);
         let (step, probes) = (&packed.step, &packed.probes);
         let statics: [&Option<Vec<f64>>; L] = std::array::from_fn(|l| &lanes[l].setup.statics);
         let (nv, na) = (self.values.len(), self.accelerations.len());
@@ -1749,18 +1721,21 @@ impl<'m> Plan<'m> {
         let mut heights = vec![0.0; nr];
         let mut rates = vec![0.0; nr];
         // The table in T, point k's heights then velocities at 2 nr k (converted once per plan), so that
-        // a step's samples are broadcasts (`broadcast_point`, inlined; the sampling closure is not).
+        // a step's samples are broadcasts (`broadcast`, inlined in the step loop; this closure is not).
         let points: Option<&[T]> = table.and_then(RoadTable::points_in::<T>);
-        // Writes road point k into z's columns at `hcol` (heights) and `rcol` (velocities, if any).
-        let mut road_point = |z: &mut [Lanes<T, L>], k: usize, hcol: usize, rcol: Option<usize>| {
+        // Writes road point k into z's columns from `col`: its heights, then (with `rates`) its
+        // velocities, as the table holds them.
+        let mut road_point = |z: &mut [Lanes<T, L>], k: usize, col: usize, with_rates: bool| {
+            let rcol = with_rates.then_some(col + nr);
             if let Some(t) = points {
-                broadcast_point(z, t, nr, k, hcol, rcol);
+                let count = if with_rates { 2 * nr } else { nr };
+                broadcast(&mut z[col..col + count], &t[2 * nr * k..]);
             } else if shared {
                 lanes[0]
                     .road
                     .sample(point_time(k, dt), &mut heights, &mut rates);
                 for ch in 0..nr {
-                    z[hcol + ch] = Lanes([T::of(heights[ch]); L]);
+                    z[col + ch] = Lanes([T::of(heights[ch]); L]);
                     if let Some(rc) = rcol {
                         z[rc + ch] = Lanes([T::of(rates[ch]); L]);
                     }
@@ -1769,7 +1744,7 @@ impl<'m> Plan<'m> {
                 for (l, run) in lanes.iter().enumerate() {
                     run.road.sample(point_time(k, dt), &mut heights, &mut rates);
                     for ch in 0..nr {
-                        z[hcol + ch][l] = T::of(heights[ch]);
+                        z[col + ch][l] = T::of(heights[ch]);
                         if let Some(rc) = rcol {
                             z[rc + ch][l] = T::of(rates[ch]);
                         }
@@ -1799,17 +1774,11 @@ impl<'m> Plan<'m> {
         let mut force = [T::ZERO; L];
         let filter = self.comfort.as_ref().map(|(_, f)| f);
         // The plan's filter packs the same for every batch: once per lane type.
-        let fresh_filter;
-        let filter_rows: Option<&FilterRows<T, L>> = match filter {
-            None => None,
-            Some(f) => Some(match f.packed.get() {
-                Some(cell) => cell.get_or_init(|| FilterRows::pack(f)),
-                None => {
-                    fresh_filter = FilterRows::pack(f);
-                    &fresh_filter
-                }
-            }),
-        };
+        let mut fresh_filter = None;
+        let filter_rows: Option<&FilterRows<T, L>> = filter.map(|f| {
+            f.packed
+                .kept(true, &mut fresh_filter, || FilterRows::pack(f))
+        });
         let filter_d = T::of(filter.map_or(0.0, |f| f.d));
         let fm = filter.map_or(0, |f| f.order);
         // The filter's z: its state, the previous input, the input; and its step's result.
@@ -1824,7 +1793,7 @@ impl<'m> Plan<'m> {
         let (mut c_folded_sq, mut c_folded_4) = ([0.0f64; L], [0.0f64; L]);
         let mut finite = [true; L];
 
-        road_point(&mut z, 0, lay.w(), Some(lay.rate()));
+        road_point(&mut z, 0, lay.w(), true);
         for i in 0..=steps {
             // Controls at this sample.
             if !passive {
@@ -1885,12 +1854,14 @@ impl<'m> Plan<'m> {
                         // table as in z.
                         broadcast(&mut z[mid..end + 2 * nr], &t[2 * nr * (2 * i + 1)..]);
                     }
-                    (Some(t), false) => broadcast_point(&mut z, t, nr, 2 * i + 2, mid, None),
-                    (None, true) => {
-                        road_point(&mut z, 2 * i + 1, mid, Some(mid + nr));
-                        road_point(&mut z, 2 * i + 2, end, Some(end + nr));
+                    (Some(t), false) => {
+                        broadcast(&mut z[mid..mid + nr], &t[2 * nr * (2 * i + 2)..])
                     }
-                    (None, false) => road_point(&mut z, 2 * i + 2, mid, None),
+                    (None, true) => {
+                        road_point(&mut z, 2 * i + 1, mid, true);
+                        road_point(&mut z, 2 * i + 2, end, true);
+                    }
+                    (None, false) => road_point(&mut z, 2 * i + 2, mid, false),
                 }
                 // The step writes the new state into the other buffer, which then takes this step's
                 // end road samples (the controls are recomputed, the later samples rewritten, next step).
@@ -1920,7 +1891,7 @@ impl<'m> Plan<'m> {
                 } else if let Some(t) = points {
                     broadcast(&mut next[lay.w()..lay.extra()], &t[2 * nr * (2 * i + 2)..]);
                 } else {
-                    road_point(&mut next, 2 * i + 2, lay.w(), Some(lay.rate()));
+                    road_point(&mut next, 2 * i + 2, lay.w(), true);
                 }
             }
             // The statistics of this sample. The probe is read by value, so that the compiler knows the
