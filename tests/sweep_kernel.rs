@@ -231,6 +231,43 @@ fn a_sweep_varying_the_gains_agrees_too() {
     }
 }
 
+#[test]
+fn a_sweep_varying_the_geometry_agrees_too() {
+    // The half car's controller measures the body at its axles (heave and pitch, a lever arm `a`) and
+    // its rear road is the front's delayed by (a + b) / speed: varying `a` and `speed` changes each
+    // run's measurements and road, which the batched sweep makes once per parameter set for the runs
+    // that differ only in their gain (ten per set here, in a batch of eight and a mixed one).
+    let args = |kernel| {
+        vec![
+            "sweep",
+            "half-car",
+            "--controller",
+            "skyhook",
+            "--vary",
+            "speed=10:30:3",
+            "--vary",
+            "a=0.8:1.0:3",
+            "--vary",
+            "csky=1000:8000:10",
+            "--duration",
+            "1",
+            "--dt",
+            "1e-3",
+            "--kernel",
+            kernel,
+        ]
+    };
+    let (a, b) = (ok(&args("batched")), ok(&args("scalar")));
+    assert!(a.contains("# kernel: batched"), "{a}");
+    assert_close(&a, &b, "half-car geometry");
+    // The geometry matters: runs 0 and 10 differ only in `a` (0.8 and 0.9 m), and in their metrics.
+    let (h, rows) = table(&a);
+    assert_eq!(h[..4], ["run", "speed", "a", "csky"]);
+    let (r0, r10) = (&rows[0], &rows[10]);
+    assert!(r0[1] == r10[1] && r0[2] != r10[2] && r0[3] == r10[3], "{a}");
+    assert_ne!(r0[4], r10[4], "{a}");
+}
+
 /// Runs `base` as `n` shards into `{prefix}-K.csv`; gives the files and the commands' summaries.
 fn shards(base: &[&str], n: usize, prefix: &str) -> (Vec<String>, Vec<String>) {
     (1..=n)

@@ -12,6 +12,8 @@
 //! bodies is -u vs + u vu = -u (vs - vu), so it only dissipates while u (vs - vu) >= 0: the semi-active
 //! constraint.
 
+use std::sync::Arc;
+
 use crate::model::{Kinematics, Model};
 
 /// Why a controller could not be set up.
@@ -345,7 +347,7 @@ impl Limits {
 pub struct Suspension {
     law: Law,
     limits: Limits,
-    sensors: Vec<ActuatorSensors>,
+    sensors: Arc<[ActuatorSensors]>,
 }
 
 impl Suspension {
@@ -355,6 +357,22 @@ impl Suspension {
         values: &[f64],
         law: Law,
         limits: Limits,
+    ) -> Result<Self, ControlError> {
+        Self::with_sensors(
+            model,
+            law,
+            limits,
+            ActuatorSensors::resolve(model, values).into(),
+        )
+    }
+
+    /// [`Suspension::new`] with the measurements `sensors` already resolved ([`ActuatorSensors::resolve`]
+    /// for `model`), shared with other suspensions: runs that differ only in their law or limits.
+    pub fn with_sensors(
+        model: &Model,
+        law: Law,
+        limits: Limits,
+        sensors: Arc<[ActuatorSensors]>,
     ) -> Result<Self, ControlError> {
         law.validate()?;
         if let Some(max) = limits.max_force
@@ -372,10 +390,15 @@ impl Suspension {
                 law: law.name(),
             });
         }
+        debug_assert_eq!(
+            sensors.len(),
+            model.actuators.len(),
+            "one set of measurements per actuator"
+        );
         Ok(Suspension {
             law,
             limits,
-            sensors: ActuatorSensors::resolve(model, values),
+            sensors,
         })
     }
 

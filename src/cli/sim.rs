@@ -572,23 +572,33 @@ pub(crate) fn road_profiles(args: &SimArgs) -> Result<(Profile, Option<Profile>)
     Ok((left, right))
 }
 
-/// The control law and limits from the flags, the parameter file and the model's parameters.
+/// The control law and limits from the flags, the parameter file and the model's parameters, and
+/// their description for the JSON output.
 pub(crate) fn control(
     args: &SimArgs,
     file: &ControllerFile,
     params: &ParameterSet,
 ) -> Result<(Law, Limits, Value), CliError> {
-    let kind = args
-        .controller
-        .or(file.kind)
-        .unwrap_or(ControllerKind::Passive);
-    let variant = match args.gains.variant.or(file.variant) {
+    let (law, limits) = law(args.controller, &args.gains, file, params)?;
+    Ok((law, limits, describe_json(law, limits)))
+}
+
+/// The control law and limits of controller `kind` with gains `gains` (flags), else those of the
+/// parameter file and the model's parameters ([`control`] without the description).
+pub(crate) fn law(
+    kind: Option<ControllerKind>,
+    gains: &GainArgs,
+    file: &ControllerFile,
+    params: &ParameterSet,
+) -> Result<(Law, Limits), CliError> {
+    let kind = kind.or(file.kind).unwrap_or(ControllerKind::Passive);
+    let variant = match gains.variant.or(file.variant) {
         Some(VariantArg::Classical) => SkyhookVariant::Classical,
         Some(VariantArg::Paper) => SkyhookVariant::Paper,
         None => SkyhookVariant::default(),
     };
     let csky = || {
-        args.gains.csky.or(file.csky).or_else(|| params.get("csky")).ok_or_else(|| {
+        gains.csky.or(file.csky).or_else(|| params.get("csky")).ok_or_else(|| {
             CliError::Invalid(
                 "the skyhook gain is not set: give --csky (Ns/m), `csky` in the [controller] table, or a \
                  `csky` parameter in the model"
@@ -597,7 +607,7 @@ pub(crate) fn control(
         })
     };
     let cgnd = || -> Result<f64, CliError> {
-        match args.gains.cgnd.or(file.cgnd).or_else(|| params.get("cgnd")) {
+        match gains.cgnd.or(file.cgnd).or_else(|| params.get("cgnd")) {
             Some(v) => Ok(v),
             None => csky(),
         }
@@ -612,14 +622,19 @@ pub(crate) fn control(
         ControllerKind::Hybrid => Law::Hybrid {
             sky_gain: csky()?,
             ground_gain: cgnd()?,
-            alpha: args.gains.alpha.or(file.alpha).unwrap_or(0.5),
+            alpha: gains.alpha.or(file.alpha).unwrap_or(0.5),
             variant,
         },
     };
     let limits = Limits {
-        semi_active: args.gains.semi_active || file.semi_active.unwrap_or(false),
-        max_force: args.gains.max_force.or(file.max_force),
+        semi_active: gains.semi_active || file.semi_active.unwrap_or(false),
+        max_force: gains.max_force.or(file.max_force),
     };
+    Ok((law, limits))
+}
+
+/// The JSON description of a control law with its limits.
+fn describe_json(law: Law, limits: Limits) -> Value {
     let mut description = json!({ "law": law.name() });
     match law {
         Law::Passive => {}
@@ -642,7 +657,7 @@ pub(crate) fn control(
     }
     description["semi_active"] = json!(limits.semi_active);
     description["max_force"] = json!(limits.max_force);
-    Ok((law, limits, description))
+    description
 }
 
 /// Everything a run needs besides the dynamics.

@@ -21,7 +21,7 @@ use super::load::{self, Loaded, Origin};
 use super::sim::{self, ControllerFile, ControllerKind, IntegratorArg, SimArgs};
 use qov::ParameterSet;
 use qov::core::batch::{LANES, LANES_F32, Lane, Outcome, Plan, Setup};
-use qov::core::control::{Law, Suspension};
+use qov::core::control::{ActuatorSensors, Law, Limits, Suspension};
 use qov::core::evaluate::NumericSystem;
 use qov::core::model::Role;
 use qov::core::road::{Profile, RoadInput};
@@ -347,6 +347,16 @@ struct Study<'a> {
     selection: Selection,
 }
 
+/// The sweep's gain flags with the varied gains `gains` (csky, cgnd, alpha) in place of theirs.
+fn gain_args(args: &SweepArgs, gains: [Option<f64>; 3]) -> sim::GainArgs {
+    sim::GainArgs {
+        csky: gains[0].or(args.gains.csky),
+        cgnd: gains[1].or(args.gains.cgnd),
+        alpha: gains[2].or(args.gains.alpha),
+        ..args.gains.clone()
+    }
+}
+
 /// The settings `qov sim` would be given for a run, with the varied controller settings in place.
 fn sim_args(args: &SweepArgs, gains: [Option<f64>; 3]) -> SimArgs {
     SimArgs {
@@ -360,12 +370,7 @@ fn sim_args(args: &SweepArgs, gains: [Option<f64>; 3]) -> SimArgs {
         speed: None,
         seed: None,
         controller: args.controller,
-        gains: sim::GainArgs {
-            csky: gains[0].or(args.gains.csky),
-            cgnd: gains[1].or(args.gains.cgnd),
-            alpha: gains[2].or(args.gains.alpha),
-            ..args.gains.clone()
-        },
+        gains: gain_args(args, gains),
         duration: args.duration,
         dt: args.dt,
         integrator: args.integrator,
@@ -424,6 +429,17 @@ impl Study<'_> {
     /// The run with varied values `values`: its parameters, controller and road.
     fn prepare(&self, values: &[f64]) -> Result<(ParameterSet, Suspension, RoadInput), CliError> {
         let model = &self.loaded.model;
+        let (params, law, limits) = self.law(values)?;
+        let controller = Suspension::new(model, params.values(), law, limits)
+            .map_err(|e| CliError::Invalid(e.to_string()))?;
+        let road = self.road(&params)?;
+        Ok((params, controller, road))
+    }
+
+    /// The parameters and the control law of the run with varied values `values` (the first part of
+    /// [`Study::prepare`]).
+    fn law(&self, values: &[f64]) -> Result<(ParameterSet, Law, Limits), CliError> {
+        let model = &self.loaded.model;
         let mut params = self.base.clone();
         let mut gains = [None; 3];
         for ((v, name), &value) in self.varied.iter().zip(self.runs.names()).zip(values) {
@@ -439,12 +455,19 @@ impl Study<'_> {
                 gains[g] = Some(value);
             }
         }
-        let (law, limits, _) = sim::control(&sim_args(self.args, gains), &self.file, &params)?;
-        let controller = Suspension::new(model, params.values(), law, limits)
-            .map_err(|e| CliError::Invalid(e.to_string()))?;
-        let road = RoadInput::for_model(model, params.values(), self.profile.clone())
-            .map_err(|e| CliError::Invalid(format!("--road: {e}")))?;
-        Ok((params, controller, road))
+        let (law, limits) = sim::law(
+            self.args.controller,
+            &gain_args(self.args, gains),
+            &self.file,
+            &params,
+        )?;
+        Ok((params, law, limits))
+    }
+
+    /// The road of a run with parameters `params`.
+    fn road(&self, params: &ParameterSet) -> Result<RoadInput, CliError> {
+        RoadInput::for_model(&self.loaded.model, params.values(), self.profile.clone())
+            .map_err(|e| CliError::Invalid(format!("--road: {e}")))
     }
 
     /// The numeric matrices of a run (from the generated type for a built-in model).
@@ -477,14 +500,12 @@ impl Study<'_> {
         runs: std::ops::Range<usize>,
     ) -> Result<Vec<String>, CliError> {
         use rayon::prelude::*;
-        // A run's values, and when it could be set up its parameters, controller, road and setup key:
-        // the values of the parameters the model's equations use (the setup does not depend on
-        // controller gains kept beside the model, role `Unused`), made here on every core.
-        type Prepared = (
-            Vec<f64>,
-            Option<(ParameterSet, Suspension, RoadInput, Vec<u64>)>,
-        );
-        let params = &self.loaded.model.parameters;
+        // A run's values, and when it could be set up its parameters, control law and setup key: the
+        // values of the parameters the model's equations use (the setup does not depend on controller
+        // gains kept beside the model, role `Unused`), made here on every core.
+        type Prepared = (Vec<f64>, Option<(ParameterSet, Law, Limits, Vec<u64>)>);
+        let model = &self.loaded.model;
+        let params = &model.parameters;
         let key = |p: &ParameterSet| {
             params
                 .iter()
@@ -498,9 +519,9 @@ impl Study<'_> {
             .into_par_iter()
             .map(|run| {
                 let values = self.runs.run_values(run);
-                let ready = self.prepare(&values).ok().map(|(p, c, r)| {
+                let ready = self.law(&values).ok().map(|(p, law, limits)| {
                     let k = key(&p);
-                    (p, c, r, k)
+                    (p, law, limits, k)
                 });
                 (values, ready)
             })
@@ -525,6 +546,13 @@ impl Study<'_> {
                 groups[g].1.push(k);
             }
         }
+        let first = |g: usize| -> &ParameterSet {
+            let (p, _, _, _) = prepared[groups[g].1[0]]
+                .1
+                .as_ref()
+                .expect("grouped runs are ready");
+            p
+        };
         let missing: Vec<usize> = {
             let known = cache.lock().map_err(|_| poisoned())?;
             (0..groups.len())
@@ -534,16 +562,12 @@ impl Study<'_> {
         let built: Vec<(Vec<u64>, Option<Arc<Setup>>)> = missing
             .par_iter()
             .map(|&g| {
-                let (key, members) = &groups[g];
-                let (p, _, _, _) = prepared[members[0]]
-                    .1
-                    .as_ref()
-                    .expect("grouped runs are ready");
+                let p = first(g);
                 let setup = self
                     .numeric(p)
                     .and_then(|numeric| plan.setup(&numeric, p.values()).ok())
                     .map(Arc::new);
-                (key.to_vec(), setup)
+                (groups[g].0.to_vec(), setup)
             })
             .collect();
         let setups: Vec<Option<Arc<Setup>>> = {
@@ -569,15 +593,47 @@ impl Study<'_> {
             known.extend(fresh.drain());
             setups
         };
+        // A group's controller measurements and road, made once: they depend only on parameters the
+        // model uses (a parameter of role `Unused` is in no kinematics and no delay), which the
+        // group's runs share.
+        let shared: Vec<Option<(Arc<[ActuatorSensors]>, RoadInput)>> = (0..groups.len())
+            .into_par_iter()
+            .map(|g| {
+                let p = first(g);
+                let road = self.road(p).ok()?;
+                Some((ActuatorSensors::resolve(model, p.values()).into(), road))
+            })
+            .collect();
+        // Each ready run's controller, with its group's measurements.
+        let mut group_of_run = vec![usize::MAX; prepared.len()];
+        for (g, (_, members)) in groups.iter().enumerate() {
+            for &k in members {
+                group_of_run[k] = g;
+            }
+        }
+        let controllers: Vec<Option<Suspension>> = prepared
+            .par_iter()
+            .zip(&group_of_run)
+            .map(|((_, ready), &g)| {
+                let (_, law, limits, _) = ready.as_ref()?;
+                let (sensors, _) = shared.get(g)?.as_ref()?;
+                Suspension::with_sensors(model, *law, *limits, sensors.clone()).ok()
+            })
+            .collect();
         // Batches: each parameter set's runs in lanes of `width`, then the rest of every set mixed.
         let precision = self.args.precision;
         let width = precision.lanes();
         let mut batches: Vec<Vec<(usize, usize)>> = Vec::new();
         let mut rest: Vec<(usize, usize)> = Vec::new();
         for (g, (_, members)) in groups.iter().enumerate() {
-            if setups[g].is_none() {
+            if setups[g].is_none() || shared[g].is_none() {
                 continue;
             }
+            let members: Vec<usize> = members
+                .iter()
+                .copied()
+                .filter(|&k| controllers[k].is_some())
+                .collect();
             let mut chunks = members.chunks_exact(width);
             batches.extend(chunks.by_ref().map(|c| c.iter().map(|&k| (g, k)).collect()));
             rest.extend(chunks.remainder().iter().map(|&k| (g, k)));
@@ -588,13 +644,10 @@ impl Study<'_> {
             .map(|batch| {
                 let lanes: Vec<Lane<'_>> = batch
                     .iter()
-                    .map(|&(g, k)| {
-                        let (_, controller, road, _) = prepared[k].1.as_ref().expect("ready");
-                        Lane {
-                            setup: setups[g].as_deref().expect("set up"),
-                            controller,
-                            road,
-                        }
+                    .map(|&(g, k)| Lane {
+                        setup: setups[g].as_deref().expect("set up"),
+                        controller: controllers[k].as_ref().expect("a controller"),
+                        road: &shared[g].as_ref().expect("measurements and road").1,
                     })
                     .collect();
                 let outcomes = match precision {
