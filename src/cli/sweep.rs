@@ -347,6 +347,26 @@ struct Study<'a> {
     selection: Selection,
 }
 
+/// A hasher for keys that are hashes already: the key itself.
+#[derive(Default)]
+struct Prehashed(u64);
+
+impl std::hash::Hasher for Prehashed {
+    fn finish(&self) -> u64 {
+        self.0
+    }
+
+    fn write(&mut self, bytes: &[u8]) {
+        for &b in bytes {
+            self.0 = self.0.rotate_left(8) ^ u64::from(b);
+        }
+    }
+
+    fn write_u64(&mut self, v: u64) {
+        self.0 = v;
+    }
+}
+
 /// The sweep's gain flags with the varied gains `gains` (csky, cgnd, alpha) in place of theirs.
 fn gain_args(args: &SweepArgs, gains: [Option<f64>; 3]) -> sim::GainArgs {
     sim::GainArgs {
@@ -503,7 +523,7 @@ impl Study<'_> {
         // A run's values, and when it could be set up its parameters, control law and setup key: the
         // values of the parameters the model's equations use (the setup does not depend on controller
         // gains kept beside the model, role `Unused`), made here on every core.
-        type Prepared = (Vec<f64>, Option<(ParameterSet, Law, Limits, Vec<u64>)>);
+        type Prepared = (Vec<f64>, Option<(ParameterSet, Law, Limits, Vec<u64>, u64)>);
         let model = &self.loaded.model;
         let params = &model.parameters;
         let key = |p: &ParameterSet| {
@@ -521,33 +541,48 @@ impl Study<'_> {
                 let values = self.runs.run_values(run);
                 let ready = self.law(&values).ok().map(|(p, law, limits)| {
                     let k = key(&p);
-                    (p, law, limits, k)
+                    let h = std::hash::BuildHasher::hash_one(
+                        &std::hash::BuildHasherDefault::<std::hash::DefaultHasher>::default(),
+                        &k,
+                    );
+                    (p, law, limits, k, h)
                 });
                 (values, ready)
             })
             .collect();
         // Runs by parameter set, in order of first appearance; the setups this window still needs. A
         // run with its predecessor's key (as a sweep's innermost controller gain gives) joins its group
-        // without a look-up.
+        // without a look-up; else its key's hash, made above on every core, finds the groups to
+        // compare it with (this loop runs on one).
         let mut groups: Vec<(&[u64], Vec<usize>)> = Vec::new();
-        let mut group_of: std::collections::HashMap<&[u64], usize> =
-            std::collections::HashMap::new();
+        let mut group_of: std::collections::HashMap<
+            u64,
+            Vec<usize>,
+            std::hash::BuildHasherDefault<Prehashed>,
+        > = std::collections::HashMap::default();
         let mut last: Option<(&[u64], usize)> = None;
         for (k, (_, ready)) in prepared.iter().enumerate() {
-            if let Some((_, _, _, key)) = ready {
+            if let Some((_, _, _, key, hash)) = ready {
                 let g = match last {
                     Some((previous, g)) if previous == key.as_slice() => g,
-                    _ => *group_of.entry(key).or_insert_with(|| {
-                        groups.push((key, Vec::new()));
-                        groups.len() - 1
-                    }),
+                    _ => {
+                        let same_hash = group_of.entry(*hash).or_default();
+                        match same_hash.iter().find(|&&g| groups[g].0 == key.as_slice()) {
+                            Some(&g) => g,
+                            None => {
+                                groups.push((key, Vec::new()));
+                                same_hash.push(groups.len() - 1);
+                                groups.len() - 1
+                            }
+                        }
+                    }
                 };
                 last = Some((key, g));
                 groups[g].1.push(k);
             }
         }
         let first = |g: usize| -> &ParameterSet {
-            let (p, _, _, _) = prepared[groups[g].1[0]]
+            let (p, _, _, _, _) = prepared[groups[g].1[0]]
                 .1
                 .as_ref()
                 .expect("grouped runs are ready");
@@ -615,7 +650,7 @@ impl Study<'_> {
             .par_iter()
             .zip(&group_of_run)
             .map(|((_, ready), &g)| {
-                let (_, law, limits, _) = ready.as_ref()?;
+                let (_, law, limits, _, _) = ready.as_ref()?;
                 let (sensors, _) = shared.get(g)?.as_ref()?;
                 Suspension::with_sensors(model, *law, *limits, sensors.clone()).ok()
             })
