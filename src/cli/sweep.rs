@@ -509,10 +509,10 @@ impl Study<'_> {
 
     /// The CSV rows of runs `runs`, in order, on the batched kernel, on every core. Runs with the same
     /// parameter values (they differ in controller settings) share one [`Setup`], from `cache` or built
-    /// once, and are batched together, so a batch's lanes share its matrices; the runs left over go
-    /// into mixed batches. A run's result does not depend on its lane's neighbours. A run the batch
-    /// cannot finish (its setup fails, or its state stops being finite) runs on the scalar path, which
-    /// gives its error.
+    /// once, and one set of controller measurements and road, and are batched together, so a batch's
+    /// lanes share its matrices; the runs left over go into mixed batches. A run's result does not
+    /// depend on its lane's neighbours. A run the batch cannot finish (its setup fails, or its state
+    /// stops being finite) runs on the scalar path, which gives its error.
     fn rows_batched(
         &self,
         plan: &Plan<'_>,
@@ -520,9 +520,9 @@ impl Study<'_> {
         runs: std::ops::Range<usize>,
     ) -> Result<Vec<String>, CliError> {
         use rayon::prelude::*;
-        // A run's values, and when it could be set up its parameters, control law and setup key: the
-        // values of the parameters the model's equations use (the setup does not depend on controller
-        // gains kept beside the model, role `Unused`), made here on every core.
+        // A run's values, and when it could be set up its parameters, control law, setup key (the
+        // values of the parameters the model's equations use: the setup does not depend on controller
+        // gains kept beside the model, role `Unused`) and the key's hash, made here on every core.
         type Prepared = (Vec<f64>, Option<(ParameterSet, Law, Limits, Vec<u64>, u64)>);
         let model = &self.loaded.model;
         let params = &model.parameters;
