@@ -390,11 +390,12 @@ impl Suspension {
                 law: law.name(),
             });
         }
-        debug_assert_eq!(
-            sensors.len(),
-            model.actuators.len(),
-            "one set of measurements per actuator"
-        );
+        if sensors.len() != model.actuators.len() {
+            return Err(ControlError::ActuatorCount {
+                expected: sensors.len(),
+                found: model.actuators.len(),
+            });
+        }
         Ok(Suspension {
             law,
             limits,

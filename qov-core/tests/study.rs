@@ -3,7 +3,7 @@
 //! several actuators), the run list (grid order, random draws, ranges refused), shards, the ordered
 //! parallel driver, and merging shard CSVs back into the whole study's CSV byte for byte.
 
-use qov_core::control::{Law, Limits, SkyhookVariant, Suspension};
+use qov_core::control::{ActuatorSensors, ControlError, Law, Limits, SkyhookVariant, Suspension};
 use qov_core::evaluate::ParameterSet;
 use qov_core::metrics::{self, Context};
 use qov_core::road::{Bump, Iso8608, Profile, RoadClass, RoadInput, Sine, SplitMix64, Step};
@@ -15,6 +15,7 @@ use qov_core::study::{
 };
 use qov_core::{Model, assemble::assemble};
 use serde_json::Value;
+use std::sync::Arc;
 
 const QUARTER_7DOF: &str = include_str!("../../models/quarter-7dof.qov");
 const QUARTER_2DOF: &str = include_str!("../../models/quarter-2dof.qov");
@@ -41,6 +42,40 @@ fn skyhook(model: &Model, values: &[f64]) -> Suspension {
         Limits::default(),
     )
     .unwrap()
+}
+
+#[test]
+fn a_suspension_on_shared_measurements_is_the_one_that_resolves_them_and_refuses_another_models() {
+    // `qov sweep` resolves a parameter set's measurements once and shares them between its runs.
+    let (model, _, values) = load(HALF_CAR);
+    let law = Law::Skyhook {
+        gain: 5000.0,
+        variant: SkyhookVariant::default(),
+    };
+    let sensors: Arc<[ActuatorSensors]> = ActuatorSensors::resolve(&model, &values).into();
+    let shared = Suspension::with_sensors(&model, law, Limits::default(), sensors).unwrap();
+    assert_eq!(shared, skyhook(&model, &values));
+    // The quarter car's one actuator's measurements, for the half car's two: refused.
+    let (quarter, _, quarter_values) = load(QUARTER_2DOF);
+    let other: Arc<[ActuatorSensors]> = ActuatorSensors::resolve(&quarter, &quarter_values).into();
+    let e = Suspension::with_sensors(&model, law, Limits::default(), other).unwrap_err();
+    assert!(
+        matches!(
+            e,
+            ControlError::ActuatorCount {
+                expected: 1,
+                found: 2
+            }
+        ),
+        "{e}"
+    );
+    // And the settings are checked as `Suspension::new` checks them.
+    let limits = Limits {
+        max_force: Some(-1.0),
+        ..Limits::default()
+    };
+    let sensors: Arc<[ActuatorSensors]> = ActuatorSensors::resolve(&model, &values).into();
+    assert!(Suspension::with_sensors(&model, law, limits, sensors).is_err());
 }
 
 /// The recorded metrics' value for a sweep metric name (as `qov sim`'s JSON has them).

@@ -508,11 +508,12 @@ impl Study<'_> {
     }
 
     /// The CSV rows of runs `runs`, in order, on the batched kernel, on every core. Runs with the same
-    /// parameter values (they differ in controller settings) share one [`Setup`], from `cache` or built
-    /// once, and one set of controller measurements and road, and are batched together, so a batch's
-    /// lanes share its matrices; the runs left over go into mixed batches. A run's result does not
-    /// depend on its lane's neighbours. A run the batch cannot finish (its setup fails, or its state
-    /// stops being finite) runs on the scalar path, which gives its error.
+    /// values of the parameters the model uses (they may differ in controller settings and in
+    /// parameters of role `Unused`) share one [`Setup`], from `cache` or built once, and one set of
+    /// controller measurements and road, and are batched together, so a batch's lanes share its
+    /// matrices; the runs left over go into mixed batches. A run's result does not depend on its lane's
+    /// neighbours. A run the batch cannot take or finish (its parameters, law, controller, road or
+    /// setup fail, or its state stops being finite) runs on the scalar path, which gives its error.
     fn rows_batched(
         &self,
         plan: &Plan<'_>,
