@@ -134,6 +134,12 @@ fn the_batched_kernel_gives_the_scalar_kernels_metrics_for_every_law_and_integra
     assert!(force(&free).iter().any(|&f| f > 200.0), "{free}");
 }
 
+/// The sweep `args` on the batched kernel and on the scalar one (`--kernel` appended): their CSVs.
+fn on_both_kernels(args: &[&str]) -> (String, String) {
+    let run = |kernel| ok(&[args, &["--kernel", kernel]].concat());
+    (run("batched"), run("scalar"))
+}
+
 /// A quarter car whose tyre has damping: the road velocity enters the dynamics (Bw_rate), the tyre load
 /// and the suspension, paths that quarter-7dof (springs only to the road) never takes.
 const ROAD_DAMPER: &str = "
@@ -165,33 +171,29 @@ fn a_damper_on_the_road_agrees_too() {
             &["--controller", "passive"][..],
             &["--controller", "skyhook", "--csky", "3000"],
         ] {
-            let args = |kernel| {
-                let mut v = vec![
-                    "sweep",
-                    file.as_str(),
-                    "--vary",
-                    "ct=100:500:3",
-                    "--vary",
-                    "ks=15000:25000:3",
-                    "--metric",
-                    "zs.peak_acceleration,zs.rms_acceleration,suspension.min,suspension.max,\
+            let mut args = vec![
+                "sweep",
+                file.as_str(),
+                "--vary",
+                "ct=100:500:3",
+                "--vary",
+                "ks=15000:25000:3",
+                "--metric",
+                "zs.peak_acceleration,zs.rms_acceleration,suspension.min,suspension.max,\
 tyre_load.kt.rms_dynamic_load,tyre_load.kt.max_dynamic_load,iso2631.a_w,max_force",
-                    "--road",
-                    "bump",
-                    "--duration",
-                    "1",
-                    "--dt",
-                    "1e-3",
-                    "--integrator",
-                    integrator,
-                    "--kernel",
-                    kernel,
-                ];
-                v.extend_from_slice(law);
-                v
-            };
+                "--road",
+                "bump",
+                "--duration",
+                "1",
+                "--dt",
+                "1e-3",
+                "--integrator",
+                integrator,
+            ];
+            args.extend_from_slice(law);
             let what = format!("road damper, {integrator} {law:?}");
-            assert_close(&ok(&args("batched")), &ok(&args("scalar")), &what);
+            let (batched, scalar) = on_both_kernels(&args);
+            assert_close(&batched, &scalar, &what);
         }
     }
 }
@@ -206,27 +208,22 @@ fn a_sweep_varying_the_gains_agrees_too() {
         ("hybrid", "csky=1000:8000:3", "alpha=0:1:3"),
         ("skyhook", "csky=1000:8000:10", "ksp=15000:30000:2"),
     ] {
-        let args = |kernel| {
-            vec![
-                "sweep",
-                "quarter-7dof",
-                "--controller",
-                law,
-                "--vary",
-                gains,
-                "--vary",
-                other,
-                "--metric",
-                METRICS,
-                "--duration",
-                "1",
-                "--dt",
-                "1e-3",
-                "--kernel",
-                kernel,
-            ]
-        };
-        let (a, b) = (ok(&args("batched")), ok(&args("scalar")));
+        let (a, b) = on_both_kernels(&[
+            "sweep",
+            "quarter-7dof",
+            "--controller",
+            law,
+            "--vary",
+            gains,
+            "--vary",
+            other,
+            "--metric",
+            METRICS,
+            "--duration",
+            "1",
+            "--dt",
+            "1e-3",
+        ]);
         assert_close(&a, &b, law);
     }
 }
@@ -237,27 +234,22 @@ fn a_sweep_varying_the_geometry_agrees_too() {
     // its rear road is the front's delayed by (a + b) / speed: varying `a` and `speed` changes each
     // run's measurements and road, which the batched sweep makes once per parameter set for the runs
     // that differ only in their gain (ten per set here, in a batch of eight and a mixed one).
-    let args = |kernel| {
-        vec![
-            "sweep",
-            "half-car",
-            "--controller",
-            "skyhook",
-            "--vary",
-            "speed=10:30:3",
-            "--vary",
-            "a=0.8:1.0:3",
-            "--vary",
-            "csky=1000:8000:10",
-            "--duration",
-            "1",
-            "--dt",
-            "1e-3",
-            "--kernel",
-            kernel,
-        ]
-    };
-    let (a, b) = (ok(&args("batched")), ok(&args("scalar")));
+    let (a, b) = on_both_kernels(&[
+        "sweep",
+        "half-car",
+        "--controller",
+        "skyhook",
+        "--vary",
+        "speed=10:30:3",
+        "--vary",
+        "a=0.8:1.0:3",
+        "--vary",
+        "csky=1000:8000:10",
+        "--duration",
+        "1",
+        "--dt",
+        "1e-3",
+    ]);
     assert!(a.contains("# kernel: batched"), "{a}");
     assert_close(&a, &b, "half-car geometry");
     // The geometry matters: runs 0 and 10 differ only in `a` (0.8 and 0.9 m), and in their metrics.
