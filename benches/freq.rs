@@ -1,22 +1,23 @@
 //! Linear frequency response of quarter-7dof at 2000 frequencies: the Hessenberg-reduced O(n^2) solve per
-//! frequency (`qov_core::frequency::LinearResponse`) against a dense complex LU of (jw I - A) per frequency,
+//! frequency (`qov_core::freq::frequency::LinearResponse`) against a dense complex LU of (jw I - A) per frequency,
 //! the O(n^3) baseline a user would write with nalgebra. All compute every output (15) for the road input;
 //! `hessenberg` solves one frequency at a time (`response_into`), `hessenberg_batched` eight at once (`sweep`,
 //! result vectors included).
 //! Prints ns per frequency of each and their ratio, measured in the same run.
 //!
-//! Then the controller-in-the-loop sine sweep (`qov_core::sine_sweep`): 400 log-spaced frequencies
+//! Then the controller-in-the-loop sine sweep (`qov_core::freq::sine_sweep`): 400 log-spaced frequencies
 //! 0.1-20 Hz on the generated `Quarter7Dof`, classical skyhook at csky = 5000 Ns/m, zr = 0.015 sin(w t),
 //! default settings (RK4, dt <= 1e-4 s, periodicity detected per frequency), on all cores (rayon) and on
 //! one; prints the wall time, the steps and ns per step.
 
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 use nalgebra::{Complex, DMatrix, DVector};
-use qov::core::assemble::assemble;
-use qov::core::control::{Law, Limits, SkyhookVariant, Suspension};
-use qov::core::evaluate::{NumericSystem, ParameterSet};
-use qov::core::frequency::{LinearResponse, Spacing, Workspace, grid};
-use qov::core::sine_sweep::{self, SweepOptions, SweepResult};
+use qov::core::assembly::assemble;
+use qov::core::freq::frequency::{LinearResponse, Spacing, Workspace, grid};
+use qov::core::freq::sine_sweep::{self, SweepOptions, SweepResult};
+use qov::core::model::ParameterSet;
+use qov::core::system::NumericSystem;
+use qov::core::time::control::{Law, Limits, SkyhookVariant, Suspension};
 use qov::models::builtin;
 use std::f64::consts::PI;
 use std::hint::black_box;
@@ -144,7 +145,7 @@ fn bench(c: &mut Criterion) {
          {batched:.1} ns/frequency batched ({} lanes, `sweep`); dense complex LU {slow:.1} ns/frequency; \
          ratio dense/batched {:.1}x, dense/single {:.1}x; one-off reduction {:.1} us",
         response.outputs().len(),
-        qov::core::frequency::LANES,
+        qov::core::freq::frequency::LANES,
         slow / batched,
         slow / fast,
         reduce / 1e3

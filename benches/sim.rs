@@ -4,11 +4,11 @@
 //! printed as ns per step, the number `benches/peers/run.sh` compares with Python.
 
 use criterion::{Criterion, criterion_group, criterion_main};
-use qov::core::control::{Law, Limits, SkyhookVariant, Suspension};
-use qov::core::evaluate::ParameterSet;
-use qov::core::road::{Bump, Profile, RoadInput};
-use qov::core::simulate::{Integrator, Options, Recorder, Simulation};
-use qov::core::state_space::{RuntimeModel, StateSpace};
+use qov::core::model::ParameterSet;
+use qov::core::system::state_space::{RuntimeModel, StateSpace};
+use qov::core::time::control::{Law, Limits, SkyhookVariant, Suspension};
+use qov::core::time::road::{Bump, Profile, RoadInput};
+use qov::core::time::simulate::{Integrator, Options, Recorder, Simulation};
 use qov::models::{Quarter7Dof, builtin};
 use std::hint::black_box;
 use std::time::Instant;

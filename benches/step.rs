@@ -8,14 +8,14 @@
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use nalgebra::{SMatrix, SVector};
-use qov::core::assemble::{SymbolicSystem, assemble};
-use qov::core::codegen::runtime::fmadd;
-use qov::core::codegen::{Latencies, rk4_latency, rk4_work};
-use qov::core::control::{Controller, Law, Limits, SkyhookVariant, Suspension};
-use qov::core::evaluate::ParameterSet;
-use qov::core::integrate::{Hold, HoldStep, Rk4};
-use qov::core::state_space::{Input, RuntimeModel, StateSpace};
+use qov::core::assembly::{SymbolicSystem, assemble};
+use qov::core::model::ParameterSet;
+use qov::core::system::runtime::fmadd;
+use qov::core::system::state_space::{Input, RuntimeModel, StateSpace};
+use qov::core::time::control::{Controller, Law, Limits, SkyhookVariant, Suspension};
+use qov::core::time::integrate::{Hold, HoldStep, Rk4};
 use qov::models::{FullCarPassenger, Quarter2Dof, Quarter3Dof, Quarter7Dof, builtin};
+use qov_codegen::{Latencies, rk4_latency, rk4_work};
 use std::hint::black_box;
 use std::time::Instant;
 

@@ -10,7 +10,7 @@
 //! `Simulation::new` runs for every RK4 run) beside the eigenvalue limit it skips when the spectral
 //! radius bound decides (`rk4_largest_stable_dt`).
 //!
-//! Then the same sweep on the batched kernel (`qov::core::batch`, what `qov sweep --kernel auto` picks
+//! Then the same sweep on the batched kernel (`qov::core::study::batch`, what `qov sweep --kernel auto` picks
 //! for these metrics), 8 and 4 runs per step, and in f32 16 (`--precision f32`), side by side with the
 //! scalar path: the whole sweep with
 //! each run set up as `qov sweep` sets it up, and the kernel alone on runs set up beforehand. And its
@@ -20,14 +20,15 @@
 //! measured here on a chain-free FMA loop written like the kernel's lanes.
 
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
-use qov::core::batch::{LANES_F32, Lane, Outcome, Plan, Real, Run, Setup};
-use qov::core::control::{Law, Limits, SkyhookVariant, Suspension};
-use qov::core::evaluate::{NumericSystem, ParameterSet};
-use qov::core::integrate::rk4_largest_stable_dt;
-use qov::core::road::{Bump, Profile, RoadInput};
-use qov::core::simulate::{Integrator, Options, Simulation, rk4_step_check};
-use qov::core::state_space::StateSpace;
+use qov::core::model::ParameterSet;
+use qov::core::study::batch::{LANES_F32, Lane, Outcome, Plan, Real, Run, Setup};
 use qov::core::study::{self, Design, Range, RunList, Selection};
+use qov::core::system::NumericSystem;
+use qov::core::system::state_space::StateSpace;
+use qov::core::time::control::{Law, Limits, SkyhookVariant, Suspension};
+use qov::core::time::integrate::rk4_largest_stable_dt;
+use qov::core::time::road::{Bump, Profile, RoadInput};
+use qov::core::time::simulate::{Integrator, Options, Simulation, rk4_step_check};
 use qov::models::{Visitor, builtin, with_generated};
 use std::hint::black_box;
 use std::time::Instant;
@@ -396,7 +397,7 @@ fn bench(c: &mut Criterion) {
     let measured_f32 = fma_throughput_f32() * threads as f64;
     let steady = kernel_steps / (k8 - k8_setup).max(1e-12);
     println!(
-        "batched kernel (qov::core::batch), same sweep: L=8 {batched8:.3} s = {:.3e} run-steps/s, L=4 {batched4:.3} s = {:.3e} run-steps/s; {:.2}x and {:.2}x the scalar path ({metrics:.3} s)",
+        "batched kernel (qov::core::study::batch), same sweep: L=8 {batched8:.3} s = {:.3e} run-steps/s, L=4 {batched4:.3} s = {:.3e} run-steps/s; {:.2}x and {:.2}x the scalar path ({metrics:.3} s)",
         run_steps / batched8,
         run_steps / batched4,
         metrics / batched8,

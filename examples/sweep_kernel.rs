@@ -9,13 +9,14 @@
 //! batch's coefficients per lane).
 #![forbid(unsafe_code)]
 
-use qov::core::batch::{LANES, LANES_F32, Lane, Outcome, Plan, Setup};
-use qov::core::control::{Law, Limits, SkyhookVariant, Suspension};
-use qov::core::evaluate::{NumericSystem, ParameterSet};
-use qov::core::road::{Bump, Profile, RoadInput};
-use qov::core::simulate::{Integrator, Options};
-use qov::core::state_space::StateSpace;
+use qov::core::model::ParameterSet;
 use qov::core::study::Selection;
+use qov::core::study::batch::{LANES, LANES_F32, Lane, Outcome, Plan, Setup};
+use qov::core::system::NumericSystem;
+use qov::core::system::state_space::StateSpace;
+use qov::core::time::control::{Law, Limits, SkyhookVariant, Suspension};
+use qov::core::time::road::{Bump, Profile, RoadInput};
+use qov::core::time::simulate::{Integrator, Options};
 use qov::models::{Visitor, builtin, with_generated};
 use std::time::Instant;
 

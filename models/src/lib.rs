@@ -1,8 +1,8 @@
 //! qov's built-in models: the `.qov` files under `models/`, embedded, and a registry to look them up.
 #![forbid(unsafe_code)]
 
-use qov_core::evaluate::ParameterError;
-use qov_core::state_space::StateSpace;
+use qov_core::model::ParameterError;
+use qov_core::system::state_space::StateSpace;
 
 qov_derive::model!("quarter-2dof.qov");
 qov_derive::model!("quarter-3dof.qov");
@@ -53,7 +53,7 @@ pub fn with_generated<'a, V: Visitor>(
 }
 
 /// A built-in model: its name (as used on the command line), its file name and its text.
-#[derive(Debug, Clone, Copy)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct BuiltinModel {
     /// The name used on the command line, e.g. `quarter-7dof`.
     pub name: &'static str,

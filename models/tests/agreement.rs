@@ -2,8 +2,8 @@
 //! with the dense matrix products, for every built-in model, at default and perturbed parameters.
 
 use proptest::prelude::*;
-use qov_core::evaluate::ParameterSet;
-use qov_core::state_space::{Input, RuntimeModel, StateSpace};
+use qov_core::model::ParameterSet;
+use qov_core::system::state_space::{Input, RuntimeModel, StateSpace};
 use qov_models::{
     FullCar, FullCarPassenger, HalfCar, Quarter2Dof, Quarter3Dof, Quarter7Dof, builtin,
 };
@@ -42,7 +42,7 @@ macro_rules! agreement_tests {
             fn runtime(values: &[f64]) -> RuntimeModel {
                 let b = builtin($builtin).unwrap();
                 let model = qov_core::load(b.file, b.text).unwrap();
-                let sys = qov_core::assemble::assemble(&model).unwrap();
+                let sys = qov_core::assembly::assemble(&model).unwrap();
                 let mut params = ParameterSet::defaults(&model);
                 for (p, v) in model.parameters.iter().zip(values) {
                     params.set(&model, &p.name, *v).unwrap();
@@ -147,7 +147,7 @@ agreement_tests!(full_car_passenger, FullCarPassenger, "full-car-passenger");
 fn symbolic_constants_are_the_assembly_text() {
     let b = builtin("quarter-7dof").unwrap();
     let model = qov_core::load(b.file, b.text).unwrap();
-    let sys = qov_core::assemble::assemble(&model).unwrap();
+    let sys = qov_core::assembly::assemble(&model).unwrap();
     let expected: Vec<(usize, usize, String)> = sys
         .a
         .nonzeros()

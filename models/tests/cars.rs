@@ -8,7 +8,7 @@ use qov_models::{FullCar, FullCarPassenger, HalfCar, Quarter2Dof, Quarter7Dof, b
 fn table(name: &str) -> String {
     let b = builtin(name).unwrap();
     let model = qov_core::load(b.file, b.text).unwrap();
-    let sys = qov_core::assemble::assemble(&model).unwrap();
+    let sys = qov_core::assembly::assemble(&model).unwrap();
     let x: Vec<String> = (1..=sys.states.len()).map(|i| format!("x{i}")).collect();
     format!(
         "states: {}\nA:\n{}\nBu ({}):\n{}\nBw ({}):\n{}",
@@ -274,7 +274,7 @@ fn passenger_car_seated_at_the_centre_is_quarter_7dof_scaled_by_four() {
 
 #[test]
 fn each_corner_controller_measures_the_body_velocity_at_its_corner() {
-    use qov_core::control::ActuatorSensors;
+    use qov_core::time::control::ActuatorSensors;
     // Heave plus lever arm times pitch (and roll) rate, per actuator, from the model's geometry.
     for name in ["half-car", "full-car"] {
         let b = builtin(name).unwrap();

@@ -3,9 +3,9 @@
 //! `FixedRk4::step` (the system's `rk4_affine`) with `integrate::Rk4`, and `FixedHold::step` (the
 //! system's `hold`) with `integrate::Hold::step`.
 
-use qov_core::fixed_step::{FixedHold, FixedRk4};
-use qov_core::integrate::{Hold, Rk4};
-use qov_core::state_space::Input;
+use qov_core::system::fixed_step::{FixedHold, FixedRk4};
+use qov_core::system::state_space::Input;
+use qov_core::time::integrate::{Hold, Rk4};
 use qov_models::{FullCar, FullCarPassenger, HalfCar, Quarter2Dof, Quarter3Dof, Quarter7Dof};
 
 /// Each component within `tol` of the reference, relative to the reference's largest component.
@@ -151,12 +151,12 @@ fixed_step_tests!(full_car_passenger, FullCarPassenger);
 /// run-time maps, `integrate::Rk4Map` and `Hold`) to 1e-10 of the state's scale, with both integrators.
 #[test]
 fn simulations_take_the_fixed_steps_of_small_models_and_agree_with_the_runtime_model() {
-    use qov_core::control::{Law, Limits, SkyhookVariant, Suspension};
-    use qov_core::evaluate::ParameterSet;
-    use qov_core::fixed_step::FIXED_STEP_STATES;
-    use qov_core::road::{Bump, Profile, RoadInput};
-    use qov_core::simulate::{Integrator, Options, Simulation};
-    use qov_core::state_space::{RuntimeModel, StateSpace};
+    use qov_core::model::ParameterSet;
+    use qov_core::system::fixed_step::FIXED_STEP_STATES;
+    use qov_core::system::state_space::{RuntimeModel, StateSpace};
+    use qov_core::time::control::{Law, Limits, SkyhookVariant, Suspension};
+    use qov_core::time::road::{Bump, Profile, RoadInput};
+    use qov_core::time::simulate::{Integrator, Options, Simulation};
     use qov_models::{BUILTIN, Visitor, with_generated};
 
     /// The final state of a 1 s skyhook run of `system` over the bump.
@@ -188,7 +188,7 @@ fn simulations_take_the_fixed_steps_of_small_models_and_agree_with_the_runtime_m
     let mut small = 0;
     for b in BUILTIN {
         let model = qov_core::load(b.file, b.text).expect("a valid built-in model");
-        let symbolic = qov_core::assemble::assemble(&model).expect("assembles");
+        let symbolic = qov_core::assembly::assemble(&model).expect("assembles");
         let params = ParameterSet::defaults(&model);
         let road = RoadInput::for_model(&model, params.values(), Profile::Bump(Bump::default()))
             .expect("road");

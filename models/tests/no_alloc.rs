@@ -4,8 +4,8 @@
 //! The allocator wrapper needs `unsafe` (GlobalAlloc is an unsafe trait); it only forwards to the
 //! system allocator and counts.
 
-use qov_core::integrate::Rk4;
-use qov_core::state_space::{Input, StateSpace};
+use qov_core::system::state_space::{Input, StateSpace};
+use qov_core::time::integrate::Rk4;
 use qov_models::Quarter7Dof;
 use std::alloc::{GlobalAlloc, Layout, System};
 
@@ -160,9 +160,9 @@ fn ten_thousand_fixed_size_steps_allocate_nothing() {
 /// integrators.
 #[test]
 fn the_simulation_loop_with_skyhook_and_a_bump_allocates_nothing() {
-    use qov_core::control::{Law, Limits, SkyhookVariant, Suspension};
-    use qov_core::road::{Bump, Profile, RoadInput};
-    use qov_core::simulate::{Integrator, Options, Recorder, Simulation};
+    use qov_core::time::control::{Law, Limits, SkyhookVariant, Suspension};
+    use qov_core::time::road::{Bump, Profile, RoadInput};
+    use qov_core::time::simulate::{Integrator, Options, Recorder, Simulation};
 
     let b = qov_models::builtin("quarter-7dof").unwrap();
     let model = qov_core::load(b.file, b.text).unwrap();

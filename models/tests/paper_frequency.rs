@@ -14,17 +14,18 @@
 //!   three above it are heavily damped (zeta 0.58-0.86), and the seat-to-head transmissibility |z1/zst|
 //!   peaks (1.39) at 4.65 Hz, inside the band.
 
-use qov_core::criteria::{self, Band, CriteriaSpec};
-use qov_core::evaluate::{NumericSystem, ParameterSet};
-use qov_core::frequency::{LinearResponse, Spacing, grid};
-use qov_core::modal;
+use qov_core::freq::criteria::{self, Band, CriteriaSpec};
+use qov_core::freq::frequency::{LinearResponse, Spacing, grid};
+use qov_core::freq::modal;
+use qov_core::model::ParameterSet;
+use qov_core::system::NumericSystem;
 use qov_models::builtin;
 
 fn quarter_7dof() -> (qov_core::Model, NumericSystem, ParameterSet) {
     let b = builtin("quarter-7dof").unwrap();
     let model = qov_core::load(b.file, b.text).unwrap();
     let params = ParameterSet::defaults(&model);
-    let numeric = NumericSystem::new(&qov_core::assemble::assemble(&model).unwrap(), &params);
+    let numeric = NumericSystem::new(&qov_core::assembly::assemble(&model).unwrap(), &params);
     (model, numeric, params)
 }
 
@@ -199,7 +200,7 @@ fn resonances_in_the_papers_bands_and_what_falls_outside() {
 
 /// The paper's frequency-domain findings with the switching controller in the loop (section 5.2, Figure 4):
 /// skyhook at csky = 5000 Ns/m against passive, from the controller-in-the-loop sine sweep
-/// (`qov_core::sine_sweep`, zr = 0.015 sin(w t), RK4 at dt <= 1e-4 s, periodicity detected per frequency)
+/// (`qov_core::freq::sine_sweep`, zr = 0.015 sin(w t), RK4 at dt <= 1e-4 s, periodicity detected per frequency)
 /// on the generated `Quarter7Dof`, and the exact linear response for passive, on the same grid (61 points,
 /// 0.3-20 Hz, log: coarse, to keep the test quick in a debug build), both judged by the same sampled
 /// criteria (`criteria::evaluate_sampled`).
@@ -228,9 +229,9 @@ fn resonances_in_the_papers_bands_and_what_falls_outside() {
 /// the modes test above). Ride comfort |zsp/zr| < 2 fails for passive (2.25) and holds with skyhook.
 #[test]
 fn skyhook_lowers_the_body_seat_and_chassis_peaks_and_keeps_road_holding_below_two() {
-    use qov_core::control::{Law, Limits, SkyhookVariant, Suspension};
-    use qov_core::criteria::{CriteriaTable, output_peaks};
-    use qov_core::sine_sweep::{self, SweepOptions};
+    use qov_core::freq::criteria::{CriteriaTable, output_peaks};
+    use qov_core::freq::sine_sweep::{self, SweepOptions};
+    use qov_core::time::control::{Law, Limits, SkyhookVariant, Suspension};
 
     let (model, numeric, params) = quarter_7dof();
     let system = qov_models::Quarter7Dof::default().system();
@@ -300,7 +301,7 @@ fn skyhook_lowers_the_body_seat_and_chassis_peaks_and_keeps_road_holding_below_t
                 .map(|(_, v)| *v)
                 .unwrap()
         };
-        let peak = |t: &qov_core::frequency::Transmissibility, name: &str| {
+        let peak = |t: &qov_core::freq::frequency::Transmissibility, name: &str| {
             criteria::sampled_peak(&t.frequency_hz, t.magnitude(name).unwrap(), everything).unwrap()
         };
         eprintln!(

@@ -4,13 +4,13 @@
 //!
 //! Run with `--nocapture` to see the measured table.
 
-use qov_core::control::{Law, Limits, Passive, SkyhookVariant, Suspension};
-use qov_core::evaluate::ParameterSet;
-use qov_core::metrics::{self, Context, Metrics};
-use qov_core::road::{Bump, Profile, RoadInput};
-use qov_core::simulate::{Integrator, Options, Recorder, Simulation};
-use qov_core::state_space::StateSpace;
-use qov_core::{Model, control::Controller};
+use qov_core::model::ParameterSet;
+use qov_core::system::state_space::StateSpace;
+use qov_core::time::control::{Law, Limits, Passive, SkyhookVariant, Suspension};
+use qov_core::time::metrics::{self, Context, Metrics};
+use qov_core::time::road::{Bump, Profile, RoadInput};
+use qov_core::time::simulate::{Integrator, Options, Recorder, Simulation};
+use qov_core::{Model, time::control::Controller};
 use qov_models::{Quarter7Dof, builtin};
 
 const SPRUNG: [&str; 6] = ["z1", "z2", "z3", "z4", "zst", "zsp"];

@@ -3,7 +3,7 @@ fn main() {
     let text = std::fs::read_to_string(&path).unwrap();
     match qov_core::load(&path, &text) {
         Ok(m) => {
-            let s = qov_core::assemble::assemble(&m).unwrap();
+            let s = qov_core::assembly::assemble(&m).unwrap();
             println!("{s}");
             for e in &s.equations {
                 println!("{}\n{}", e.text, e.latex);

@@ -5,15 +5,18 @@
 //! beyond RK4's limit giving the scalar path's outcome; and the two step propagators against
 //! `Rk4::step` and `Hold::step`.
 
-use qov_core::batch::{LANES, LANES_F32, Lane as BatchLane, Outcome, Plan, Real, Run, Unsupported};
-use qov_core::control::{Law, Limits, SkyhookVariant, Suspension};
-use qov_core::evaluate::{NumericSystem, ParameterSet};
-use qov_core::integrate::{Hold, HoldStep, Rk4, Rk4Step};
-use qov_core::road::{Bump, Profile, RoadInput, Sine, SplitMix64};
-use qov_core::simulate::{Integrator, Options, SimulateError};
-use qov_core::state_space::{Input, RuntimeModel, StateSpace};
+use qov_core::model::ParameterSet;
+use qov_core::study::batch::{
+    LANES, LANES_F32, Lane as BatchLane, Outcome, Plan, Real, Run, Unsupported,
+};
 use qov_core::study::{self, Selection};
-use qov_core::{Model, assemble::assemble};
+use qov_core::system::NumericSystem;
+use qov_core::system::state_space::{Input, RuntimeModel, StateSpace};
+use qov_core::time::control::{Law, Limits, SkyhookVariant, Suspension};
+use qov_core::time::integrate::{Hold, HoldStep, Rk4, Rk4Step};
+use qov_core::time::road::{Bump, Profile, RoadInput, Sine, SplitMix64};
+use qov_core::time::simulate::{Integrator, Options, SimulateError};
+use qov_core::{Model, assembly::assemble};
 
 const QUARTER_7DOF: &str = include_str!("../../models/quarter-7dof.qov");
 const FULL_CAR_PASSENGER: &str = include_str!("../../models/full-car-passenger.qov");
@@ -686,7 +689,7 @@ fn an_f32_statistic_that_overflows_hands_the_run_back() {
 fn shared_batches<T: Real, const L: usize>(
     plan: &Plan<'_>,
     lanes: &[Lane],
-    setups: &[&qov_core::batch::Setup],
+    setups: &[&qov_core::study::batch::Setup],
 ) -> Vec<Outcome> {
     let batch: Vec<BatchLane<'_>> = lanes
         .iter()
@@ -732,7 +735,8 @@ fn a_setups_packed_rows_kept_for_its_next_batches_give_the_same_bits() {
         let lanes = lanes(&model, &case);
         let plan = Plan::new(&model, &supported(&model, true, 1e-3), case.options).unwrap();
         let setup = plan.setup(&lanes[0].numeric, &lanes[0].values).unwrap();
-        let copies: Vec<qov_core::batch::Setup> = lanes.iter().map(|_| setup.clone()).collect();
+        let copies: Vec<qov_core::study::batch::Setup> =
+            lanes.iter().map(|_| setup.clone()).collect();
         let first = shared_batches::<T, L>(&plan, &lanes, &vec![&setup; lanes.len()]);
         let again = shared_batches::<T, L>(&plan, &lanes, &vec![&setup; lanes.len()]);
         let fresh = shared_batches::<T, L>(&plan, &lanes, &copies.iter().collect::<Vec<_>>());
@@ -751,10 +755,10 @@ fn a_setups_packed_rows_kept_for_its_next_batches_give_the_same_bits() {
         // packs its own rows: the same bits as from fresh copies of both setups.
         let b = plan.setup(&other[0].numeric, &other[0].values).unwrap();
         let b_copy = b.clone();
-        let mixed: Vec<&qov_core::batch::Setup> = (0..lanes.len())
+        let mixed: Vec<&qov_core::study::batch::Setup> = (0..lanes.len())
             .map(|k| if k % 2 == 0 { &setup } else { &b })
             .collect();
-        let mixed_fresh: Vec<&qov_core::batch::Setup> = (0..lanes.len())
+        let mixed_fresh: Vec<&qov_core::study::batch::Setup> = (0..lanes.len())
             .map(|k| if k % 2 == 0 { &copies[k] } else { &b_copy })
             .collect();
         let cached = shared_batches::<T, L>(&plan, &lanes, &mixed);

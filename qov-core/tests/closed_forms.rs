@@ -6,9 +6,10 @@
 
 use nalgebra::DMatrix;
 use qov_core::Model;
-use qov_core::assemble::{SymMatrix, SymbolicSystem, assemble};
-use qov_core::dense;
-use qov_core::evaluate::{NumericSystem, ParameterSet};
+use qov_core::assembly::dense;
+use qov_core::assembly::{SymMatrix, SymbolicSystem, assemble};
+use qov_core::model::ParameterSet;
+use qov_core::system::NumericSystem;
 
 const QUARTER_2DOF: &str = include_str!("../../models/quarter-2dof.qov");
 const QUARTER_3DOF: &str = include_str!("../../models/quarter-3dof.qov");

@@ -2,9 +2,12 @@
 //! dense complex solve of (jw I - A) x = b for every model file under `models/`.
 
 use nalgebra::{Complex, DMatrix, DVector};
-use qov_core::assemble::assemble;
-use qov_core::evaluate::{NumericSystem, ParameterSet};
-use qov_core::frequency::{FrequencyError, InputChannel, LinearResponse, Spacing, grid, phase_deg};
+use qov_core::assembly::assemble;
+use qov_core::freq::frequency::{
+    FrequencyError, InputChannel, LinearResponse, Spacing, grid, phase_deg,
+};
+use qov_core::model::ParameterSet;
+use qov_core::system::NumericSystem;
 use std::f64::consts::PI;
 
 fn system(name: &str, text: &str, sets: &[&str]) -> NumericSystem {

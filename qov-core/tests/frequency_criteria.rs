@@ -1,12 +1,13 @@
 //! The criteria's plumbing: corners resolved from the actuators of any model (lever arms included), sampled
 //! and refined peaks agreeing, and the table's comparison of two controllers' responses.
 
-use qov_core::assemble::assemble;
-use qov_core::criteria::{
+use qov_core::assembly::assemble;
+use qov_core::freq::criteria::{
     self, Band, CriteriaError, CriteriaSpec, CriteriaTable, Method, output_peaks, percent_change,
 };
-use qov_core::evaluate::{NumericSystem, ParameterSet};
-use qov_core::frequency::{LinearResponse, Spacing, Transmissibility, grid};
+use qov_core::freq::frequency::{LinearResponse, Spacing, Transmissibility, grid};
+use qov_core::model::ParameterSet;
+use qov_core::system::NumericSystem;
 
 fn load(name: &str, text: &str) -> (qov_core::Model, NumericSystem, ParameterSet) {
     let model = qov_core::load(name, text).unwrap_or_else(|d| panic!("{}", d.render()));

@@ -5,9 +5,10 @@
 //!     about one mutant in seven still loads and goes on to assembly and evaluation.
 
 use proptest::prelude::*;
-use qov_core::assemble::assemble;
-use qov_core::dense;
-use qov_core::evaluate::{NumericSystem, ParameterSet};
+use qov_core::assembly::assemble;
+use qov_core::assembly::dense;
+use qov_core::model::ParameterSet;
+use qov_core::system::NumericSystem;
 
 const MODELS: [&str; 3] = [
     include_str!("../../models/quarter-2dof.qov"),

@@ -1,7 +1,7 @@
 //! `docs/qov-language.md` against the implementation: its complete example loads, and the conventions it
 //! states (state order, implicit outputs, lever arms, actuator and force signs, delays) hold for it.
 
-use qov_core::assemble::{SymbolicSystem, assemble};
+use qov_core::assembly::{SymbolicSystem, assemble};
 use std::collections::BTreeMap;
 
 const DOC: &str = include_str!("../../docs/qov-language.md");
@@ -28,7 +28,7 @@ fn system() -> (qov_core::Model, SymbolicSystem) {
 
 /// Row `row` (by name) of a matrix as column name -> entry text.
 fn row(
-    m: &qov_core::assemble::SymMatrix,
+    m: &qov_core::assembly::SymMatrix,
     rows: &[String],
     cols: &[String],
     row: &str,

@@ -2,9 +2,10 @@
 //! residuals, trace and determinant identities for every model file under `models/`.
 
 use nalgebra::{Complex, DMatrix, DVector};
-use qov_core::assemble::assemble;
-use qov_core::evaluate::{NumericSystem, ParameterSet};
-use qov_core::modal::{analyse, eigenpairs, eigenvalues};
+use qov_core::assembly::assemble;
+use qov_core::freq::modal::{analyse, eigenpairs, eigenvalues};
+use qov_core::model::ParameterSet;
+use qov_core::system::NumericSystem;
 use std::f64::consts::PI;
 
 fn system(name: &str, text: &str, sets: &[&str]) -> (NumericSystem, ParameterSet) {

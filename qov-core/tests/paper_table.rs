@@ -1,6 +1,6 @@
 //! The 7-DOF model's state-space matrices against the table of `shared/docs/paper-model.md` (Eq. (9)).
 
-use qov_core::assemble::{SymMatrix, SymbolicSystem, assemble};
+use qov_core::assembly::{SymMatrix, SymbolicSystem, assemble};
 use std::collections::BTreeMap;
 
 const QUARTER_7DOF: &str = include_str!("../../models/quarter-7dof.qov");

@@ -2,7 +2,7 @@
 //! track pairs with a stated coherence.
 
 use qov_core::model::Track;
-use qov_core::road::{Iso8608, Profile, RoadInput, Sine};
+use qov_core::time::road::{Iso8608, Profile, RoadInput, Sine};
 
 const CAR: &str = r#"
 param m = 400 kg

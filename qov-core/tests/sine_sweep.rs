@@ -1,17 +1,18 @@
-//! The controller-in-the-loop sine sweep (`qov_core::sine_sweep`) against the linear frequency response:
+//! The controller-in-the-loop sine sweep (`qov_core::freq::sine_sweep`) against the linear frequency response:
 //! with the passive controller a linear model's steady-state amplitude ratios and first-harmonic phases are
-//! |H(jw)| and arg H(jw), which `qov_core::frequency` computes independently (Hessenberg solve, no time
+//! |H(jw)| and arg H(jw), which `qov_core::freq::frequency` computes independently (Hessenberg solve, no time
 //! stepping). Also: road delays, detection of periodicity and its failure, progress, errors.
 //!
 //! Run with `--nocapture` to see the largest deviations found.
 
-use qov_core::assemble::assemble;
-use qov_core::control::{Law, Limits, Passive, SkyhookVariant, Suspension};
-use qov_core::evaluate::{NumericSystem, ParameterSet};
-use qov_core::frequency::{LinearResponse, Spacing, grid};
-use qov_core::simulate::Integrator;
-use qov_core::sine_sweep::{self, SweepError, SweepOptions};
-use qov_core::state_space::RuntimeModel;
+use qov_core::assembly::assemble;
+use qov_core::freq::frequency::{LinearResponse, Spacing, grid};
+use qov_core::freq::sine_sweep::{self, SweepError, SweepOptions};
+use qov_core::model::ParameterSet;
+use qov_core::system::NumericSystem;
+use qov_core::system::state_space::RuntimeModel;
+use qov_core::time::control::{Law, Limits, Passive, SkyhookVariant, Suspension};
+use qov_core::time::simulate::Integrator;
 use std::sync::atomic::{AtomicUsize, Ordering};
 
 struct Loaded {
@@ -278,7 +279,7 @@ fn bad_settings_are_errors() {
     // 1e-4 Hz at dt <= 1 ms: ten million steps a period.
     let e = run(&[1e-4], &[0.0], &default);
     assert!(matches!(e, SweepError::TooManySteps { .. }), "{e}");
-    let mut wrong = qov_core::frequency::OutputRow::of(&loaded.numeric, 0);
+    let mut wrong = qov_core::freq::frequency::OutputRow::of(&loaded.numeric, 0);
     wrong.c.pop();
     let e = run(
         &[1.0],

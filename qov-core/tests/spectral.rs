@@ -1,21 +1,22 @@
-//! The spectral RMS (`qov_core::spectral`) against a closed form and against long time-domain simulations
+//! The spectral RMS (`qov_core::freq::spectral`) against a closed form and against long time-domain simulations
 //! on ISO 8608 profiles.
 //!
 //! Run with `--nocapture` to see the numbers.
 
 use nalgebra::Complex;
-use qov_core::assemble::assemble;
-use qov_core::evaluate::{NumericSystem, ParameterSet};
-use qov_core::frequency::{InputChannel, LinearResponse};
-use qov_core::iso2631::WeightingFilter;
-use qov_core::model::Track;
-use qov_core::road::{ISO8608_N0, Iso8608, Profile, RoadClass, RoadInput};
-use qov_core::simulate::{Integrator, Observer, Options, Sample, Simulation};
-use qov_core::spectral::{
+use qov_core::assembly::assemble;
+use qov_core::freq::frequency::{InputChannel, LinearResponse};
+use qov_core::freq::spectral::{
     self, RoadChannels, RoadSpectrum, SpectralError, SpectralOptions, SpectralOutput,
     standard_outputs,
 };
-use qov_core::state_space::{RuntimeModel, StateSpace};
+use qov_core::model::ParameterSet;
+use qov_core::model::Track;
+use qov_core::system::NumericSystem;
+use qov_core::system::state_space::{RuntimeModel, StateSpace};
+use qov_core::time::iso2631::WeightingFilter;
+use qov_core::time::road::{ISO8608_N0, Iso8608, Profile, RoadClass, RoadInput};
+use qov_core::time::simulate::{Integrator, Observer, Options, Sample, Simulation};
 use std::f64::consts::PI;
 
 fn load(name: &str, text: &str) -> (qov_core::Model, ParameterSet, NumericSystem, RuntimeModel) {
@@ -186,7 +187,8 @@ fn spectral_rms_matches_long_simulations_on_iso_8608_profiles_within_their_stati
                 integrator: Integrator::Zoh,
             };
             let mut sim =
-                Simulation::new(&runtime, &input, qov_core::control::Passive, options).unwrap();
+                Simulation::new(&runtime, &input, qov_core::time::control::Passive, options)
+                    .unwrap();
             let mut squares = MeanSquares {
                 outputs: &outputs,
                 filters: outputs

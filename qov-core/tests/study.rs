@@ -3,17 +3,19 @@
 //! several actuators), the run list (grid order, random draws, ranges refused), shards, the ordered
 //! parallel driver, and merging shard CSVs back into the whole study's CSV byte for byte.
 
-use qov_core::control::{ActuatorSensors, ControlError, Law, Limits, SkyhookVariant, Suspension};
-use qov_core::evaluate::ParameterSet;
-use qov_core::metrics::{self, Context};
-use qov_core::road::{Bump, Iso8608, Profile, RoadClass, RoadInput, Sine, SplitMix64, Step};
-use qov_core::simulate::{Integrator, Options, Recorder, Simulation};
-use qov_core::state_space::RuntimeModel;
+use qov_core::model::ParameterSet;
 use qov_core::study::{
     self, Design, Range, Reducer, RunList, Selection, Shard, StudyError, csv_header, csv_row,
     merge_csv, run_ordered,
 };
-use qov_core::{Model, assemble::assemble};
+use qov_core::system::state_space::RuntimeModel;
+use qov_core::time::control::{
+    ActuatorSensors, ControlError, Law, Limits, SkyhookVariant, Suspension,
+};
+use qov_core::time::metrics::{self, Context};
+use qov_core::time::road::{Bump, Iso8608, Profile, RoadClass, RoadInput, Sine, SplitMix64, Step};
+use qov_core::time::simulate::{Integrator, Options, Recorder, Simulation};
+use qov_core::{Model, assembly::assemble};
 use serde_json::Value;
 use std::sync::Arc;
 
@@ -154,7 +156,7 @@ fn online_equals_recorded(
     let mut recorder = Recorder::new(&rt, sim.steps(), options.dt, 1);
     sim.run(&mut recorder).unwrap();
     let trajectory = recorder.finish();
-    let numeric = qov_core::state_space::StateSpace::numeric(&rt);
+    let numeric = qov_core::system::state_space::StateSpace::numeric(&rt);
     let m = metrics::compute(
         &Context {
             model: &model,
@@ -293,7 +295,7 @@ fn settling_of_a_relative_band_needs_only_a_few_samples_kept() {
     let mut sim = Simulation::new(&rt, &road, skyhook(&model, &values), options).unwrap();
     let mut recorder = Recorder::new(&rt, sim.steps(), options.dt, 1);
     sim.run(&mut recorder).unwrap();
-    let numeric = qov_core::state_space::StateSpace::numeric(&rt);
+    let numeric = qov_core::system::state_space::StateSpace::numeric(&rt);
     let m = metrics::compute(
         &Context {
             model: &model,
@@ -327,7 +329,7 @@ fn the_reducer_is_an_observer_of_any_run() {
     let road = RoadInput::for_model(&model, &values, Profile::Bump(Bump::default())).unwrap();
     let selection =
         Selection::new(&model, &["zsp.peak", "max_force"], None, true, options.dt).unwrap();
-    let numeric = qov_core::state_space::StateSpace::numeric(&rt);
+    let numeric = qov_core::system::state_space::StateSpace::numeric(&rt);
     let mut reducer = Reducer::new(
         &selection,
         &rt,

@@ -6,22 +6,22 @@
 //! out below (damped oscillator responses, and for the 2-DOF chain its normal modes, decoupled because
 //! its damping is proportional to its stiffness).
 
-use qov_core::control::{Controller, Law, Limits, Passive, SkyhookVariant, Suspension};
-use qov_core::evaluate::ParameterSet;
-use qov_core::integrate::{
+use qov_core::model::ParameterSet;
+use qov_core::system::state_space::{Input, RuntimeModel, StateSpace};
+use qov_core::time::control::{Controller, Law, Limits, Passive, SkyhookVariant, Suspension};
+use qov_core::time::integrate::{
     Hold, HoldStep, RK4_SMALLEST_STABILITY_RADIUS, Rk4, Rk4Map, rk4_largest_stable_dt,
     rk4_stability_radius, spectral_radius_bound,
 };
-use qov_core::road::{Profile, RoadInput, Sine, Step};
-use qov_core::simulate::{
+use qov_core::time::road::{Profile, RoadInput, Sine, Step};
+use qov_core::time::simulate::{
     Integrator, Options, Recorder, SimulateError, Simulation, Trajectory, rk4_step_check,
 };
-use qov_core::state_space::{Input, RuntimeModel, StateSpace};
-use qov_core::{Model, dense};
+use qov_core::{Model, assembly::dense};
 
 fn build(text: &str) -> (Model, RuntimeModel) {
     let model = qov_core::load("test.qov", text).unwrap_or_else(|d| panic!("{}", d.render()));
-    let sys = qov_core::assemble::assemble(&model).unwrap();
+    let sys = qov_core::assembly::assemble(&model).unwrap();
     let rt = RuntimeModel::new(&sys, &ParameterSet::defaults(&model));
     (model, rt)
 }

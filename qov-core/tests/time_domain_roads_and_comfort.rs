@@ -2,12 +2,12 @@
 //! ISO 2631-1's evaluation quantities against their definitions, ISO 8608 profiles against their
 //! spectrum, and road channels delayed per wheel.
 
-use qov_core::control::Passive;
-use qov_core::evaluate::ParameterSet;
-use qov_core::iso2631::{self, WK, WK_TABLE, WeightingFilter, tolerance};
-use qov_core::road::{Bump, Iso8608, Profile, RoadClass, RoadInput};
-use qov_core::simulate::{Integrator, Options, Recorder, Simulation};
-use qov_core::state_space::RuntimeModel;
+use qov_core::model::ParameterSet;
+use qov_core::system::state_space::RuntimeModel;
+use qov_core::time::control::Passive;
+use qov_core::time::iso2631::{self, WK, WK_TABLE, WeightingFilter, tolerance};
+use qov_core::time::road::{Bump, Iso8608, Profile, RoadClass, RoadInput};
+use qov_core::time::simulate::{Integrator, Options, Recorder, Simulation};
 use std::f64::consts::PI;
 
 /// The steady-state gain of the discretised filter for a sine of frequency f: filter a long sine, then
@@ -165,7 +165,7 @@ spring ktf = kt fw -- front_road
 spring ktr = kt rw -- rear_road
 ";
     let model = qov_core::load("two.qov", text).unwrap_or_else(|d| panic!("{}", d.render()));
-    let sys = qov_core::assemble::assemble(&model).unwrap();
+    let sys = qov_core::assembly::assemble(&model).unwrap();
     let mut params = ParameterSet::defaults(&model);
     params.set(&model, "speed", 12.5).unwrap();
     let rt = RuntimeModel::new(&sys, &params);

@@ -191,15 +191,15 @@ pub fn expand(input: DeriveInput) -> syn::Result<TokenStream> {
             return Err(combined);
         }
     };
-    let system = qov_core::assemble::assemble(&model)
+    let system = qov_core::assembly::assemble(&model)
         .map_err(|e| syn::Error::new(input.ident.span(), e.to_string()))?;
-    let options = qov_core::codegen::Options {
+    let options = qov_codegen::Options {
         type_name: Some(input.ident.to_string()),
         core_path: core_path(),
         source_path: None,
         emit_struct: false,
     };
-    let generated = qov_core::codegen::generate(&model, &system, &options)
+    let generated = qov_codegen::generate(&model, &system, &options)
         .map_err(|e| syn::Error::new(input.ident.span(), e.to_string()))?;
     Ok(quote!(#generated))
 }

@@ -79,14 +79,14 @@ pub fn expand(input: ModelInput) -> syn::Result<TokenStream> {
             for e in errors {
                 combined.combine(e);
             }
-            let (ir, _) = qov_core::parser::parse(&text);
+            let (ir, _) = qov_core::lang::parser::parse(&text);
             let fallback = std::path::Path::new(&relative)
                 .file_stem()
                 .and_then(|s| s.to_str())
                 .unwrap_or("model")
                 .to_string();
             let type_name = input.name.map(|n| n.to_string()).unwrap_or_else(|| {
-                qov_core::codegen::type_name(&ir.name.map(|n| n.name).unwrap_or(fallback))
+                qov_codegen::type_name(&ir.name.map(|n| n.name).unwrap_or(fallback))
             });
             let stub = syn::Ident::new(&type_name, input.path.span());
             let error = combined.into_compile_error();
@@ -98,14 +98,14 @@ pub fn expand(input: ModelInput) -> syn::Result<TokenStream> {
             });
         }
     };
-    let system = qov_core::assemble::assemble(&model)
+    let system = qov_core::assembly::assemble(&model)
         .map_err(|e| syn::Error::new(input.path.span(), e.to_string()))?;
-    let options = qov_core::codegen::Options {
+    let options = qov_codegen::Options {
         type_name: input.name.map(|n| n.to_string()),
         core_path: core_path(),
         source_path: Some(full_text),
         emit_struct: true,
     };
-    qov_core::codegen::generate(&model, &system, &options)
+    qov_codegen::generate(&model, &system, &options)
         .map_err(|e| syn::Error::new(input.path.span(), e.to_string()))
 }

@@ -2,7 +2,7 @@
 //! `#[derive(Model)]` does the same for a struct whose attributes declare the network.
 //!
 //! Both are thin entry points: they build the model IR, and qov-core validates, assembles and
-//! generates the code (`qov_core::codegen::generate`).
+//! generates the code (`qov_codegen::generate`).
 #![forbid(unsafe_code)]
 
 mod derive;

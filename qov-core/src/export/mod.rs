@@ -13,9 +13,10 @@ pub use modelica::modelica;
 pub use octave::octave;
 pub use python::python;
 
-use crate::assemble::SymbolicSystem;
-use crate::evaluate::{NumericSystem, ParameterSet};
+use crate::assembly::SymbolicSystem;
+use crate::model::ParameterSet;
 use crate::model::{DofKind, Measure, Model, Place};
+use crate::system::NumericSystem;
 use nalgebra::DMatrix;
 
 /// What to export and how it was asked for.

@@ -14,10 +14,10 @@
 //! outputs are the model's outputs in `qov ss` order.
 
 use super::{Export, dof_units, number, one_line, output_unit};
-use crate::ir::ElementKind;
+use crate::model::ir::ElementKind;
+use crate::model::units::Dimension;
 use crate::model::{DofKind, Kinematics, Measure, Model, Place};
 use crate::symbolic::{Notation, SymExpr};
-use crate::units::Dimension;
 use std::collections::{BTreeMap, HashSet};
 use std::fmt::Write as _;
 

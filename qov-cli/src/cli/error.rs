@@ -1,0 +1,144 @@
+//! The errors a subcommand can end with, each rendered as a clear message for stderr.
+
+use qov::{AssembleError, Diagnostics, ParameterError};
+use std::io;
+
+/// Why a subcommand failed. Every variant maps to exit code 1.
+#[derive(Debug, thiserror::Error)]
+pub enum CliError {
+    /// MODEL is neither a built-in name nor a file.
+    #[error(
+        "unknown model `{name}`: it is not a built-in model and no file of that name exists\n  built-in models: {builtins}{}\n  (a path to a .qov file works too, e.g. `./my-car.qov`)",
+        hint.as_ref().map(|h| format!("\n  hint: {h}")).unwrap_or_default()
+    )]
+    UnknownModel {
+        /// The argument given.
+        name: String,
+        /// The built-in model names, comma-separated.
+        builtins: String,
+        /// A near built-in name, if any.
+        hint: Option<String>,
+    },
+    /// A model or parameter file could not be read.
+    #[error("cannot read `{path}`: {source}")]
+    Read {
+        /// The path as given.
+        path: String,
+        /// The I/O error.
+        source: io::Error,
+    },
+    /// The model text has errors; the rendering carries its own `error:` lines.
+    #[error("{}", .0.render())]
+    Diagnostics(Box<Diagnostics>),
+    /// The model validated but its equations could not be built.
+    #[error("cannot assemble model `{model}`: {source}")]
+    Assemble {
+        /// The model's name.
+        model: String,
+        /// Why.
+        source: AssembleError,
+    },
+    /// A `--set` assignment was refused.
+    #[error("in `--set {text}`: {source}")]
+    Set {
+        /// The assignment as given.
+        text: String,
+        /// Why it was refused.
+        source: ParameterError,
+    },
+    /// A parameter file has errors: each is `file:line:column: message`.
+    #[error("{}", errors.join("\nerror: "))]
+    ParameterFile {
+        /// One line per error.
+        errors: Vec<String>,
+    },
+    /// Rust code could not be generated for the model.
+    #[error("cannot generate code for model `{model}`: {reason}")]
+    Codegen {
+        /// The model's name.
+        model: String,
+        /// Why.
+        reason: String,
+    },
+    /// Bad input found by a subcommand (an option value, a road or controller setting): the message says
+    /// what and how to fix it.
+    #[error("{0}")]
+    Invalid(String),
+    /// An output file or folder could not be written.
+    #[error("cannot write `{path}`: {source}")]
+    Write {
+        /// The path.
+        path: String,
+        /// The I/O error.
+        source: io::Error,
+    },
+    /// Serialising the output failed (should not happen).
+    #[error("cannot serialise the output: {0}")]
+    Json(#[from] serde_json::Error),
+}
+
+impl CliError {
+    /// The text for stderr, each error line starting with `error:`.
+    pub fn render(&self) -> String {
+        match self {
+            CliError::Diagnostics(d) => d.render(),
+            other => format!("error: {other}"),
+        }
+    }
+}
+
+impl From<Diagnostics> for CliError {
+    fn from(d: Diagnostics) -> Self {
+        CliError::Diagnostics(Box::new(d))
+    }
+}
+
+impl From<qov::Error> for CliError {
+    /// The library's errors as the command line has always worded them.
+    fn from(e: qov::Error) -> Self {
+        match e {
+            qov::Error::UnknownModel {
+                name,
+                builtins,
+                hint,
+            } => CliError::UnknownModel {
+                name,
+                builtins,
+                hint,
+            },
+            qov::Error::Read { path, source } => CliError::Read { path, source },
+            qov::Error::Model(d) => CliError::Diagnostics(d),
+            qov::Error::Assemble { model, source } => CliError::Assemble { model, source },
+            qov::Error::ParameterFile(e) => e.into(),
+            qov::Error::Road(e) => e.into(),
+            qov::Error::Simulate(e) => super::sim::simulate_error(e),
+            other => CliError::Invalid(other.to_string()),
+        }
+    }
+}
+
+impl From<qov::core::model::parameter_file::ParameterFileError> for CliError {
+    fn from(e: qov::core::model::parameter_file::ParameterFileError) -> Self {
+        use qov::core::model::parameter_file::ParameterFileError;
+        match e {
+            ParameterFileError::Read { path, source } => CliError::Read { path, source },
+            ParameterFileError::Invalid { errors } => CliError::ParameterFile { errors },
+        }
+    }
+}
+
+impl From<qov::core::time::road_spec::RoadSpecError> for CliError {
+    fn from(e: qov::core::time::road_spec::RoadSpecError) -> Self {
+        use qov::core::time::road_spec::RoadSpecError;
+        match e {
+            RoadSpecError::Read { path, source } => CliError::Read { path, source },
+            RoadSpecError::Invalid { message } => CliError::Invalid(message),
+        }
+    }
+}
+
+impl From<qov::core::time::controller_spec::ControllerSpecError> for CliError {
+    fn from(e: qov::core::time::controller_spec::ControllerSpecError) -> Self {
+        CliError::Invalid(e.to_string())
+    }
+}

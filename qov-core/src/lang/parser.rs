@@ -1,0 +1,686 @@
+//! The .qov parser: text to [`ModelIr`], one statement per line, collecting every error it finds.
+//!
+//! The grammar is written down in `docs/qov-language.md`. After an error the parser skips to the next
+//! line, so one bad line costs one diagnostic and the rest of the file is still checked.
+
+use crate::lang::diagnostic::{Diagnostic, did_you_mean};
+use crate::lang::lexer::{Token, TokenKind, tokenize};
+use crate::lang::span::Span;
+use crate::model::ir::*;
+use crate::model::units::{ACCEPTED_UNITS, parse_unit};
+
+/// The statement keywords, for hints.
+pub const KEYWORDS: &[&str] = &[
+    "model", "param", "mass", "rigid", "point", "road", "spring", "damper", "inerter", "actuator",
+    "output",
+];
+
+/// The output kinds, for hints.
+pub const OUTPUT_KINDS: &[&str] = &[
+    "displacement",
+    "velocity",
+    "acceleration",
+    "deflection",
+    "force",
+];
+
+/// Parses a model text into IR; returns the IR built from the good lines and every error found.
+pub fn parse(text: &str) -> (ModelIr, Vec<Diagnostic>) {
+    let (tokens, mut errors) = tokenize(text);
+    let mut p = Parser {
+        tokens,
+        pos: 0,
+        ir: ModelIr::default(),
+        errors: Vec::new(),
+    };
+    p.statements();
+    errors.append(&mut p.errors);
+    (p.ir, errors)
+}
+
+struct Parser {
+    tokens: Vec<Token>,
+    pos: usize,
+    ir: ModelIr,
+    errors: Vec<Diagnostic>,
+}
+
+type PResult<T> = Result<T, Diagnostic>;
+
+impl Parser {
+    fn peek(&self) -> &Token {
+        &self.tokens[self.pos.min(self.tokens.len() - 1)]
+    }
+
+    fn bump(&mut self) -> Token {
+        let t = self.peek().clone();
+        if self.pos < self.tokens.len() - 1 {
+            self.pos += 1;
+        }
+        t
+    }
+
+    fn at_line_end(&self) -> bool {
+        matches!(self.peek().kind, TokenKind::Newline | TokenKind::Eof)
+    }
+
+    fn unexpected(&self, expected: &str) -> Diagnostic {
+        let t = self.peek();
+        Diagnostic::new(
+            t.span,
+            format!("expected {expected}, found {}", t.kind.describe()),
+        )
+        .with_label(format!("expected {expected}"))
+    }
+
+    fn skip_line(&mut self) {
+        while !self.at_line_end() {
+            self.bump();
+        }
+    }
+
+    fn statements(&mut self) {
+        loop {
+            match self.peek().kind.clone() {
+                TokenKind::Eof => break,
+                TokenKind::Newline => {
+                    self.bump();
+                }
+                TokenKind::Ident(word) => {
+                    let start = self.bump().span;
+                    if let Err(e) = self.statement(&word, start) {
+                        self.errors.push(e);
+                        self.skip_line();
+                    } else if !self.at_line_end() {
+                        let e = self.unexpected("the end of the line");
+                        self.errors
+                            .push(e.with_hint("write one statement per line"));
+                        self.skip_line();
+                    }
+                }
+                _ => {
+                    let e = self.unexpected("a statement keyword");
+                    self.errors.push(e.with_hint(format!(
+                        "statements start with one of: {}",
+                        KEYWORDS.join(", ")
+                    )));
+                    self.skip_line();
+                }
+            }
+        }
+    }
+
+    fn statement(&mut self, word: &str, start: Span) -> PResult<()> {
+        match word {
+            "model" => self.model(start),
+            "param" => self.param(start),
+            "mass" => self.body(start, false),
+            "rigid" => self.body(start, true),
+            "point" => self.point(start),
+            "road" => self.road(start),
+            "spring" => self.element(start, ElementKind::Spring),
+            "damper" => self.element(start, ElementKind::Damper),
+            "inerter" => self.element(start, ElementKind::Inerter),
+            "actuator" => self.actuator(start),
+            "output" => self.output(start),
+            other => Err(
+                Diagnostic::new(start, format!("unknown statement `{other}`"))
+                    .with_label("expected a statement keyword")
+                    .with_hint(
+                        did_you_mean(other, KEYWORDS.iter().copied()).unwrap_or_else(|| {
+                            format!("statements start with one of: {}", KEYWORDS.join(", "))
+                        }),
+                    ),
+            ),
+        }
+    }
+
+    fn ident(&mut self, what: &str) -> PResult<Ident> {
+        match self.peek().kind.clone() {
+            TokenKind::Ident(name) => {
+                let t = self.bump();
+                Ok(Ident::new(name, t.span))
+            }
+            _ => Err(self.unexpected(what)),
+        }
+    }
+
+    fn punct(&mut self, c: char) -> PResult<Span> {
+        if self.peek().kind == TokenKind::Punct(c) {
+            Ok(self.bump().span)
+        } else {
+            Err(self.unexpected(&format!("`{c}`")))
+        }
+    }
+
+    fn link(&mut self) -> PResult<()> {
+        if self.peek().kind == TokenKind::Link {
+            self.bump();
+            Ok(())
+        } else {
+            Err(self
+                .unexpected("`--` between the two ends")
+                .with_hint("write the ends as `upper -- lower`"))
+        }
+    }
+
+    /// An optional trailing description string.
+    fn description(&mut self) -> Option<String> {
+        if let TokenKind::Str(s) = self.peek().kind.clone() {
+            self.bump();
+            Some(s)
+        } else {
+            None
+        }
+    }
+
+    fn span_from(&self, start: Span) -> Span {
+        let prev = self.tokens[self.pos.saturating_sub(1)].span;
+        start.join(prev)
+    }
+
+    fn model(&mut self, _start: Span) -> PResult<()> {
+        let name = self.ident("the model's name")?;
+        let description = self.description();
+        if let Some(prev) = &self.ir.name {
+            return Err(
+                Diagnostic::new(name.span, "a second `model` line").with_hint(format!(
+                    "the model is already named `{}`; keep one `model` line",
+                    prev.name
+                )),
+            );
+        }
+        self.ir.name = Some(name);
+        self.ir.description = description;
+        Ok(())
+    }
+
+    fn param(&mut self, start: Span) -> PResult<()> {
+        let name = self.ident("the parameter's name")?;
+        self.punct('=')
+            .map_err(|e| e.with_hint("write `param NAME = VALUE UNIT \"description\"`"))?;
+        let negative = if self.peek().kind == TokenKind::Punct('-') {
+            Some(self.bump().span)
+        } else {
+            None
+        };
+        let (text, mut value_span) = match self.peek().kind.clone() {
+            TokenKind::Number(s) => (s, self.bump().span),
+            _ => {
+                return Err(self.unexpected("a number").with_hint(
+                    "values are finite decimal numbers such as 186700, 6.184 or 1.5e-3",
+                ));
+            }
+        };
+        let mut value = parse_number(&text).ok_or_else(|| {
+            Diagnostic::new(value_span, format!("`{text}` is not a valid number"))
+                .with_hint("write a decimal number such as 186700, 6.184 or 1.5e-3")
+        })?;
+        if let Some(neg) = negative {
+            value = -value;
+            value_span = neg.join(value_span);
+        }
+        if !value.is_finite() {
+            return Err(Diagnostic::new(
+                value_span,
+                format!("`{text}` is too large to be a finite number"),
+            ));
+        }
+        // The unit is the raw text between the value and the description, comment or end of line.
+        let unit_start = self.pos;
+        while !self.at_line_end() && !matches!(self.peek().kind, TokenKind::Str(_)) {
+            self.bump();
+        }
+        if self.pos == unit_start {
+            return Err(self.unexpected("a unit").with_hint(format!(
+                "give the unit after the value; one of {ACCEPTED_UNITS}"
+            )));
+        }
+        let unit_span = self.tokens[unit_start]
+            .span
+            .join(self.tokens[self.pos - 1].span);
+        let unit_text = self.unit_text(unit_start, self.pos);
+        let unit = parse_unit(&unit_text).map_err(|why| {
+            Diagnostic::new(unit_span, format!("unknown unit `{unit_text}`: {why}"))
+                .with_label("expected a unit")
+                .with_hint(format!("units are {ACCEPTED_UNITS}"))
+        })?;
+        let description = self.description();
+        let span = self.span_from(start);
+        self.ir.parameters.push(Parameter {
+            name,
+            value,
+            value_span,
+            unit,
+            unit_text,
+            unit_span,
+            description,
+            span,
+        });
+        Ok(())
+    }
+
+    /// Rebuilds a unit's text from its tokens, keeping spaces only where the source had them.
+    fn unit_text(&self, from: usize, to: usize) -> String {
+        let mut s = String::new();
+        for i in from..to {
+            if i > from && self.tokens[i].span.start > self.tokens[i - 1].span.end {
+                s.push(' ');
+            }
+            match &self.tokens[i].kind {
+                TokenKind::Ident(t) | TokenKind::Number(t) => s.push_str(t),
+                TokenKind::Punct(c) => s.push(*c),
+                TokenKind::Link => s.push_str("--"),
+                other => s.push_str(&other.describe()),
+            }
+        }
+        s
+    }
+
+    /// `key = value` pairs until a description string or the end of the line.
+    fn attributes(
+        &mut self,
+        allowed: &[&str],
+        expressions: &[&str],
+    ) -> PResult<Vec<(Ident, Attr)>> {
+        let mut out: Vec<(Ident, Attr)> = Vec::new();
+        while !self.at_line_end() && !matches!(self.peek().kind, TokenKind::Str(_)) {
+            let key = self.ident(&format!("an attribute ({})", allowed.join(", ")))?;
+            if !allowed.contains(&key.name.as_str()) {
+                return Err(
+                    Diagnostic::new(key.span, format!("unknown attribute `{}`", key.name))
+                        .with_label("not an attribute of this statement")
+                        .with_hint(
+                            did_you_mean(&key.name, allowed.iter().copied()).unwrap_or_else(|| {
+                                format!("the attributes here are: {}", allowed.join(", "))
+                            }),
+                        ),
+                );
+            }
+            if let Some((first, _)) = out.iter().find(|(k, _)| k.name == key.name) {
+                return Err(Diagnostic::new(
+                    key.span,
+                    format!("attribute `{}` given twice", key.name),
+                )
+                .with_note(first.span, "first given")
+                .with_hint("keep one of the two"));
+            }
+            self.punct('=')
+                .map_err(|e| e.with_hint(format!("write `{} = ...`", key.name)))?;
+            let value = if expressions.contains(&key.name.as_str()) {
+                Attr::Expr(self.expr()?)
+            } else {
+                Attr::Name(self.ident("a name")?)
+            };
+            out.push((key, value));
+        }
+        Ok(out)
+    }
+
+    fn body(&mut self, start: Span, rigid: bool) -> PResult<()> {
+        let name = self.ident("the body's name")?;
+        let allowed: &[&str] = if rigid {
+            &[
+                "heave",
+                "mass",
+                "pitch",
+                "pitch_inertia",
+                "roll",
+                "roll_inertia",
+            ]
+        } else {
+            &["dof", "mass"]
+        };
+        let attrs = self.attributes(allowed, &[])?;
+        let description = self.description();
+        let span = self.span_from(start);
+        let get = |k: &str| {
+            attrs
+                .iter()
+                .find(|(key, _)| key.name == k)
+                .map(|(_, v)| match v {
+                    Attr::Name(i) => i.clone(),
+                    Attr::Expr(e) => Ident::new(e.to_text(), e.span),
+                })
+        };
+        let missing = |k: &str, example: &str| {
+            Diagnostic::new(name.span, format!("body `{}` has no `{k}`", name.name))
+                .with_label(format!("missing `{k} = ...`"))
+                .with_hint(format!("add `{k} = {example}`"))
+        };
+        let heave_key = if rigid { "heave" } else { "dof" };
+        let heave = get(heave_key).ok_or_else(|| missing(heave_key, "z1"))?;
+        let mass = get("mass").ok_or_else(|| missing("mass", "m1"))?;
+        let kind = if rigid {
+            let rotation = |dof: &str, inertia: &str| -> PResult<Option<Rotation>> {
+                match (get(dof), get(inertia)) {
+                    (None, None) => Ok(None),
+                    (Some(dof), Some(inertia)) => Ok(Some(Rotation { dof, inertia })),
+                    (Some(d), None) => Err(Diagnostic::new(
+                        d.span,
+                        format!("`{dof}` without `{inertia}`"),
+                    )
+                    .with_hint(format!("add `{inertia} = NAME`, a parameter in kg*m^2"))),
+                    (None, Some(i)) => Err(Diagnostic::new(
+                        i.span,
+                        format!("`{inertia}` without `{dof}`"),
+                    )
+                    .with_hint(format!("add `{dof} = NAME` to name the rotational DOF"))),
+                }
+            };
+            BodyKind::Rigid {
+                pitch: rotation("pitch", "pitch_inertia")?,
+                roll: rotation("roll", "roll_inertia")?,
+            }
+        } else {
+            BodyKind::PointMass
+        };
+        self.ir.bodies.push(Body {
+            name,
+            heave,
+            mass,
+            kind,
+            description,
+            span,
+        });
+        Ok(())
+    }
+
+    fn point(&mut self, start: Span) -> PResult<()> {
+        let name = self.ident("the point's name")?;
+        match self.peek().kind.clone() {
+            TokenKind::Ident(w) if w == "on" => {
+                self.bump();
+            }
+            _ => {
+                return Err(self
+                    .unexpected("`on`")
+                    .with_hint("write `point NAME on BODY x = ... y = ...`"));
+            }
+        }
+        let body = self.ident("the body the point is on")?;
+        let attrs = self.attributes(&["x", "y"], &["x", "y"])?;
+        let description = self.description();
+        let span = self.span_from(start);
+        let get = |k: &str| {
+            attrs
+                .iter()
+                .find(|(key, _)| key.name == k)
+                .and_then(|(_, v)| match v {
+                    Attr::Expr(e) => Some(e.clone()),
+                    Attr::Name(_) => None,
+                })
+        };
+        self.ir.points.push(Point {
+            name,
+            body,
+            x: get("x"),
+            y: get("y"),
+            description,
+            span,
+        });
+        Ok(())
+    }
+
+    fn road(&mut self, start: Span) -> PResult<()> {
+        let name = self.ident("the road channel's name")?;
+        let attrs = self.attributes(&["delay", "track"], &["delay"])?;
+        let description = self.description();
+        let span = self.span_from(start);
+        let mut delay = None;
+        let mut track = None;
+        for (_, value) in attrs {
+            match value {
+                Attr::Expr(e) => delay = Some(e),
+                Attr::Name(n) => track = Some(n),
+            }
+        }
+        self.ir.roads.push(Road {
+            name,
+            delay,
+            track,
+            description,
+            span,
+        });
+        Ok(())
+    }
+
+    fn element(&mut self, start: Span, kind: ElementKind) -> PResult<()> {
+        let first = self.ident(&format!(
+            "the {}'s coefficient (a parameter)",
+            kind.keyword()
+        ))?;
+        let (name, coefficient) = if self.peek().kind == TokenKind::Punct('=') {
+            self.bump();
+            (first, self.ident("the coefficient (a parameter)")?)
+        } else {
+            (first.clone(), first)
+        };
+        let from = self.ident("the first end (a body, point, road or `ground`)")?;
+        self.link()?;
+        let to = self.ident("the second end (a body, point, road or `ground`)")?;
+        let description = self.description();
+        let span = self.span_from(start);
+        self.ir.elements.push(Element {
+            kind,
+            name,
+            coefficient,
+            from,
+            to,
+            description,
+            span,
+        });
+        Ok(())
+    }
+
+    fn actuator(&mut self, start: Span) -> PResult<()> {
+        let name = self.ident("the actuator's name")?;
+        let upper = self.ident("the upper end (receives -f)")?;
+        self.link()?;
+        let lower = self.ident("the lower end (receives +f)")?;
+        let description = self.description();
+        let span = self.span_from(start);
+        self.ir.actuators.push(Actuator {
+            name,
+            upper,
+            lower,
+            description,
+            span,
+        });
+        Ok(())
+    }
+
+    fn output(&mut self, start: Span) -> PResult<()> {
+        let name = self.ident("the output's name")?;
+        self.punct('=')
+            .map_err(|e| e.with_hint("write `output NAME = KIND(...)`"))?;
+        let kind_name = self.ident(&format!("an output kind ({})", OUTPUT_KINDS.join(", ")))?;
+        self.punct('(')?;
+        let a = self.ident("a name")?;
+        let b = if self.peek().kind == TokenKind::Punct(',') {
+            self.bump();
+            Some(self.ident("a name")?)
+        } else {
+            None
+        };
+        let close = self.punct(')')?;
+        let args_span = a.span.join(close);
+        let one = |b: Option<Ident>, k: &str| -> PResult<Ident> {
+            match b {
+                None => Ok(a.clone()),
+                Some(b) => Err(Diagnostic::new(b.span, format!("`{k}` takes one argument"))
+                    .with_hint(format!("write `{k}({})`", a.name))),
+            }
+        };
+        let kind = match kind_name.name.as_str() {
+            "displacement" => OutputKind::Displacement(one(b, "displacement")?),
+            "velocity" => OutputKind::Velocity(one(b, "velocity")?),
+            "acceleration" => OutputKind::Acceleration(one(b, "acceleration")?),
+            "force" => OutputKind::Force(one(b, "force")?),
+            "deflection" => match b {
+                Some(b) => OutputKind::Deflection(a, b),
+                None => {
+                    return Err(Diagnostic::new(args_span, "`deflection` takes two places")
+                        .with_hint(format!(
+                            "write `deflection({}, OTHER)`: the first minus the second",
+                            a.name
+                        )));
+                }
+            },
+            other => {
+                return Err(Diagnostic::new(
+                    kind_name.span,
+                    format!("unknown output kind `{other}`"),
+                )
+                .with_label("expected an output kind")
+                .with_hint(
+                    did_you_mean(other, OUTPUT_KINDS.iter().copied())
+                        .unwrap_or_else(|| format!("the kinds are: {}", OUTPUT_KINDS.join(", "))),
+                ));
+            }
+        };
+        let description = self.description();
+        let span = self.span_from(start);
+        self.ir.outputs.push(Output {
+            name,
+            kind,
+            description,
+            span,
+        });
+        Ok(())
+    }
+
+    // expr := term (('+'|'-') term)* ; term := unary (('*'|'/') unary)* ; unary := '-' unary | atom
+    fn expr(&mut self) -> PResult<Expr> {
+        self.binary(['+', '-'], Self::term)
+    }
+
+    fn term(&mut self) -> PResult<Expr> {
+        self.binary(['*', '/'], Self::unary)
+    }
+
+    /// A left-associative chain of `operand (op operand)*` with the two operators of one precedence level.
+    fn binary(&mut self, ops: [char; 2], operand: fn(&mut Self) -> PResult<Expr>) -> PResult<Expr> {
+        let mut lhs = operand(self)?;
+        while let TokenKind::Punct(op) = self.peek().kind
+            && ops.contains(&op)
+        {
+            self.bump();
+            let rhs = operand(self)?;
+            let span = lhs.span.join(rhs.span);
+            lhs = Expr {
+                node: ExprNode::Binary(op, Box::new(lhs), Box::new(rhs)),
+                span,
+            };
+        }
+        Ok(lhs)
+    }
+
+    fn unary(&mut self) -> PResult<Expr> {
+        if self.peek().kind == TokenKind::Punct('-') {
+            let start = self.bump().span;
+            let inner = self.unary()?;
+            let span = start.join(inner.span);
+            return Ok(Expr {
+                node: ExprNode::Negate(Box::new(inner)),
+                span,
+            });
+        }
+        match self.peek().kind.clone() {
+            TokenKind::Number(s) => {
+                let span = self.bump().span;
+                if parse_number(&s).is_none_or(|v| !v.is_finite()) {
+                    return Err(Diagnostic::new(
+                        span,
+                        format!("`{s}` is not a valid number"),
+                    ));
+                }
+                Ok(Expr {
+                    node: ExprNode::Number(s),
+                    span,
+                })
+            }
+            TokenKind::Ident(s) => {
+                let span = self.bump().span;
+                Ok(Expr {
+                    node: ExprNode::Parameter(s),
+                    span,
+                })
+            }
+            TokenKind::Punct('(') => {
+                let open = self.bump().span;
+                let inner = self.expr()?;
+                let close = self.punct(')')?;
+                Ok(Expr {
+                    node: inner.node,
+                    span: open.join(close),
+                })
+            }
+            _ => Err(self.unexpected("a number, a parameter or `(`")),
+        }
+    }
+}
+
+enum Attr {
+    Name(Ident),
+    Expr(Expr),
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn parses_every_statement() {
+        let text = r#"
+model demo "a demo"
+param m = 10 kg "mass"   # comment
+param k = 1e4 N/m
+param c = 100 N*s/m
+param a = -1.2 m
+param I = 20 kg*m^2
+param tw = 3 m
+mass wheel dof = zu mass = m "wheel"
+rigid body heave = zb mass = m pitch = th pitch_inertia = I "the body"
+point front on body x = a/2 + 0.1
+road zr delay = tw / 2 "road"
+spring k wheel -- zr
+damper susp = c body -- wheel
+inerter k front -- ground
+actuator fd body -- wheel
+output d = deflection(body, wheel)
+output f = force(k)
+"#;
+        let (ir, errors) = parse(text);
+        assert!(errors.is_empty(), "{errors:?}");
+        assert_eq!(ir.name.as_ref().map(|n| n.name.as_str()), Some("demo"));
+        assert_eq!(ir.parameters.len(), 6);
+        assert_eq!(ir.parameters[3].value, -1.2);
+        assert_eq!(ir.parameters[2].unit_text, "N*s/m");
+        assert_eq!(ir.parameters[0].description.as_deref(), Some("mass"));
+        assert_eq!(ir.bodies.len(), 2);
+        assert!(matches!(
+            ir.bodies[1].kind,
+            BodyKind::Rigid {
+                pitch: Some(_),
+                roll: None
+            }
+        ));
+        assert_eq!(
+            ir.points[0].x.as_ref().map(Expr::to_text).as_deref(),
+            Some("a / 2 + 0.1")
+        );
+        assert_eq!(ir.elements[1].name.name, "susp");
+        assert_eq!(ir.elements[1].coefficient.name, "c");
+        assert_eq!(ir.outputs.len(), 2);
+        assert_eq!(ir.roads[0].delay.as_ref().unwrap().evaluate(&|_| 3.0), 1.5);
+    }
+
+    #[test]
+    fn reports_every_bad_line() {
+        let (_, errors) =
+            parse("param = 1 kg\nsprung k a -- b\nparam m = 1 furlong\nmass x dof = z\n");
+        assert_eq!(errors.len(), 4, "{errors:#?}");
+        assert!(errors[1].hint.as_deref().unwrap().contains("spring"));
+    }
+}

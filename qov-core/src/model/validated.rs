@@ -1,0 +1,299 @@
+//! The validated model: names resolved to indices, kinematics of every place, ready for assembly.
+
+use crate::model::ir::{ElementKind, Expr};
+use crate::model::units::Dimension;
+use crate::symbolic::Poly;
+use serde::Serialize;
+
+/// A model that passed validation.
+#[derive(Debug, Clone)]
+pub struct Model {
+    /// The model's name.
+    pub name: String,
+    /// What the model is.
+    pub description: Option<String>,
+    /// Parameters in declaration order.
+    pub parameters: Vec<ParameterInfo>,
+    /// Bodies in declaration order.
+    pub bodies: Vec<BodyInfo>,
+    /// Degrees of freedom in state order (each body's heave, then pitch, then roll).
+    pub dofs: Vec<Dof>,
+    /// Road (prescribed displacement) inputs.
+    pub roads: Vec<RoadInfo>,
+    /// Springs, dampers, inerters.
+    pub elements: Vec<ElementInfo>,
+    /// Actuator force inputs.
+    pub actuators: Vec<ActuatorInfo>,
+    /// Outputs: every DOF's displacement first (named by the DOF), then the declared ones.
+    pub outputs: Vec<OutputInfo>,
+}
+
+/// What a parameter is used as, which fixes the values it may take.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Role {
+    /// A body's mass: positive.
+    Mass,
+    /// A moment of inertia: positive.
+    Inertia,
+    /// A spring stiffness: positive.
+    Stiffness,
+    /// A damping coefficient: non-negative.
+    Damping,
+    /// An inerter's inertance: positive.
+    Inertance,
+    /// A lever arm or length: any finite value.
+    Length,
+    /// Used in a delay: any finite value (the delay itself must be non-negative).
+    Delay,
+    /// Not used by the model's equations (e.g. a controller gain kept beside the model).
+    Unused,
+}
+
+impl Role {
+    /// Checks a value for this role; the error says what is wrong and how to fix it.
+    pub fn check(self, name: &str, value: f64) -> Result<(), String> {
+        if !value.is_finite() {
+            return Err(format!(
+                "parameter `{name}` must be a finite number, found {value}"
+            ));
+        }
+        let (ok, what) = match self {
+            Role::Mass => (value > 0.0, "a mass, must be positive"),
+            Role::Inertia => (value > 0.0, "a moment of inertia, must be positive"),
+            Role::Stiffness => (value > 0.0, "a stiffness, must be positive"),
+            Role::Inertance => (value > 0.0, "an inertance, must be positive"),
+            Role::Damping => (value >= 0.0, "a damping coefficient, must not be negative"),
+            Role::Length | Role::Delay | Role::Unused => (true, ""),
+        };
+        if ok {
+            Ok(())
+        } else {
+            Err(format!("parameter `{name}`, {what}; found {value}"))
+        }
+    }
+}
+
+/// A parameter with its default value.
+#[derive(Debug, Clone, Serialize)]
+pub struct ParameterInfo {
+    /// Its symbol.
+    pub name: String,
+    /// Default value (SI).
+    pub value: f64,
+    /// Its dimension.
+    pub unit: Dimension,
+    /// The unit as written.
+    pub unit_text: String,
+    /// What it is.
+    pub description: Option<String>,
+    /// What the model uses it as.
+    pub role: Role,
+}
+
+/// A body and its DOFs.
+#[derive(Debug, Clone, Serialize)]
+pub struct BodyInfo {
+    /// Its name.
+    pub name: String,
+    /// What it is.
+    pub description: Option<String>,
+    /// Index of its mass parameter.
+    pub mass: usize,
+    /// Indices of its DOFs into [`Model::dofs`] (heave first).
+    pub dofs: Vec<usize>,
+    /// Whether it was declared `rigid`.
+    pub rigid: bool,
+}
+
+/// What kind of motion a DOF is.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum DofKind {
+    /// Vertical translation, m.
+    Heave,
+    /// Rotation about the lateral axis, rad, nose up positive.
+    Pitch,
+    /// Rotation about the longitudinal axis, rad, left side up positive.
+    Roll,
+}
+
+/// One degree of freedom.
+#[derive(Debug, Clone, Serialize)]
+pub struct Dof {
+    /// Its name, e.g. `z1`.
+    pub name: String,
+    /// Index of its body.
+    pub body: usize,
+    /// Heave, pitch or roll.
+    pub kind: DofKind,
+    /// Index of its inertia parameter (the mass for heave).
+    pub inertia: usize,
+}
+
+/// A road input channel.
+#[derive(Debug, Clone, Serialize)]
+pub struct RoadInfo {
+    /// Its name.
+    pub name: String,
+    /// What it is.
+    pub description: Option<String>,
+    /// Its delay against the road profile (s), if any.
+    #[serde(skip)]
+    pub delay: Option<Expr>,
+    /// The wheel track it follows.
+    pub track: Track,
+}
+
+/// The two wheel tracks of a road; a car's left and right wheels may see different profiles.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Track {
+    /// The left track (and the only one of a quarter or half car).
+    #[default]
+    Left,
+    /// The right track.
+    Right,
+}
+
+/// The vertical displacement of a place as a linear combination of DOFs and at most one road channel.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct Kinematics {
+    /// (DOF index, coefficient) pairs; coefficients are polynomials in lever-arm parameters.
+    pub dofs: Vec<(usize, Poly)>,
+    /// The road channel the place follows, if it is a road.
+    pub road: Option<usize>,
+}
+
+impl Kinematics {
+    /// The coefficient of DOF `j` (zero when absent).
+    pub fn coefficient(&self, j: usize) -> Poly {
+        self.dofs
+            .iter()
+            .find(|(d, _)| *d == j)
+            .map(|(_, c)| c.clone())
+            .unwrap_or_default()
+    }
+
+    /// The coefficients over all `n` DOFs.
+    pub fn dense(&self, n: usize) -> Vec<Poly> {
+        (0..n).map(|j| self.coefficient(j)).collect()
+    }
+
+    /// Whether the place moves with no DOF (ground or a road).
+    pub fn is_fixed(&self) -> bool {
+        self.dofs.is_empty()
+    }
+}
+
+/// A resolved place: a body's reference point, a point on a body, a road or the ground.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Place {
+    /// The name it was referred to by.
+    pub name: String,
+    /// Its vertical displacement.
+    pub kinematics: Kinematics,
+}
+
+/// A resolved element.
+#[derive(Debug, Clone)]
+pub struct ElementInfo {
+    /// Spring, damper or inerter.
+    pub kind: ElementKind,
+    /// Its name.
+    pub name: String,
+    /// Index of its coefficient parameter.
+    pub coefficient: usize,
+    /// First end.
+    pub from: Place,
+    /// Second end.
+    pub to: Place,
+    /// What it is.
+    pub description: Option<String>,
+}
+
+/// A resolved actuator.
+#[derive(Debug, Clone)]
+pub struct ActuatorInfo {
+    /// Its name (the control input's name).
+    pub name: String,
+    /// The end receiving -f.
+    pub upper: Place,
+    /// The end receiving +f.
+    pub lower: Place,
+    /// What it is.
+    pub description: Option<String>,
+}
+
+/// What an output measures, resolved.
+#[derive(Debug, Clone)]
+pub enum Measure {
+    /// Vertical displacement of a place.
+    Displacement(Place),
+    /// Vertical velocity of a place.
+    Velocity(Place),
+    /// Vertical acceleration of a place.
+    Acceleration(Place),
+    /// First place's displacement minus the second's.
+    Deflection(Place, Place),
+    /// Force of an element on its first end (index into [`Model::elements`]).
+    ElementForce(usize),
+    /// An actuator's force (index into [`Model::actuators`]).
+    ActuatorForce(usize),
+}
+
+/// A named output.
+#[derive(Debug, Clone)]
+pub struct OutputInfo {
+    /// Its name.
+    pub name: String,
+    /// What it is.
+    pub description: Option<String>,
+    /// What it measures.
+    pub measure: Measure,
+}
+
+impl Model {
+    /// Number of DOFs.
+    pub fn dof_count(&self) -> usize {
+        self.dofs.len()
+    }
+
+    /// Number of states (two per DOF).
+    pub fn state_count(&self) -> usize {
+        2 * self.dofs.len()
+    }
+
+    /// State names in order: `z1`, `z1_dot`, `z2`, ...
+    pub fn state_names(&self) -> Vec<String> {
+        self.dofs
+            .iter()
+            .flat_map(|d| [d.name.clone(), format!("{}_dot", d.name)])
+            .collect()
+    }
+
+    /// Index of a parameter by name.
+    pub fn parameter_index(&self, name: &str) -> Option<usize> {
+        self.parameters.iter().position(|p| p.name == name)
+    }
+
+    /// Index of a DOF by name.
+    pub fn dof_index(&self, name: &str) -> Option<usize> {
+        self.dofs.iter().position(|d| d.name == name)
+    }
+
+    /// Index of an output by name.
+    pub fn output_index(&self, name: &str) -> Option<usize> {
+        self.outputs.iter().position(|o| o.name == name)
+    }
+
+    /// Default parameter values, in declaration order.
+    pub fn default_values(&self) -> Vec<f64> {
+        self.parameters.iter().map(|p| p.value).collect()
+    }
+
+    /// Total mass of all bodies at the given parameter values.
+    pub fn total_mass(&self, values: &[f64]) -> f64 {
+        self.bodies.iter().map(|b| values[b.mass]).sum()
+    }
+}

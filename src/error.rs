@@ -1,0 +1,98 @@
+//! The one error type of the high-level API: every way a [`Plant`](crate::Plant) call can be refused.
+
+use qov_core::Diagnostics;
+use qov_core::assembly::AssembleError;
+use qov_core::freq::frequency::FrequencyError;
+use qov_core::freq::modal::ModalError;
+use qov_core::freq::sine_sweep::SweepError;
+use qov_core::freq::spectral::SpectralError;
+use qov_core::lang::diagnostic::UnknownName;
+use qov_core::model::ParameterError;
+use qov_core::model::parameter_file::ParameterFileError;
+use qov_core::time::control::ControlError;
+use qov_core::time::controller_spec::ControllerSpecError;
+use qov_core::time::road::RoadError;
+use qov_core::time::road_spec::RoadSpecError;
+use qov_core::time::simulate::SimulateError;
+
+/// Why a high-level call was refused; each message names the place and the fix.
+#[derive(Debug, thiserror::Error)]
+pub enum Error {
+    /// A model name that is neither a built-in model nor a file.
+    #[error(
+        "unknown model `{name}`: it is not a built-in model and no file of that name exists\n  built-in models: {builtins}{}\n  (a path to a .qov file works too, e.g. `./my-car.qov`)",
+        hint.as_ref().map(|h| format!("\n  hint: {h}")).unwrap_or_default()
+    )]
+    UnknownModel {
+        /// The name given.
+        name: String,
+        /// The built-in models, comma-separated.
+        builtins: String,
+        /// A suggestion.
+        hint: Option<String>,
+    },
+    /// A model file could not be read.
+    #[error("cannot read `{path}`: {source}")]
+    Read {
+        /// The path as given.
+        path: String,
+        /// Why.
+        source: std::io::Error,
+    },
+    /// The model text has errors, each at its place.
+    #[error("{}", .0.render())]
+    Model(Box<Diagnostics>),
+    /// The model validated but its equations could not be built.
+    #[error("cannot assemble model `{model}`: {source}")]
+    Assemble {
+        /// The model's name.
+        model: String,
+        /// Why.
+        source: AssembleError,
+    },
+    /// A parameter assignment was refused.
+    #[error(transparent)]
+    Parameter(#[from] ParameterError),
+    /// A parameter file was refused.
+    #[error(transparent)]
+    ParameterFile(#[from] ParameterFileError),
+    /// A name (an output, a DOF, a tyre) is not the model's.
+    #[error(transparent)]
+    UnknownName(#[from] UnknownName),
+    /// A road spec was refused.
+    #[error(transparent)]
+    Road(#[from] RoadSpecError),
+    /// A controller spec was refused.
+    #[error(transparent)]
+    Controller(#[from] ControllerSpecError),
+    /// The controller does not fit the model.
+    #[error(transparent)]
+    Control(#[from] ControlError),
+    /// The simulation could not start or did not finish.
+    #[error(transparent)]
+    Simulate(#[from] SimulateError),
+    /// Modal analysis failed.
+    #[error(transparent)]
+    Modal(#[from] ModalError),
+    /// A frequency response failed.
+    #[error(transparent)]
+    Frequency(#[from] FrequencyError),
+    /// A road channel's delay or profile is out of range.
+    #[error(transparent)]
+    RoadInput(#[from] RoadError),
+    /// The controller-in-the-loop sine sweep could not run.
+    #[error("sine sweep: {0}")]
+    SineSweep(#[from] SweepError),
+    /// A random-road RMS failed.
+    #[error(transparent)]
+    Spectral(#[from] SpectralError),
+}
+
+impl From<Diagnostics> for Error {
+    fn from(d: Diagnostics) -> Self {
+        Error::Model(Box::new(d))
+    }
+}
+
+/// The result of a high-level call.
+pub type Result<T, E = Error> = std::result::Result<T, E>;
