@@ -2,7 +2,6 @@
 #![forbid(unsafe_code)]
 
 use qov_core::model::ParameterError;
-use qov_core::system::state_space::StateSpace;
 
 qov_derive::model!("quarter-2dof.qov");
 qov_derive::model!("quarter-3dof.qov");
@@ -11,13 +10,7 @@ qov_derive::model!("half-car.qov");
 qov_derive::model!("full-car.qov");
 qov_derive::model!("full-car-passenger.qov");
 
-/// Work to do on a built-in model's generated state space, whatever its concrete type.
-pub trait Visitor {
-    /// What the work returns.
-    type Output;
-    /// Does the work on the generated system.
-    fn visit<M: StateSpace + Sync>(self, system: &M) -> Self::Output;
-}
+pub use qov_core::system::engine::{BuiltinModel, Visitor};
 
 /// Runs `visitor` on the generated system of the built-in model `name` with parameters set by name, or
 /// returns `None` when `name` is not a built-in model (use the run-time evaluator then).
@@ -50,17 +43,6 @@ pub fn with_generated<'a, V: Visitor>(
         "full-car" => FullCar,
         "full-car-passenger" => FullCarPassenger,
     }
-}
-
-/// A built-in model: its name (as used on the command line), its file name and its text.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub struct BuiltinModel {
-    /// The name used on the command line, e.g. `quarter-7dof`.
-    pub name: &'static str,
-    /// The file under `models/`.
-    pub file: &'static str,
-    /// The model text.
-    pub text: &'static str,
 }
 
 /// Every built-in model, in the order `qov list` shows them.
@@ -107,9 +89,28 @@ pub fn builtin(name: &str) -> Option<&'static BuiltinModel> {
     BUILTIN.iter().find(|m| m.name == name)
 }
 
+/// qov's built-in models and their generated types, for [`qov_core::Plant`].
+#[derive(Debug, Clone, Copy, Default)]
+pub struct Builtins;
+
+impl qov_core::system::engine::Registry for Builtins {
+    fn builtins() -> &'static [BuiltinModel] {
+        BUILTIN
+    }
+
+    fn with_generated<'a, V: Visitor>(
+        name: &str,
+        parameters: impl IntoIterator<Item = (&'a str, f64)>,
+        visitor: V,
+    ) -> Option<Result<V::Output, ParameterError>> {
+        with_generated(name, parameters, visitor)
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+    use qov_core::system::state_space::StateSpace;
 
     #[test]
     fn every_builtin_model_has_a_generated_type() {

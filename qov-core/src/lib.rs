@@ -7,6 +7,7 @@ pub mod export;
 pub mod freq;
 pub mod lang;
 pub mod model;
+pub mod plant;
 pub mod study;
 pub mod symbolic;
 pub mod system;
@@ -15,6 +16,9 @@ pub mod time;
 pub use lang::diagnostic::{Diagnostic, Diagnostics};
 pub use lang::span::SourceFile;
 pub use model::Model;
+pub use plant::error::{Error, Result};
+pub use plant::{ExportFormat, Plant, Run, Source};
+pub use system::engine::Engine;
 
 /// Parses and validates a model text; `name` is shown in diagnostics (a path or a built-in name).
 pub fn load(name: &str, text: &str) -> Result<Model, Diagnostics> {

@@ -1,19 +1,19 @@
 //! The one error type of the high-level API: every way a [`Plant`](crate::Plant) call can be refused.
 
-use qov_core::Diagnostics;
-use qov_core::assembly::AssembleError;
-use qov_core::freq::frequency::FrequencyError;
-use qov_core::freq::modal::ModalError;
-use qov_core::freq::sine_sweep::SweepError;
-use qov_core::freq::spectral::SpectralError;
-use qov_core::lang::diagnostic::UnknownName;
-use qov_core::model::ParameterError;
-use qov_core::model::parameter_file::ParameterFileError;
-use qov_core::time::control::ControlError;
-use qov_core::time::controller_spec::ControllerSpecError;
-use qov_core::time::road::RoadError;
-use qov_core::time::road_spec::RoadSpecError;
-use qov_core::time::simulate::SimulateError;
+use crate::Diagnostics;
+use crate::assembly::AssembleError;
+use crate::freq::frequency::FrequencyError;
+use crate::freq::modal::ModalError;
+use crate::freq::sine_sweep::SweepError;
+use crate::freq::spectral::SpectralError;
+use crate::lang::diagnostic::UnknownName;
+use crate::model::ParameterError;
+use crate::model::parameter_file::ParameterFileError;
+use crate::time::control::ControlError;
+use crate::time::controller_spec::ControllerSpecError;
+use crate::time::road::RoadError;
+use crate::time::road_spec::RoadSpecError;
+use crate::time::simulate::SimulateError;
 
 /// Why a high-level call was refused; each message names the place and the fix.
 #[derive(Debug, thiserror::Error)]
@@ -49,6 +49,14 @@ pub enum Error {
         model: String,
         /// Why.
         source: AssembleError,
+    },
+    /// A road profile for a model that has no road input.
+    #[error("model `{model}` has no road input, so the road `{road}` would not drive it; use a flat road, or add a `road` line and a spring or damper to it")]
+    NoRoad {
+        /// The model's name.
+        model: String,
+        /// The road asked for.
+        road: String,
     },
     /// A parameter assignment was refused.
     #[error(transparent)]

@@ -1,24 +1,27 @@
 //! [`Plant`]: a model with its parameter values, and every workflow on it as one call.
 
-use crate::error::{Error, Result};
-use qov_core::assembly::SymbolicSystem;
-use qov_core::export::{self, Export, Provenance};
-use qov_core::freq::frequency::{FrequencyResponse, LinearResponse};
-use qov_core::freq::modal::{self, Modes};
-use qov_core::freq::sine_sweep::{self, SweepOptions, SweepResult};
-use qov_core::freq::spectral::{self, RmsResult, RoadChannels, RoadSpectrum, SpectralOptions};
-use qov_core::lang::diagnostic::{UnknownName, did_you_mean};
-use qov_core::model::parameter_file;
-use qov_core::model::{Model, ParameterError, ParameterSet};
-use qov_core::system::NumericSystem;
-use qov_core::system::state_space::{RuntimeModel, StateSpace};
-use qov_core::time::control::{Law, Limits, Suspension};
-use qov_core::time::controller_spec::ControllerSpec;
-use qov_core::time::metrics::Metrics;
-use qov_core::time::road_spec::RoadSpec;
-use qov_core::time::run::{Outcome, RunPlan, simulate_on};
-use qov_core::time::simulate::{Options, Trajectory};
-use qov_models::{BUILTIN, BuiltinModel, Visitor};
+pub mod error;
+
+use error::{Error, Result};
+use crate::assembly::SymbolicSystem;
+use crate::export::{self, Export, Provenance};
+use crate::freq::frequency::{FrequencyResponse, LinearResponse};
+use crate::freq::modal::{self, Modes};
+use crate::freq::sine_sweep::{self, SweepOptions, SweepResult};
+use crate::freq::spectral::{self, RmsResult, RoadChannels, RoadSpectrum, SpectralOptions};
+use crate::lang::diagnostic::{UnknownName, did_you_mean};
+use crate::model::parameter_file;
+use crate::model::{Model, ParameterError, ParameterSet};
+use crate::system::NumericSystem;
+use crate::system::state_space::{RuntimeModel, StateSpace};
+use crate::time::control::{Law, Limits, Suspension};
+use crate::time::controller_spec::ControllerSpec;
+use crate::time::metrics::Metrics;
+use crate::time::road_spec::RoadSpec;
+use crate::time::run::{Outcome, RunPlan, simulate_on};
+use crate::time::simulate::{Options, Trajectory};
+use crate::system::engine::{BuiltinModel, Engine, NoBuiltins, Registry, Visitor};
+use std::marker::PhantomData;
 use std::path::Path;
 use std::sync::Arc;
 
@@ -43,47 +46,44 @@ impl Source {
     }
 }
 
-/// Which code computes a run: the type generated for a built-in model, or the run-time evaluator.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Engine {
-    /// The fixed-size type `qov::model!` generated.
-    Generated,
-    /// The run-time evaluator of the symbolic system (any model file).
-    Runtime,
-}
-
-impl Engine {
-    /// `generated` or `runtime`.
-    pub fn name(self) -> &'static str {
-        match self {
-            Engine::Generated => "generated",
-            Engine::Runtime => "runtime",
-        }
-    }
-}
-
 /// A validated, assembled model with a value for every parameter: the handle every workflow starts from.
 ///
 /// Cheap to clone (the model and its symbolic system are shared); [`Plant::set`] returns a plant with one
-/// parameter changed, so variants are plain values.
-#[derive(Debug, Clone)]
-pub struct Plant {
+/// parameter changed, so variants are plain values. `R` holds the built-in models and their generated types
+/// (the `qov` crate's `Plant` has qov's own; with [`NoBuiltins`] every model runs on the run-time evaluator).
+#[derive(Debug)]
+pub struct Plant<R: Registry = NoBuiltins> {
     source: Source,
     model: Arc<Model>,
     system: Arc<SymbolicSystem>,
     params: ParameterSet,
     controller: ControllerSpec,
     comfort_at: Option<String>,
+    registry: PhantomData<fn() -> R>,
+}
+
+impl<R: Registry> Clone for Plant<R> {
+    fn clone(&self) -> Self {
+        Plant {
+            source: self.source.clone(),
+            model: Arc::clone(&self.model),
+            system: Arc::clone(&self.system),
+            params: self.params.clone(),
+            controller: self.controller,
+            comfort_at: self.comfort_at.clone(),
+            registry: PhantomData,
+        }
+    }
 }
 
 fn looks_like_path(arg: &str) -> bool {
     arg.ends_with(".qov") || arg.contains('/') || arg.contains(std::path::MAIN_SEPARATOR)
 }
 
-impl Plant {
-    /// The built-in model `name` (see [`BUILTIN`]; `quarter_7dof` is accepted for `quarter-7dof`).
+impl<R: Registry> Plant<R> {
+    /// The built-in model `name` (see [`Registry::builtins`]; `quarter_7dof` is accepted for `quarter-7dof`).
     pub fn builtin(name: &str) -> Result<Self> {
-        let b = qov_models::builtin(name).ok_or_else(|| unknown_model(name))?;
+        let b = R::builtin(name).ok_or_else(|| unknown_model::<R>(name))?;
         Self::load(Source::Builtin(b), b.file, b.text)
     }
 
@@ -106,19 +106,19 @@ impl Plant {
     /// separator) is read as a file; otherwise a built-in name, failing that a file of that name.
     pub fn open(arg: &str) -> Result<Self> {
         if !looks_like_path(arg) {
-            if qov_models::builtin(arg).is_some() {
+            if R::builtin(arg).is_some() {
                 return Self::builtin(arg);
             }
             if !Path::new(arg).is_file() {
-                return Err(unknown_model(arg));
+                return Err(unknown_model::<R>(arg));
             }
         }
         Self::from_file(arg)
     }
 
     fn load(source: Source, shown: &str, text: &str) -> Result<Self> {
-        let model = qov_core::load(shown, text)?;
-        let system = qov_core::assembly::assemble(&model).map_err(|source| Error::Assemble {
+        let model = crate::load(shown, text)?;
+        let system = crate::assembly::assemble(&model).map_err(|source| Error::Assemble {
             model: model.name.clone(),
             source,
         })?;
@@ -130,6 +130,7 @@ impl Plant {
             params,
             controller: ControllerSpec::default(),
             comfort_at: None,
+            registry: PhantomData,
         })
     }
 
@@ -228,7 +229,7 @@ impl Plant {
     /// The engine a time-domain run uses: the generated type for a built-in model, else the run-time evaluator.
     pub fn engine(&self) -> Engine {
         match self.source {
-            Source::Builtin(b) if qov_models::with_generated(b.name, [], Probe).is_some() => {
+            Source::Builtin(b) if R::with_generated(b.name, [], Probe).is_some() => {
                 Engine::Generated
             }
             _ => Engine::Runtime,
@@ -242,7 +243,7 @@ impl Plant {
         let mut work = Once(Some(work));
         if let Source::Builtin(b) = self.source
             && let Some(out) =
-                qov_models::with_generated(b.name, self.params.iter(), Forward(&mut work.0))
+                R::with_generated(b.name, self.params.iter(), Forward(&mut work.0))
         {
             return Ok((out?, Engine::Generated));
         }
@@ -266,6 +267,12 @@ impl Plant {
         controller: &ControllerSpec,
         options: Options,
     ) -> Result<RunPlan<'_>> {
+        if self.model.roads.is_empty() && road.kind() != "flat" {
+            return Err(Error::NoRoad {
+                model: self.model.name.clone(),
+                road: road.to_string(),
+            });
+        }
         let values = self.params.values().to_vec();
         let road = road.input(&self.model, &values, options.duration)?;
         let (law, limits) = self.law(controller)?;
@@ -283,12 +290,19 @@ impl Plant {
     /// Simulates the plant over `road` with `controller` on its actuators, and computes the metrics.
     ///
     /// ```
-    /// use qov::{Controller, Options, Plant, Road};
-    /// let plant = Plant::builtin("quarter-2dof")?;
+    /// use qov_core::time::controller_spec::ControllerSpec as Controller;
+    /// use qov_core::time::road_spec::RoadSpec as Road;
+    /// use qov_core::time::simulate::Options;
+    ///
+    /// let text = "model car\nparam ms = 400 kg\nparam mu = 40 kg\nparam ks = 20000 N/m\n\
+    ///             param cs = 1500 N*s/m\nparam kt = 180000 N/m\nmass body dof = zs mass = ms\n\
+    ///             mass wheel dof = zu mass = mu\nroad zr\nspring ks body -- wheel\n\
+    ///             damper cs body -- wheel\nspring kt wheel -- zr\nactuator fd body -- wheel\n";
+    /// let plant: qov_core::Plant = qov_core::Plant::from_text("car.qov", text)?;
     /// let passive = plant.simulate(Road::bump(), Controller::passive(), Options::default())?;
     /// let skyhook = plant.simulate(Road::bump(), Controller::skyhook(3_000.0), Options::default())?;
-    /// assert!(skyhook.metrics().output("zsp")?.rms < passive.metrics().output("zsp")?.rms);
-    /// # Ok::<(), qov::Error>(())
+    /// assert!(skyhook.metrics().output("zs")?.rms < passive.metrics().output("zs")?.rms);
+    /// # Ok::<(), qov_core::Error>(())
     /// ```
     pub fn simulate(
         &self,
@@ -317,7 +331,7 @@ impl Plant {
     ) -> Result<(Outcome, Engine)> {
         struct Work<'p, 'a>(&'p RunPlan<'a>, Trajectory);
         impl Visitor for Work<'_, '_> {
-            type Output = Result<Outcome, qov_core::time::simulate::SimulateError>;
+            type Output = Result<Outcome, crate::time::simulate::SimulateError>;
             fn visit<M: StateSpace + Sync>(self, system: &M) -> Self::Output {
                 simulate_on(system, self.0, self.1)
             }
@@ -469,15 +483,15 @@ impl Run {
     }
 }
 
-fn unknown_model(name: &str) -> Error {
+fn unknown_model<R: Registry>(name: &str) -> Error {
     Error::UnknownModel {
         name: name.to_string(),
-        builtins: BUILTIN
+        builtins: R::builtins()
             .iter()
             .map(|b| b.name)
             .collect::<Vec<_>>()
             .join(", "),
-        hint: did_you_mean(&name.replace('_', "-"), BUILTIN.iter().map(|b| b.name)),
+        hint: did_you_mean(&name.replace('_', "-"), R::builtins().iter().map(|b| b.name)),
     }
 }
 
