@@ -110,7 +110,6 @@ extern crate self as qov;
 /// A model with its parameter values, and every workflow on it as one call; built-in models run on
 /// their generated types.
 pub type Plant = qov_core::Plant<qov_models::Builtins>;
-pub use qov_core::{Engine, Error, ExportFormat, Result, Run, Source};
 pub use qov_core::time::control::SkyhookVariant;
 /// A controller spec: passive, skyhook, groundhook or hybrid, with gains and limits.
 pub use qov_core::time::controller_spec::ControllerSpec as Controller;
@@ -118,6 +117,7 @@ pub use qov_core::time::metrics::Metrics;
 /// A road spec: `bump`, `step`, `sine`, `chirp`, `iso8608`, `csv:FILE` or `flat`, with settings.
 pub use qov_core::time::road_spec::RoadSpec as Road;
 pub use qov_core::time::simulate::{Integrator, Options};
+pub use qov_core::{Engine, Error, ExportFormat, Result, Run, Source};
 
 pub use qov_core as core;
 /// Compile-time model generation: `qov::model!("file.qov")` and `#[derive(qov::Model)]`.

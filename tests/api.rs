@@ -30,13 +30,21 @@ fn a_wrong_parameter_name_is_an_error_naming_the_parameters() {
     let plant = Plant::builtin("quarter-7dof").unwrap();
     let err = plant.clone().set("kps", 1.0).unwrap_err();
     assert!(matches!(err, Error::Parameter(_)), "{err}");
-    assert!(err.to_string().contains("kps") && err.to_string().contains("ksp"), "{err}");
+    assert!(
+        err.to_string().contains("kps") && err.to_string().contains("ksp"),
+        "{err}"
+    );
     assert!(plant.clone().assign("ksp").is_err());
     assert!(plant.clone().set("ksp", -1.0).is_err());
     assert!(plant.clone().set("ksp", f64::NAN).is_err());
     assert!(plant.parameter("nope").is_err());
     assert!(plant.clone().comfort_at("nope").is_err());
-    assert!(Plant::builtin("quarter-9dof").unwrap_err().to_string().contains("quarter-7dof"));
+    assert!(
+        Plant::builtin("quarter-9dof")
+            .unwrap_err()
+            .to_string()
+            .contains("quarter-7dof")
+    );
 }
 
 #[test]
@@ -44,7 +52,10 @@ fn a_parameter_set_of_another_model_is_an_error() {
     let seven = Plant::builtin("quarter-7dof").unwrap();
     let two = Plant::builtin("quarter-2dof").unwrap();
     let err = seven.with_parameters(two.parameters().clone()).unwrap_err();
-    assert!(err.to_string().contains("not one of model `quarter_7dof`"), "{err}");
+    assert!(
+        err.to_string().contains("not one of model `quarter_7dof`"),
+        "{err}"
+    );
 }
 
 #[test]
@@ -60,7 +71,11 @@ fn every_workflow_refuses_a_model_without_a_road() {
     let sweep = plant.sine_sweep(&Controller::skyhook(100.0), &[1.0], &sweep_options());
     assert!(sweep.is_err());
     // What needs no road still works: a flat road, the modes, the response to the force.
-    assert!(plant.simulate(Road::flat(), Controller::passive(), short()).is_ok());
+    assert!(
+        plant
+            .simulate(Road::flat(), Controller::passive(), short())
+            .is_ok()
+    );
     assert_eq!(plant.modes().unwrap().modes.len(), 1);
     assert!(plant.frequency_response("f", &[1.0]).is_ok());
 }
@@ -73,12 +88,22 @@ fn every_controller_refuses_a_model_without_an_actuator() {
         Controller::groundhook(100.0),
         Controller::hybrid(100.0, 100.0, 0.5),
     ] {
-        let err = plant.simulate(Road::bump(), controller, short()).unwrap_err();
+        let err = plant
+            .simulate(Road::bump(), controller, short())
+            .unwrap_err();
         assert!(err.to_string().contains("has no actuator"), "{err}");
-        assert!(plant.sine_sweep(&controller, &[1.0], &sweep_options()).is_err());
+        assert!(
+            plant
+                .sine_sweep(&controller, &[1.0], &sweep_options())
+                .is_err()
+        );
     }
     assert!(plant.frequency_response("fd", &[1.0]).is_err());
-    assert!(plant.simulate(Road::bump(), Controller::passive(), short()).is_ok());
+    assert!(
+        plant
+            .simulate(Road::bump(), Controller::passive(), short())
+            .is_ok()
+    );
 }
 
 #[test]
@@ -112,7 +137,10 @@ fn wrong_names_and_settings_in_results_and_specs_are_errors() {
 
 #[test]
 fn generated_and_runtime_engines_agree_through_the_plant() {
-    let builtin = Plant::builtin("quarter-7dof").unwrap().set("ksp", 25_000.0).unwrap();
+    let builtin = Plant::builtin("quarter-7dof")
+        .unwrap()
+        .set("ksp", 25_000.0)
+        .unwrap();
     let file = Plant::from_text(
         "quarter-7dof.qov",
         qov::builtin("quarter-7dof").unwrap().text,
@@ -129,9 +157,20 @@ fn generated_and_runtime_engines_agree_through_the_plant() {
         .simulate(Road::bump(), Controller::skyhook(5_000.0), short())
         .unwrap();
     for name in ["z1", "zsp", "zu"] {
-        let (x, y) = (a.metrics().output(name).unwrap(), b.metrics().output(name).unwrap());
+        let (x, y) = (
+            a.metrics().output(name).unwrap(),
+            b.metrics().output(name).unwrap(),
+        );
         let scale = x.peak.abs().max(1e-12);
-        assert!((x.peak - y.peak).abs() <= 1e-9 * scale, "{name}: {} vs {}", x.peak, y.peak);
-        assert!((x.rms - y.rms).abs() <= 1e-9 * x.rms.abs().max(1e-12), "{name}");
+        assert!(
+            (x.peak - y.peak).abs() <= 1e-9 * scale,
+            "{name}: {} vs {}",
+            x.peak,
+            y.peak
+        );
+        assert!(
+            (x.rms - y.rms).abs() <= 1e-9 * x.rms.abs().max(1e-12),
+            "{name}"
+        );
     }
 }

@@ -17,7 +17,7 @@
 
 use super::error::CliError;
 use super::load::{self, Loaded, Origin};
-use super::sim::{self, ControllerKind, SimArgs};
+use super::sim::{self, ControllerKind};
 use qov::Controller as ControllerFile;
 use qov::core::freq::criteria::{
     self, Corner, CornerCriteria, CriteriaSpec, CriteriaTable, Method,
@@ -209,7 +209,7 @@ pub fn run(args: FreqArgs) -> Result<String, CliError> {
     let (params, file) = sim::parameters(loaded.model(), args.params.as_deref(), &args.set)?;
     if kinds.is_empty() {
         kinds.push(
-            sim::control(&sim_args(&args, None), &file, &params)
+            sim::control(None, &args.gains, &file, &params)
                 .map(|(law, _, _)| kind_of(law.name()))?,
         );
     }
@@ -254,33 +254,6 @@ fn kind_of(name: &str) -> ControllerKind {
         "groundhook" => ControllerKind::Groundhook,
         "hybrid" => ControllerKind::Hybrid,
         _ => ControllerKind::Passive,
-    }
-}
-
-/// `qov sim`'s arguments carrying this command's controller flags, for `sim::control`.
-fn sim_args(args: &FreqArgs, kind: Option<ControllerKind>) -> SimArgs {
-    SimArgs {
-        model: String::new(),
-        road: String::new(),
-        bump_height: None,
-        bump_start: None,
-        bump_length: None,
-        amplitude: None,
-        frequency: None,
-        speed: None,
-        seed: None,
-        controller: kind,
-        gains: args.gains.clone(),
-        duration: 1.0,
-        dt: 1e-4,
-        integrator: sim::IntegratorArg::Rk4,
-        set: Vec::new(),
-        params: None,
-        out: None,
-        csv_every: 1,
-        comfort_at: None,
-        format: sim::Format::Json,
-        measure: sim::TimingArgs::default(),
     }
 }
 
@@ -552,8 +525,7 @@ impl Study {
         };
         let mut responses = Vec::new();
         for &kind in kinds {
-            let (law, limits, description) =
-                sim::control(&sim_args(args, Some(kind)), file, params)?;
+            let (law, limits, description) = sim::control(Some(kind), &args.gains, file, params)?;
             let label = sim::describe(&law, &limits);
             // Timed: the complex responses (linear) or the whole sweep, not their conversion to magnitudes.
             let mut started = Instant::now();

@@ -8,7 +8,6 @@ use super::load::{self, Loaded};
 use qov::core::time::control::{Law, Limits, SkyhookVariant, Suspension};
 use qov::core::time::controller_spec::ControllerKind as Kind;
 use qov::core::time::metrics::Metrics;
-use qov::core::time::road::Profile;
 use qov::core::time::run::{Outcome, RunPlan};
 use qov::core::time::simulate::{Integrator, Options, SimulateError, Trajectory};
 use qov::{Controller, Engine, Model, ParameterSet, Road};
@@ -231,11 +230,6 @@ pub(crate) fn road_spec(args: &SimArgs) -> Result<Road, CliError> {
     Ok(spec)
 }
 
-/// The profile of `--road` under the left track.
-pub(crate) fn road_profile(args: &SimArgs) -> Result<Profile, CliError> {
-    Ok(road_spec(args)?.profile(args.duration)?)
-}
-
 /// The controller of the flags: `kind` and the gain and limit flags, each unset one left to the
 /// parameter file and the model.
 pub(crate) fn controller_spec(kind: Option<ControllerKind>, gains: &GainArgs) -> Controller {
@@ -258,14 +252,15 @@ pub(crate) fn controller_spec(kind: Option<ControllerKind>, gains: &GainArgs) ->
     }
 }
 
-/// The control law and limits from the flags, the parameter file and the model's parameters, and
-/// their description for the JSON output.
+/// The control law and limits of controller `kind` with gains `gains` (flags), else those of the
+/// parameter file and the model's parameters, and their description for the JSON output.
 pub(crate) fn control(
-    args: &SimArgs,
+    kind: Option<ControllerKind>,
+    gains: &GainArgs,
     file: &Controller,
     params: &ParameterSet,
 ) -> Result<(Law, Limits, Value), CliError> {
-    let (law, limits) = law(args.controller, &args.gains, file, params)?;
+    let (law, limits) = law(kind, gains, file, params)?;
     Ok((law, limits, describe_json(law, limits)))
 }
 
@@ -599,7 +594,8 @@ pub fn run(args: SimArgs) -> Result<String, CliError> {
     let out = args.out.as_deref().map(OutFiles::open).transpose()?;
     let values = params.values().to_vec();
     let road = road_spec(&args)?.input(model, &values, args.duration)?;
-    let (law, limits, controller_json) = control(&args, &controller_file, &params)?;
+    let (law, limits, controller_json) =
+        control(args.controller, &args.gains, &controller_file, &params)?;
     let controller = Suspension::new(model, &values, law, limits)
         .map_err(|e| CliError::Invalid(e.to_string()))?;
     let options = Options {

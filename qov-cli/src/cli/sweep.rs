@@ -18,7 +18,7 @@
 
 use super::error::CliError;
 use super::load::{self, Loaded, Origin};
-use super::sim::{self, ControllerKind, IntegratorArg, SimArgs};
+use super::sim::{self, ControllerKind, IntegratorArg};
 use qov::Controller as ControllerFile;
 use qov::ParameterSet;
 use qov::core::model::Role;
@@ -375,33 +375,6 @@ fn gain_args(args: &SweepArgs, gains: [Option<f64>; 3]) -> sim::GainArgs {
         cgnd: gains[1].or(args.gains.cgnd),
         alpha: gains[2].or(args.gains.alpha),
         ..args.gains.clone()
-    }
-}
-
-/// The settings `qov sim` would be given for a run, with the varied controller settings in place.
-fn sim_args(args: &SweepArgs, gains: [Option<f64>; 3]) -> SimArgs {
-    SimArgs {
-        model: String::new(),
-        road: String::new(),
-        bump_height: None,
-        bump_start: None,
-        bump_length: None,
-        amplitude: None,
-        frequency: None,
-        speed: None,
-        seed: None,
-        controller: args.controller,
-        gains: gain_args(args, gains),
-        duration: args.duration,
-        dt: args.dt,
-        integrator: args.integrator,
-        set: Vec::new(),
-        params: None,
-        out: None,
-        csv_every: 1,
-        comfort_at: None,
-        format: sim::Format::Json,
-        measure: sim::TimingArgs::default(),
     }
 }
 
@@ -864,9 +837,7 @@ fn setup<'a>(args: &'a SweepArgs, loaded: &'a Loaded) -> Result<Study<'a>, CliEr
             names.join(", ")
         )));
     }
-    let mut road_args = sim_args(args, [None; 3]);
-    road_args.road = args.road.clone();
-    let profile = sim::road_profile(&road_args)?;
+    let profile = args.road.parse::<qov::Road>()?.profile(args.duration)?;
     let transient = profile.transient().is_some();
     let selection = Selection::new(
         model,
@@ -915,7 +886,7 @@ fn setup<'a>(args: &'a SweepArgs, loaded: &'a Loaded) -> Result<Study<'a>, CliEr
             start_gains[g] = Some(r.start);
         }
     }
-    let (law, _, _) = sim::control(&sim_args(args, start_gains), &file, &base)?;
+    let (law, _, _) = sim::control(args.controller, &gain_args(args, start_gains), &file, &base)?;
     let mut varied = Vec::with_capacity(ranges.len());
     for r in &ranges {
         let v = resolve(&r.name, loaded, args, &law)?;
@@ -1014,9 +985,12 @@ fn comments(study: &Study<'_>, engine: &str, kernel: &str) -> Vec<String> {
             varied_gains.push(name);
         }
     }
-    if let Ok((law, limits, _)) =
-        sim::control(&sim_args(study.args, gains), &study.file, &study.base)
-    {
+    if let Ok((law, limits, _)) = sim::control(
+        study.args.controller,
+        &gain_args(study.args, gains),
+        &study.file,
+        &study.base,
+    ) {
         let mut line = format!("controller: {}", sim::describe(&law, &limits));
         if !varied_gains.is_empty() {
             line.push_str(&format!(
@@ -1104,9 +1078,12 @@ pub fn run(args: SweepArgs) -> Result<String, CliError> {
     };
     let loaded = load::load(model_arg)?;
     if args.list_metrics {
-        let mut road_args = sim_args(&args, [None; 3]);
-        road_args.road = args.road.clone();
-        let transient = sim::road_profile(&road_args)?.transient().is_some();
+        let transient = args
+            .road
+            .parse::<qov::Road>()?
+            .profile(args.duration)?
+            .transient()
+            .is_some();
         let comfort = match &args.comfort_at {
             Some(name) => loaded.model().dof_index(name).is_some(),
             None => qov::core::time::metrics::comfort_dof(loaded.model()).is_some(),

@@ -51,7 +51,9 @@ pub enum Error {
         source: AssembleError,
     },
     /// A road profile for a model that has no road input.
-    #[error("model `{model}` has no road input, so the road `{road}` would not drive it; use a flat road, or add a `road` line and a spring or damper to it")]
+    #[error(
+        "model `{model}` has no road input, so the road `{road}` would not drive it; use a flat road, or add a `road` line and a spring or damper to it"
+    )]
     NoRoad {
         /// The model's name.
         model: String,

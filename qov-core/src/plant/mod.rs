@@ -2,7 +2,6 @@
 
 pub mod error;
 
-use error::{Error, Result};
 use crate::assembly::SymbolicSystem;
 use crate::export::{self, Export, Provenance};
 use crate::freq::frequency::{FrequencyResponse, LinearResponse};
@@ -13,6 +12,7 @@ use crate::lang::diagnostic::{UnknownName, did_you_mean};
 use crate::model::parameter_file;
 use crate::model::{Model, ParameterError, ParameterSet};
 use crate::system::NumericSystem;
+use crate::system::engine::{BuiltinModel, Engine, NoBuiltins, Registry, Visitor};
 use crate::system::state_space::{RuntimeModel, StateSpace};
 use crate::time::control::{Law, Limits, Suspension};
 use crate::time::controller_spec::ControllerSpec;
@@ -20,7 +20,7 @@ use crate::time::metrics::Metrics;
 use crate::time::road_spec::RoadSpec;
 use crate::time::run::{Outcome, RunPlan, simulate_on};
 use crate::time::simulate::{Options, Trajectory};
-use crate::system::engine::{BuiltinModel, Engine, NoBuiltins, Registry, Visitor};
+use error::{Error, Result};
 use std::marker::PhantomData;
 use std::path::Path;
 use std::sync::Arc;
@@ -242,8 +242,7 @@ impl<R: Registry> Plant<R> {
         struct Once<V>(Option<V>);
         let mut work = Once(Some(work));
         if let Source::Builtin(b) = self.source
-            && let Some(out) =
-                R::with_generated(b.name, self.params.iter(), Forward(&mut work.0))
+            && let Some(out) = R::with_generated(b.name, self.params.iter(), Forward(&mut work.0))
         {
             return Ok((out?, Engine::Generated));
         }
@@ -491,7 +490,10 @@ fn unknown_model<R: Registry>(name: &str) -> Error {
             .map(|b| b.name)
             .collect::<Vec<_>>()
             .join(", "),
-        hint: did_you_mean(&name.replace('_', "-"), R::builtins().iter().map(|b| b.name)),
+        hint: did_you_mean(
+            &name.replace('_', "-"),
+            R::builtins().iter().map(|b| b.name),
+        ),
     }
 }
 
