@@ -132,7 +132,13 @@ fn wrong_names_and_settings_in_results_and_specs_are_errors() {
         .simulate(Road::bump(), Controller::passive(), unstable)
         .unwrap_err();
     assert!(matches!(err, Error::Simulate(_)), "{err}");
-    assert!(plant.export(ExportFormat::Octave).contains("ss("));
+    assert!(plant.export(ExportFormat::Octave).unwrap().contains("ss("));
+    assert!(
+        plant
+            .export(ExportFormat::Latex)
+            .unwrap()
+            .contains("\\begin{align}")
+    );
 }
 
 #[test]

@@ -4,7 +4,7 @@ use super::error::CliError;
 use super::load::Loaded;
 use nalgebra::DMatrix;
 use qov::{NumericSystem, ParameterSet};
-use serde_json::{Map, Value, json};
+
 use std::fmt::Write as _;
 
 /// How `ss` prints.
@@ -20,45 +20,15 @@ pub enum Format {
 pub fn run(loaded: &Loaded, params: &ParameterSet, format: Format) -> Result<String, CliError> {
     let numeric = NumericSystem::new(loaded.symbolic(), params);
     Ok(match format {
-        Format::Json => super::json::to_string(&json_value(loaded, params, &numeric))?,
+        Format::Json => qov::core::export::json::to_string(&qov::core::export::json::state_space(
+            loaded.model(),
+            params,
+            &numeric,
+        ))?,
         Format::Text => text(loaded, params, &numeric),
     })
 }
 
-fn rows(m: &DMatrix<f64>) -> Value {
-    Value::Array(
-        (0..m.nrows())
-            .map(|r| Value::Array((0..m.ncols()).map(|c| json!(m[(r, c)])).collect()))
-            .collect(),
-    )
-}
-
-fn json_value(loaded: &Loaded, params: &ParameterSet, n: &NumericSystem) -> Value {
-    let mut parameters = Map::new();
-    for (name, value) in params.iter() {
-        parameters.insert(name.to_string(), json!(value));
-    }
-    json!({
-        "model": loaded.model().name,
-        "states": n.states,
-        "inputs": n.inputs(),
-        "controls": n.controls,
-        "roads": n.roads,
-        "outputs": n.outputs,
-        "A": rows(&n.a),
-        "Bu": rows(&n.bu),
-        "Bw": rows(&n.bw),
-        "Bw_rate": rows(&n.bw_rate),
-        "C": rows(&n.c),
-        "D": rows(&n.d()),
-        "Du": rows(&n.du),
-        "Dw": rows(&n.dw),
-        "Dw_rate": rows(&n.dw_rate),
-        "parameters": parameters,
-    })
-}
-
-/// A number, short, to six significant digits: `0`, `-5000`, `-49.875`, `-62.3824`, `0.00307692`, `1.5e-7`.
 fn number(v: f64) -> String {
     if v == 0.0 {
         return "0".to_string();

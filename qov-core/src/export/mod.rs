@@ -5,10 +5,13 @@
 //! Every exporter takes an [`Export`]: the validated model, its symbolic system, the parameter values and
 //! a note of how the export was made, which each writes into its header.
 
+pub mod json;
+mod latex;
 mod modelica;
 mod octave;
 mod python;
 
+pub use latex::latex;
 pub use modelica::modelica;
 pub use octave::octave;
 pub use python::python;

@@ -93,6 +93,9 @@ pub enum Error {
     /// The controller-in-the-loop sine sweep could not run.
     #[error("sine sweep: {0}")]
     SineSweep(#[from] SweepError),
+    /// A JSON output could not be written.
+    #[error("cannot serialise the output: {0}")]
+    Json(serde_json::Error),
     /// A random-road RMS failed.
     #[error(transparent)]
     Spectral(#[from] SpectralError),

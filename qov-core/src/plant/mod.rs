@@ -395,7 +395,7 @@ impl<R: Registry> Plant<R> {
     }
 
     /// The model for another tool, at the plant's parameter values.
-    pub fn export(&self, format: ExportFormat) -> String {
+    pub fn export(&self, format: ExportFormat) -> Result<String> {
         let provenance = Provenance {
             command: format!("qov::Plant::export({format:?})"),
             source: match &self.source {
@@ -410,11 +410,20 @@ impl<R: Registry> Plant<R> {
             parameters: &self.params,
             provenance: &provenance,
         };
-        match format {
+        Ok(match format {
             ExportFormat::Octave => export::octave(&e),
             ExportFormat::Python => export::python(&e),
             ExportFormat::Modelica => export::modelica(&e),
-        }
+            ExportFormat::Json => export::json::to_string(&export::json::state_space(
+                &self.model,
+                &self.params,
+                &self.numeric(),
+            ))
+            .map_err(Error::Json)?,
+            ExportFormat::Latex => {
+                export::latex(&self.model, &self.system, &self.source.describe())
+            }
+        })
     }
 }
 
@@ -427,6 +436,10 @@ pub enum ExportFormat {
     Python,
     /// A Modelica (MSL 4.x) model.
     Modelica,
+    /// The numeric state space as JSON (what `qov ss --format json` prints).
+    Json,
+    /// Newton's equations and the symbolic matrices as LaTeX (what `qov show --format latex` prints).
+    Latex,
 }
 
 /// One simulation's results: metrics, trajectory, and what produced them.
