@@ -5,7 +5,7 @@
 # (`apt-get install valgrind`).
 set -euo pipefail
 cd "$(dirname "${BASH_SOURCE[0]}")/.."
-cargo build --release --example sweep_kernel >&2
+cargo build --release -p qov --example sweep_kernel >&2
 out="$(mktemp)"
 trap 'rm -f "$out"' EXIT
 printed="$(PASSES=1 valgrind --tool=callgrind --callgrind-out-file="$out" target/release/examples/sweep_kernel)"
