@@ -369,7 +369,7 @@ mod tests {
             "{}",
             err("skyhok")
         );
-        assert!(err("skyhook:cksy=1").contains("did you mean `csky`"));
+        assert!(err("skyhook:cskyy=1").contains("did you mean `csky`"));
         assert!(err("skyhook:csky=fast").contains("must be a number"));
         assert!(err("skyhook:variant=odd").contains("\"classical\" or \"paper\""));
         assert!(err("skyhook:csky").contains("not key=value"));
