@@ -39,7 +39,6 @@
 use crate::freq::criteria;
 use crate::freq::frequency::{FrequencyError, InputChannel, LinearResponse, OutputRow, Workspace};
 use crate::model::ParameterSet;
-use crate::model::ir::ElementKind;
 use crate::model::{DofKind, Model, Track};
 use crate::system::NumericSystem;
 use crate::time::iso2631::{WK, Weighting};
@@ -337,28 +336,10 @@ pub fn standard_outputs(
         }
     }
     let lookup = params.lookup();
-    for e in &model.elements {
-        if e.kind != ElementKind::Spring {
-            continue;
-        }
-        let (body, road) = match (e.from.kinematics.road, e.to.kinematics.road) {
-            (None, Some(r)) if !e.from.kinematics.is_fixed() => (&e.from, r),
-            (Some(r), None) if !e.to.kinematics.is_fixed() => (&e.to, r),
-            _ => continue,
-        };
+    for tyre in model.tyres() {
+        let (e, body, road) = (&model.elements[tyre.spring], tyre.body, tyre.road);
         let k = params.values()[e.coefficient];
-        let damping: f64 = model
-            .elements
-            .iter()
-            .filter(|d| {
-                d.kind == ElementKind::Damper
-                    && ((d.from.kinematics == body.kinematics
-                        && d.to.kinematics.road == Some(road))
-                        || (d.to.kinematics == body.kinematics
-                            && d.from.kinematics.road == Some(road)))
-            })
-            .map(|d| params.values()[d.coefficient])
-            .sum();
+        let damping = tyre.damping(model, params.values());
         let mut row = OutputRow {
             name: format!("{}.load", e.name),
             c: vec![0.0; system.states.len()],

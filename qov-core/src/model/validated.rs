@@ -253,6 +253,31 @@ pub struct OutputInfo {
     pub measure: Measure,
 }
 
+/// A tyre: a spring from a body to a road, and the dampers alongside it (from the same place on the body
+/// to the same road channel).
+#[derive(Debug, Clone)]
+pub struct Tyre<'m> {
+    /// Index of the spring into [`Model::elements`].
+    pub spring: usize,
+    /// The spring's end on the body.
+    pub body: &'m Place,
+    /// The road channel of the spring's other end.
+    pub road: usize,
+    /// Indices into [`Model::elements`] of the dampers alongside the spring, in element order.
+    pub dampers: Vec<usize>,
+}
+
+impl Tyre<'_> {
+    /// The tyre's damping at parameter values `values` (declaration order): its dampers' coefficients
+    /// summed in element order (0 without a damper).
+    pub fn damping(&self, model: &Model, values: &[f64]) -> f64 {
+        self.dampers
+            .iter()
+            .map(|&d| values[model.elements[d].coefficient])
+            .sum()
+    }
+}
+
 impl Model {
     /// Number of DOFs.
     pub fn dof_count(&self) -> usize {
@@ -295,5 +320,44 @@ impl Model {
     /// Total mass of all bodies at the given parameter values.
     pub fn total_mass(&self, values: &[f64]) -> f64 {
         self.bodies.iter().map(|b| values[b.mass]).sum()
+    }
+
+    /// The tyres, in element order: every spring with one end on a road and the other on a place that
+    /// moves with some DOF, with the dampers between the same two places.
+    pub fn tyres(&self) -> Vec<Tyre<'_>> {
+        let mut out = Vec::new();
+        for (spring, e) in self.elements.iter().enumerate() {
+            if e.kind != ElementKind::Spring {
+                continue;
+            }
+            let (body, road) = match (e.from.kinematics.road, e.to.kinematics.road) {
+                (None, Some(r)) => (&e.from, r),
+                (Some(r), None) => (&e.to, r),
+                _ => continue,
+            };
+            if body.kinematics.is_fixed() {
+                continue;
+            }
+            let dampers = self
+                .elements
+                .iter()
+                .enumerate()
+                .filter(|(_, d)| {
+                    d.kind == ElementKind::Damper
+                        && ((d.from.kinematics == body.kinematics
+                            && d.to.kinematics.road == Some(road))
+                            || (d.to.kinematics == body.kinematics
+                                && d.from.kinematics.road == Some(road)))
+                })
+                .map(|(i, _)| i)
+                .collect();
+            out.push(Tyre {
+                spring,
+                body,
+                road,
+                dampers,
+            });
+        }
+        out
     }
 }

@@ -29,7 +29,6 @@
 
 use crate::assembly::dense;
 use crate::lang::diagnostic::UnknownName;
-use crate::model::ir::ElementKind;
 use crate::model::{DofKind, Kinematics, Measure, Model};
 use crate::system::NumericSystem;
 use crate::time::iso2631::{self, Evaluation, WK};
@@ -448,35 +447,14 @@ fn tyre_loads(ctx: &Context<'_>, trajectory: &Trajectory) -> Vec<(String, TyreLo
         return Vec::new();
     };
     let mut out = Vec::new();
-    for e in &model.elements {
-        if e.kind != ElementKind::Spring {
-            continue;
-        }
-        let (body, road) = match (e.from.kinematics.road, e.to.kinematics.road) {
-            (None, Some(r)) => (&e.from, r),
-            (Some(r), None) => (&e.to, r),
-            _ => continue,
-        };
-        if body.kinematics.is_fixed() {
-            continue;
-        }
+    for tyre in model.tyres() {
+        let (e, road) = (&model.elements[tyre.spring], tyre.road);
         let k = ctx.values[e.coefficient];
-        let (terms, _) = displacement_terms(ctx, &body.kinematics);
+        let (terms, _) = displacement_terms(ctx, &tyre.body.kinematics);
         let z_static: f64 = terms.iter().map(|&(j, c)| c * q_static[j]).sum();
         let static_load = -k * z_static;
-        // A damper between the same two places adds c (v_road - v_body).
-        let damping: f64 = model
-            .elements
-            .iter()
-            .filter(|d| {
-                d.kind == ElementKind::Damper
-                    && ((d.from.kinematics == body.kinematics
-                        && d.to.kinematics.road == Some(road))
-                        || (d.to.kinematics == body.kinematics
-                            && d.from.kinematics.road == Some(road)))
-            })
-            .map(|d| ctx.values[d.coefficient])
-            .sum();
+        // A damper alongside adds c (v_road - v_body).
+        let damping = tyre.damping(model, ctx.values);
         let ns = trajectory.state_names.len();
         let nr = trajectory.road_names.len();
         let dynamic: Vec<f64> = (0..trajectory.len())
