@@ -101,8 +101,7 @@ pub(super) fn start<T: Real, const L: usize, const B: usize>(
 
 /// One block of B rows times z (plus `init`, when given): `coefs` holds B coefficients per column of
 /// `runs`. Not inlined: on its own the compiler keeps the B x L accumulators in registers, one vector
-/// load of z and B vector FMAs per column (inlined into the step loop it was measured to shuffle lanes
-/// instead).
+/// load of z and B vector FMAs per column (inlined into the step loop it shuffles lanes instead).
 #[inline(never)]
 pub(super) fn block<T: Real, const L: usize, const B: usize>(
     runs: &[(usize, usize)],

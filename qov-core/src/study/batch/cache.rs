@@ -2,9 +2,9 @@
 
 use std::sync::OnceLock;
 
-/// Values made for the sweep's two lane types ([`LANES`] of f64, [`LANES_F32`] of f32) when a batch
-/// first wants them and kept for the next: a [`Setup`]'s packed rows (for a 1000-step run the packing
-/// was about 2% of the batch's instructions), the Wk filter's.
+/// Values made for the sweep's two lane types ([`super::LANES`] of f64, [`super::LANES_F32`] of f32)
+/// when a batch first wants them and kept for the next: a [`super::Setup`]'s packed rows, the Wk
+/// filter's.
 #[derive(Debug)]
 pub(super) struct ByLanes<W, N> {
     pub(super) f64: OnceLock<W>,

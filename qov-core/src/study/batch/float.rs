@@ -40,9 +40,7 @@ pub trait Real:
     ///
     /// f64 takes `f64::max`, as the scalar reducer does (it can differ from a compare and select only
     /// in the sign of a zero tie and for a NaN); f32 a compare and select, which the compiler turns
-    /// into a masked store of the lanes that changed. In paired runs of `examples/sweep_kernel` each
-    /// form was the faster for its type (f64 3.39e7-3.50e7 run-steps/s against 3.18e7-3.20e7 with the
-    /// select; f32 6.03e7-6.30e7 against 5.41e7-5.64e7 with `f32::max`).
+    /// into a masked store of the lanes that changed: each form is the faster one for its type.
     fn max(self, b: Self) -> Self;
     /// The smaller of the two (as [`Real::max`]).
     fn min(self, b: Self) -> Self;

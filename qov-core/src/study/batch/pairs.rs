@@ -100,7 +100,7 @@ pub(super) fn pairs<T: Real, const L: usize, const W: usize>(
     let Some(tail) = z.get(n..n + (W - 2)) else {
         return;
     };
-    // A function, not a closure: the closure was not inlined in f32.
+    // A function, not a closure: a closure here is not inlined in f32.
     #[inline(always)]
     fn row<T: Real, const L: usize, const W: usize>(
         tail: &[Lanes<T, L>],
