@@ -4,30 +4,29 @@
 use qov_core::model::ParameterError;
 use qov_core::system::state_space::StateSpace;
 
-qov_derive::model!("quarter-2dof.qov");
-qov_derive::model!("quarter-3dof.qov");
-qov_derive::model!("quarter-7dof.qov");
-qov_derive::model!("half-car.qov");
-qov_derive::model!("full-car.qov");
-qov_derive::model!("full-car-passenger.qov");
+/// Declares the built-in models, each once as `"name" => Type, "file.qov";`: the generated types
+/// (`qov_derive::model!`, the file relative to this crate's manifest), [`BUILTIN`] in the listed order and
+/// the dispatch of [`with_generated`].
+macro_rules! builtin_models {
+    ($($name:literal => $ty:ident, $file:literal;)*) => {
+        $(qov_derive::model!($file, name = $ty);)*
 
-/// Work to do on a built-in model's generated state space, whatever its concrete type.
-pub trait Visitor {
-    /// What the work returns.
-    type Output;
-    /// Does the work on the generated system.
-    fn visit<M: StateSpace + Sync>(self, system: &M) -> Self::Output;
-}
+        /// Every built-in model, in the order `qov list` shows them.
+        pub const BUILTIN: &[BuiltinModel] = &[
+            $(BuiltinModel {
+                name: $name,
+                file: concat!("models/", $file),
+                text: include_str!(concat!("../", $file)),
+            },)*
+        ];
 
-/// Runs `visitor` on the generated system of the built-in model `name` with parameters set by name, or
-/// returns `None` when `name` is not a built-in model (use the run-time evaluator then).
-pub fn with_generated<'a, V: Visitor>(
-    name: &str,
-    parameters: impl IntoIterator<Item = (&'a str, f64)>,
-    visitor: V,
-) -> Option<Result<V::Output, ParameterError>> {
-    macro_rules! dispatch {
-        ($($name:literal => $ty:ty),* $(,)?) => {
+        /// Runs `visitor` on the generated system of the built-in model `name` with parameters set by name, or
+        /// returns `None` when `name` is not a built-in model (use the run-time evaluator then).
+        pub fn with_generated<'a, V: Visitor>(
+            name: &str,
+            parameters: impl IntoIterator<Item = (&'a str, f64)>,
+            visitor: V,
+        ) -> Option<Result<V::Output, ParameterError>> {
             match name.replace('_', "-").as_str() {
                 $($name => {
                     let mut p = <$ty>::default();
@@ -40,16 +39,25 @@ pub fn with_generated<'a, V: Visitor>(
                 })*
                 _ => None,
             }
-        };
-    }
-    dispatch! {
-        "quarter-2dof" => Quarter2Dof,
-        "quarter-3dof" => Quarter3Dof,
-        "quarter-7dof" => Quarter7Dof,
-        "half-car" => HalfCar,
-        "full-car" => FullCar,
-        "full-car-passenger" => FullCarPassenger,
-    }
+        }
+    };
+}
+
+builtin_models! {
+    "quarter-2dof" => Quarter2Dof, "quarter-2dof.qov";
+    "quarter-3dof" => Quarter3Dof, "quarter-3dof.qov";
+    "quarter-7dof" => Quarter7Dof, "quarter-7dof.qov";
+    "half-car" => HalfCar, "half-car.qov";
+    "full-car" => FullCar, "full-car.qov";
+    "full-car-passenger" => FullCarPassenger, "full-car-passenger.qov";
+}
+
+/// Work to do on a built-in model's generated state space, whatever its concrete type.
+pub trait Visitor {
+    /// What the work returns.
+    type Output;
+    /// Does the work on the generated system.
+    fn visit<M: StateSpace + Sync>(self, system: &M) -> Self::Output;
 }
 
 /// A built-in model: its name (as used on the command line), its file name and its text.
@@ -62,40 +70,6 @@ pub struct BuiltinModel {
     /// The model text.
     pub text: &'static str,
 }
-
-/// Every built-in model, in the order `qov list` shows them.
-pub const BUILTIN: &[BuiltinModel] = &[
-    BuiltinModel {
-        name: "quarter-2dof",
-        file: "models/quarter-2dof.qov",
-        text: include_str!("../quarter-2dof.qov"),
-    },
-    BuiltinModel {
-        name: "quarter-3dof",
-        file: "models/quarter-3dof.qov",
-        text: include_str!("../quarter-3dof.qov"),
-    },
-    BuiltinModel {
-        name: "quarter-7dof",
-        file: "models/quarter-7dof.qov",
-        text: include_str!("../quarter-7dof.qov"),
-    },
-    BuiltinModel {
-        name: "half-car",
-        file: "models/half-car.qov",
-        text: include_str!("../half-car.qov"),
-    },
-    BuiltinModel {
-        name: "full-car",
-        file: "models/full-car.qov",
-        text: include_str!("../full-car.qov"),
-    },
-    BuiltinModel {
-        name: "full-car-passenger",
-        file: "models/full-car-passenger.qov",
-        text: include_str!("../full-car-passenger.qov"),
-    },
-];
 
 /// The paper's 2/3/7-DOF comparison (section 5.3): the lumped reductions and the full quarter vehicle, smallest
 /// first; they carry the same vehicle and the same total mass.
