@@ -17,7 +17,10 @@ fn the_readme_model_example_loads() {
 #[test]
 fn the_readme_library_example_is_the_crate_root_doc_test() {
     let readme = include_str!("../README.md");
-    let start = readme.find("```rust\nuse qov::").expect("the library example in README.md") + 8;
+    let start = readme
+        .find("```rust\nuse qov::")
+        .expect("the library example in README.md")
+        + 8;
     let end = start + readme[start..].find("```").expect("the block ends");
     let example: Vec<&str> = readme[start..end].lines().collect();
     let lib: Vec<&str> = include_str!("../src/lib.rs")
