@@ -9,9 +9,9 @@ use crate::time::integrate::{HoldStep, Rk4Step};
 use nalgebra::DMatrix;
 
 /// The most states for which a generated model's fixed-size steps (this module's) are taken instead of
-/// the run-time affine maps. Measured (`cargo bench --bench step`, one run, session 6): with
-/// 14 states (quarter-7dof) the skyhook step was 30 ns with either fixed step against 61 ns with
-/// `integrate::Hold`; with 24 (full-car-passenger) the fixed hold was 108 ns against 63 ns.
+/// the run-time affine maps: unrolled fixed-size steps are faster for small models and slower for large
+/// ones (quarter-7dof's 14 states against full-car-passenger's 24; `cargo bench --bench step` compares
+/// both).
 pub const FIXED_STEP_STATES: usize = 16;
 
 /// A fixed-size step of a model with the control forces held over it: the form in which
