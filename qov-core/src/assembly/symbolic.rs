@@ -181,145 +181,19 @@ fn coefficients(k: &Kinematics, n: usize) -> Vec<Poly> {
 
 /// Builds the symbolic system of a validated model.
 pub fn assemble(model: &Model) -> Result<SymbolicSystem, AssembleError> {
-    let n = model.dof_count();
-    let nr = model.roads.len();
-    let na = model.actuators.len();
-    let sym = |i: usize| Poly::symbol(&model.parameters[i].name);
-
-    // Second-order matrices.
-    let mut mass = SymMatrix::zeros(n, n);
-    let mut damping = SymMatrix::zeros(n, n);
-    let mut stiffness = SymMatrix::zeros(n, n);
-    let mut road_stiffness = SymMatrix::zeros(n, nr);
-    let mut road_damping = SymMatrix::zeros(n, nr);
-    let mut actuator = SymMatrix::zeros(n, na);
-    for (d, dof) in model.dofs.iter().enumerate() {
-        mass.add_to(d, d, &SymExpr::from_poly(sym(dof.inertia)));
-    }
-    for e in &model.elements {
-        let k = sym(e.coefficient);
-        let ga = coefficients(&e.from.kinematics, n);
-        let gb = coefficients(&e.to.kinematics, n);
-        let d: Vec<Poly> = ga.iter().zip(&gb).map(|(a, b)| a.sub(b)).collect();
-        let (matrix, mut road_matrix) = match e.kind {
-            ElementKind::Spring => (&mut stiffness, Some(&mut road_stiffness)),
-            ElementKind::Damper => (&mut damping, Some(&mut road_damping)),
-            ElementKind::Inerter => (&mut mass, None),
-        };
-        for i in 0..n {
-            if d[i].is_zero() {
-                continue;
-            }
-            for j in 0..n {
-                if !d[j].is_zero() {
-                    matrix.add_to(i, j, &SymExpr::from_poly(k.mul(&d[i]).mul(&d[j])));
-                }
-            }
-            if let Some(rm) = road_matrix.as_deref_mut() {
-                // Generalised force -k d (z_from - z_to): a road at `from` gives -k d w, at `to` +k d w.
-                if let Some(r) = e.from.kinematics.road {
-                    rm.add_to(i, r, &SymExpr::from_poly(k.mul(&d[i]).neg()));
-                }
-                if let Some(r) = e.to.kinematics.road {
-                    rm.add_to(i, r, &SymExpr::from_poly(k.mul(&d[i])));
-                }
-            }
-        }
-    }
-    for (a, act) in model.actuators.iter().enumerate() {
-        let gu = coefficients(&act.upper.kinematics, n);
-        let gl = coefficients(&act.lower.kinematics, n);
-        for i in 0..n {
-            actuator.add_to(i, a, &SymExpr::from_poly(gl[i].sub(&gu[i])));
-        }
-    }
-
+    let second = SecondOrder::of(model);
     // M^-1 by blocks of inerter-coupled DOFs: adjugate over determinant.
-    let inverse = invert_mass(model, &mass)?;
-
-    // First-order form with states (q1, q1', q2, q2', ...).
-    let ns = 2 * n;
-    let mut a = SymMatrix::zeros(ns, ns);
-    let mut bu = SymMatrix::zeros(ns, na);
-    let mut bw = SymMatrix::zeros(ns, nr);
-    let mut bw_rate = SymMatrix::zeros(ns, nr);
-    let product = |source: &SymMatrix, i: usize, j: usize| {
-        let mut sum = SymExpr::zero();
-        for k in 0..n {
-            let (minv, s) = (inverse.get(i, k), source.get(k, j));
-            if !minv.is_zero() && !s.is_zero() {
-                sum = sum.add(&minv.mul(s));
-            }
-        }
-        sum
-    };
-    for i in 0..n {
-        let row = 2 * i + 1;
-        a.set(2 * i, 2 * i + 1, SymExpr::one());
-        for j in 0..n {
-            a.set(row, 2 * j, product(&stiffness, i, j).neg());
-            a.set(row, 2 * j + 1, product(&damping, i, j).neg());
-        }
-        for j in 0..na {
-            bu.set(row, j, product(&actuator, i, j));
-        }
-        for j in 0..nr {
-            bw.set(row, j, product(&road_stiffness, i, j));
-            bw_rate.set(row, j, product(&road_damping, i, j));
-        }
-    }
-
-    // Outputs.
-    let no = model.outputs.len();
-    let mut c = SymMatrix::zeros(no, ns);
-    let mut du = SymMatrix::zeros(no, na);
-    let mut dw = SymMatrix::zeros(no, nr);
-    let mut dw_rate = SymMatrix::zeros(no, nr);
-    let rows = Rows {
-        n,
-        a: &a,
-        bu: &bu,
-        bw: &bw,
-        bw_rate: &bw_rate,
-    };
-    for (o, out) in model.outputs.iter().enumerate() {
-        let row = match &out.measure {
-            Measure::Displacement(p) => rows.displacement(p),
-            Measure::Velocity(p) => rows.velocity(p),
-            Measure::Acceleration(p) => rows.acceleration(p),
-            Measure::Deflection(p, q) => rows.displacement(p).sub(rows.displacement(q)),
-            Measure::ElementForce(e) => {
-                let e = &model.elements[*e];
-                let k = SymExpr::from_poly(sym(e.coefficient));
-                let rel = match e.kind {
-                    ElementKind::Spring => rows.displacement(&e.to).sub(rows.displacement(&e.from)),
-                    ElementKind::Damper => rows.velocity(&e.to).sub(rows.velocity(&e.from)),
-                    ElementKind::Inerter => {
-                        rows.acceleration(&e.to).sub(rows.acceleration(&e.from))
-                    }
-                };
-                rel.scale(&k)
-            }
-            Measure::ActuatorForce(i) => {
-                let mut r = OutRow::zero(ns, na, nr);
-                r.du[*i] = SymExpr::one();
-                r
-            }
-        };
-        for (j, e) in row.c.into_iter().enumerate() {
-            c.set(o, j, e);
-        }
-        for (j, e) in row.du.into_iter().enumerate() {
-            du.set(o, j, e);
-        }
-        for (j, e) in row.dw.into_iter().enumerate() {
-            dw.set(o, j, e);
-        }
-        for (j, e) in row.dw_rate.into_iter().enumerate() {
-            dw_rate.set(o, j, e);
-        }
-    }
-
+    let inverse = invert_mass(model, &second.mass)?;
+    let first = FirstOrder::of(model, &second, &inverse);
+    let outputs = OutputMatrices::of(model, &first);
+    let SecondOrder {
+        mass,
+        damping,
+        stiffness,
+        ..
+    } = second;
+    let FirstOrder { a, bu, bw, bw_rate } = first;
+    let OutputMatrices { c, du, dw, dw_rate } = outputs;
     Ok(SymbolicSystem {
         name: model.name.clone(),
         states: model.state_names(),
@@ -339,6 +213,199 @@ pub fn assemble(model: &Model) -> Result<SymbolicSystem, AssembleError> {
         dw,
         dw_rate,
     })
+}
+
+/// Newton's second law of every DOF: `M q'' + C q' + K q = Kw w + Cw w' + G u`.
+struct SecondOrder {
+    mass: SymMatrix,
+    damping: SymMatrix,
+    stiffness: SymMatrix,
+    /// Kw, DOFs x roads.
+    road_stiffness: SymMatrix,
+    /// Cw, DOFs x roads.
+    road_damping: SymMatrix,
+    /// G, DOFs x actuators.
+    actuator: SymMatrix,
+}
+
+impl SecondOrder {
+    fn of(model: &Model) -> Self {
+        let n = model.dof_count();
+        let nr = model.roads.len();
+        let na = model.actuators.len();
+        let sym = |i: usize| Poly::symbol(&model.parameters[i].name);
+        let mut mass = SymMatrix::zeros(n, n);
+        let mut damping = SymMatrix::zeros(n, n);
+        let mut stiffness = SymMatrix::zeros(n, n);
+        let mut road_stiffness = SymMatrix::zeros(n, nr);
+        let mut road_damping = SymMatrix::zeros(n, nr);
+        let mut actuator = SymMatrix::zeros(n, na);
+        for (d, dof) in model.dofs.iter().enumerate() {
+            mass.add_to(d, d, &SymExpr::from_poly(sym(dof.inertia)));
+        }
+        for e in &model.elements {
+            let k = sym(e.coefficient);
+            let ga = coefficients(&e.from.kinematics, n);
+            let gb = coefficients(&e.to.kinematics, n);
+            let d: Vec<Poly> = ga.iter().zip(&gb).map(|(a, b)| a.sub(b)).collect();
+            let (matrix, mut road_matrix) = match e.kind {
+                ElementKind::Spring => (&mut stiffness, Some(&mut road_stiffness)),
+                ElementKind::Damper => (&mut damping, Some(&mut road_damping)),
+                ElementKind::Inerter => (&mut mass, None),
+            };
+            for i in 0..n {
+                if d[i].is_zero() {
+                    continue;
+                }
+                for j in 0..n {
+                    if !d[j].is_zero() {
+                        matrix.add_to(i, j, &SymExpr::from_poly(k.mul(&d[i]).mul(&d[j])));
+                    }
+                }
+                if let Some(rm) = road_matrix.as_deref_mut() {
+                    // Generalised force -k d (z_from - z_to): a road at `from` gives -k d w, at `to` +k d w.
+                    if let Some(r) = e.from.kinematics.road {
+                        rm.add_to(i, r, &SymExpr::from_poly(k.mul(&d[i]).neg()));
+                    }
+                    if let Some(r) = e.to.kinematics.road {
+                        rm.add_to(i, r, &SymExpr::from_poly(k.mul(&d[i])));
+                    }
+                }
+            }
+        }
+        for (a, act) in model.actuators.iter().enumerate() {
+            let gu = coefficients(&act.upper.kinematics, n);
+            let gl = coefficients(&act.lower.kinematics, n);
+            for i in 0..n {
+                actuator.add_to(i, a, &SymExpr::from_poly(gl[i].sub(&gu[i])));
+            }
+        }
+        SecondOrder {
+            mass,
+            damping,
+            stiffness,
+            road_stiffness,
+            road_damping,
+            actuator,
+        }
+    }
+}
+
+/// The first-order form with states (q1, q1', q2, q2', ...): A, Bu, Bw, Bw_rate.
+struct FirstOrder {
+    a: SymMatrix,
+    bu: SymMatrix,
+    bw: SymMatrix,
+    bw_rate: SymMatrix,
+}
+
+impl FirstOrder {
+    fn of(model: &Model, second: &SecondOrder, inverse: &SymMatrix) -> Self {
+        let n = model.dof_count();
+        let nr = model.roads.len();
+        let na = model.actuators.len();
+        let ns = 2 * n;
+        let mut a = SymMatrix::zeros(ns, ns);
+        let mut bu = SymMatrix::zeros(ns, na);
+        let mut bw = SymMatrix::zeros(ns, nr);
+        let mut bw_rate = SymMatrix::zeros(ns, nr);
+        let product = |source: &SymMatrix, i: usize, j: usize| {
+            let mut sum = SymExpr::zero();
+            for k in 0..n {
+                let (minv, s) = (inverse.get(i, k), source.get(k, j));
+                if !minv.is_zero() && !s.is_zero() {
+                    sum = sum.add(&minv.mul(s));
+                }
+            }
+            sum
+        };
+        for i in 0..n {
+            let row = 2 * i + 1;
+            a.set(2 * i, 2 * i + 1, SymExpr::one());
+            for j in 0..n {
+                a.set(row, 2 * j, product(&second.stiffness, i, j).neg());
+                a.set(row, 2 * j + 1, product(&second.damping, i, j).neg());
+            }
+            for j in 0..na {
+                bu.set(row, j, product(&second.actuator, i, j));
+            }
+            for j in 0..nr {
+                bw.set(row, j, product(&second.road_stiffness, i, j));
+                bw_rate.set(row, j, product(&second.road_damping, i, j));
+            }
+        }
+        FirstOrder { a, bu, bw, bw_rate }
+    }
+}
+
+/// The output matrices C, Du, Dw, Dw_rate.
+struct OutputMatrices {
+    c: SymMatrix,
+    du: SymMatrix,
+    dw: SymMatrix,
+    dw_rate: SymMatrix,
+}
+
+impl OutputMatrices {
+    fn of(model: &Model, first: &FirstOrder) -> Self {
+        let n = model.dof_count();
+        let nr = model.roads.len();
+        let na = model.actuators.len();
+        let ns = 2 * n;
+        let sym = |i: usize| Poly::symbol(&model.parameters[i].name);
+        let no = model.outputs.len();
+        let mut c = SymMatrix::zeros(no, ns);
+        let mut du = SymMatrix::zeros(no, na);
+        let mut dw = SymMatrix::zeros(no, nr);
+        let mut dw_rate = SymMatrix::zeros(no, nr);
+        let rows = Rows {
+            n,
+            a: &first.a,
+            bu: &first.bu,
+            bw: &first.bw,
+            bw_rate: &first.bw_rate,
+        };
+        for (o, out) in model.outputs.iter().enumerate() {
+            let row = match &out.measure {
+                Measure::Displacement(p) => rows.displacement(p),
+                Measure::Velocity(p) => rows.velocity(p),
+                Measure::Acceleration(p) => rows.acceleration(p),
+                Measure::Deflection(p, q) => rows.displacement(p).sub(rows.displacement(q)),
+                Measure::ElementForce(e) => {
+                    let e = &model.elements[*e];
+                    let k = SymExpr::from_poly(sym(e.coefficient));
+                    let rel = match e.kind {
+                        ElementKind::Spring => {
+                            rows.displacement(&e.to).sub(rows.displacement(&e.from))
+                        }
+                        ElementKind::Damper => rows.velocity(&e.to).sub(rows.velocity(&e.from)),
+                        ElementKind::Inerter => {
+                            rows.acceleration(&e.to).sub(rows.acceleration(&e.from))
+                        }
+                    };
+                    rel.scale(&k)
+                }
+                Measure::ActuatorForce(i) => {
+                    let mut r = OutRow::zero(ns, na, nr);
+                    r.du[*i] = SymExpr::one();
+                    r
+                }
+            };
+            for (j, e) in row.c.into_iter().enumerate() {
+                c.set(o, j, e);
+            }
+            for (j, e) in row.du.into_iter().enumerate() {
+                du.set(o, j, e);
+            }
+            for (j, e) in row.dw.into_iter().enumerate() {
+                dw.set(o, j, e);
+            }
+            for (j, e) in row.dw_rate.into_iter().enumerate() {
+                dw_rate.set(o, j, e);
+            }
+        }
+        OutputMatrices { c, du, dw, dw_rate }
+    }
 }
 
 /// Inverts M block by block; single DOFs give 1/m, inerter-coupled blocks adj(M)/det(M).
