@@ -60,6 +60,22 @@ pub enum Error {
         /// The road asked for.
         road: String,
     },
+    /// The paper's study compares passive and skyhook suspensions, so it needs an actuator.
+    #[error(
+        "model `{model}` has no actuator: the report compares passive and skyhook suspensions; add `actuator fd chassis -- wheel`"
+    )]
+    NoActuatorToCompare {
+        /// The model's name.
+        model: String,
+    },
+    /// A transmissibility asked of a model with no road input to drive.
+    #[error(
+        "model `{model}` has no road input, so there is no transmissibility to compute; add a `road` line and a spring or damper to it"
+    )]
+    NoRoadInput {
+        /// The model's name.
+        model: String,
+    },
     /// A parameter assignment was refused.
     #[error(transparent)]
     Parameter(#[from] ParameterError),

@@ -63,6 +63,7 @@
 //! for byte.
 
 pub mod batch;
+pub mod report;
 
 use crate::assembly::dense;
 use crate::lang::diagnostic::did_you_mean;

@@ -1,6 +1,8 @@
 //! The report folder is built in a sibling temporary folder and moved into place at the end, so a failed
-//! run leaves the previous report (or nothing), never a half-written one.
+//! run leaves the previous report (or nothing), never a half-written one; the CSV text of figures and tables.
 
+use qov::core::study::report::Columns;
+use std::fmt::Write as _;
 use std::fs;
 use std::path::{Path, PathBuf};
 
@@ -69,4 +71,34 @@ impl Drop for Staged {
         // Reached with the staging folder still present only when the report failed part-way.
         let _ = fs::remove_dir_all(&self.staging);
     }
+}
+
+/// A CSV with a header row: the x column, then one column per series (a missing value is `NaN`).
+pub fn columns_csv(data: &Columns) -> String {
+    let mut out = String::new();
+    out.push_str(&data.x_name);
+    for (name, _) in &data.columns {
+        out.push(',');
+        out.push_str(name);
+    }
+    out.push('\n');
+    for (i, xi) in data.x.iter().enumerate() {
+        let _ = write!(out, "{xi}");
+        for (_, v) in &data.columns {
+            let _ = write!(out, ",{}", v.get(i).copied().unwrap_or(f64::NAN));
+        }
+        out.push('\n');
+    }
+    out
+}
+
+/// A table as CSV: the header row, then one line per row (cells as shown, joined by commas).
+pub fn table_csv(header: &[String], rows: &[Vec<String>]) -> String {
+    let mut out = header.join(",");
+    out.push('\n');
+    for r in rows {
+        out.push_str(&r.join(","));
+        out.push('\n');
+    }
+    out
 }
