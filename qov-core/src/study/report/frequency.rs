@@ -34,11 +34,7 @@ struct Curves {
 }
 
 /// The controller-in-the-loop sine sweep with `law` (default limits and sweep options) on the plant's engine.
-fn sine_sweep<R: Registry>(
-    plant: &Plant<R>,
-    law: Law,
-    frequencies: &[f64],
-) -> Result<SweepResult> {
+fn sine_sweep<R: Registry>(plant: &Plant<R>, law: Law, frequencies: &[f64]) -> Result<SweepResult> {
     let model = plant.model();
     let values = plant.parameters().values();
     let controller = Suspension::new(model, values, law, Limits::default())?;
@@ -84,13 +80,19 @@ pub(super) fn transmissibility<R: Registry>(
     sprung_name: &str,
 ) -> Result<Places> {
     let model = plant.model();
-    study.push_heading("Transmissibility of every mass and of the suspension deflection (paper Figure 4)");
+    study.push_heading(
+        "Transmissibility of every mass and of the suspension deflection (paper Figure 4)",
+    );
     let numeric = plant.numeric();
     let frequencies = grid(0.1, 20.0, LINEAR_POINTS, Spacing::Log)?;
     let response = LinearResponse::new(&numeric)?;
-    let input_name = numeric.roads.first().cloned().ok_or_else(|| Error::NoRoadInput {
-        model: model.name.clone(),
-    })?;
+    let input_name = numeric
+        .roads
+        .first()
+        .cloned()
+        .ok_or_else(|| Error::NoRoadInput {
+            model: model.name.clone(),
+        })?;
     let input = response.input(&input_name)?;
     let linear = response.sweep(input, &frequencies)?;
     study.push_paragraph(format!(
@@ -257,7 +259,13 @@ impl Criterion<'_> {
     /// The criterion's row, when the model has its output in both responses.
     fn row(&self, c: &Curves) -> Option<Vec<String>> {
         let name = self.output?;
-        let p: Vec<f64> = c.linear.output(name).ok()?.iter().map(|v| v.norm()).collect();
+        let p: Vec<f64> = c
+            .linear
+            .output(name)
+            .ok()?
+            .iter()
+            .map(|v| v.norm())
+            .collect();
         let sk = c.sweep.amplitude(name)?;
         let (lo, hi) = self.band;
         let (pf, pv) = band_peak(&c.frequencies, &p, lo, hi);
@@ -365,4 +373,3 @@ fn peaks_table(study: &mut Study, peaks: Vec<Vec<String>>, sprung_name: &str, pl
     }
     study.push_table("transmissibility_peaks", &header, peaks);
 }
-

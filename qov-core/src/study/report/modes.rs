@@ -36,7 +36,11 @@ pub(super) fn modes<R: Registry>(study: &mut Study, plant: &Plant<R>) -> Result<
             .map(|m| vec![opt(m.time_constant_s, 1.0, 4), m.dominant.clone()])
             .collect();
         study.push_paragraph("Overdamped (real) modes:");
-        study.push_table("modes_overdamped", &["time constant [s]", "dominant DOF"], rows);
+        study.push_table(
+            "modes_overdamped",
+            &["time constant [s]", "dominant DOF"],
+            rows,
+        );
     }
     study.push_summary(
         "natural frequencies [Hz]",

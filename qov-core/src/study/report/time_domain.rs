@@ -151,10 +151,8 @@ fn bump_metrics<R: Registry>(study: &mut Study, plant: &Plant<R>, runs: &BumpRun
     let (passive, sky) = (&runs.passive.metrics, &runs.sky.metrics);
     let mut rows = Vec::new();
     for dof in &plant.model().dofs {
-        let (Some(p), Some(s)) = (
-            passive.metrics.get(&dof.name),
-            sky.metrics.get(&dof.name),
-        ) else {
+        let (Some(p), Some(s)) = (passive.metrics.get(&dof.name), sky.metrics.get(&dof.name))
+        else {
             continue;
         };
         let (unit, scale, _) = dof_unit(dof.kind);
