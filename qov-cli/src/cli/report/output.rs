@@ -1,5 +1,6 @@
-//! The report folder is built in a sibling temporary folder and moved into place at the end, so a failed
-//! run leaves the previous report (or nothing), never a half-written one; the CSV text of figures and tables.
+//! Writing the report: the folder is built in a sibling temporary folder and moved into place at the end,
+//! so a failed run leaves the previous report (or nothing), never a half-written one; and the CSV text of
+//! the study's figures and tables.
 
 use qov::core::study::report::Columns;
 use std::fmt::Write as _;
