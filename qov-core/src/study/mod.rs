@@ -68,6 +68,7 @@ mod driver;
 mod merge;
 mod metrics;
 mod reducer;
+pub mod report;
 mod runs;
 mod shard;
 mod terms;
