@@ -6,3 +6,4 @@ pub mod frequency;
 pub mod modal;
 pub mod sine_sweep;
 pub mod spectral;
+pub mod study;

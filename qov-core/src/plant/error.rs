@@ -6,6 +6,7 @@ use crate::freq::frequency::FrequencyError;
 use crate::freq::modal::ModalError;
 use crate::freq::sine_sweep::SweepError;
 use crate::freq::spectral::SpectralError;
+use crate::freq::study::StudyError;
 use crate::lang::diagnostic::UnknownName;
 use crate::model::ParameterError;
 use crate::model::parameter_file::ParameterFileError;
@@ -96,6 +97,9 @@ pub enum Error {
     /// A random-road RMS failed.
     #[error(transparent)]
     Spectral(#[from] SpectralError),
+    /// A frequency study was refused (its input, a ratio, the criteria).
+    #[error(transparent)]
+    Study(#[from] StudyError),
 }
 
 impl From<Diagnostics> for Error {

@@ -4,6 +4,7 @@
 //! Every setting has a default; a setting may also be given apart from the text ([`RoadSpec::set_from`],
 //! as the command line's `--bump-height` or `--speed` do), but never twice.
 
+use crate::freq::spectral::RoadSpectrum;
 use crate::lang::diagnostic::did_you_mean;
 use crate::model::{Model, Track};
 use crate::time::road::{
@@ -428,6 +429,75 @@ impl RoadSpec {
                 .with_right_track(right)
                 .map_err(|e| invalid(format!("--road: {e}")))?;
         }
+        Ok(road)
+    }
+}
+
+/// The settings of an ISO 8608 road given by its spectral density (the average over every profile of
+/// the class): the settings of `iso8608` less those that shape one drawn profile.
+pub const SPECTRAL_SETTINGS: [&str; 5] = ["class", "speed", "nmin", "nmax", "coherence"];
+
+/// A road kind that is not a spectrum, refused for the spectral RMS (a time history is simulated).
+fn not_spectral(text: &str, kind: &str) -> RoadSpecError {
+    invalid(format!(
+        "`--road {text}`: the spectral RMS needs a random road given by its spectrum, \
+         `--road iso8608[:class=C,speed=20,nmin=0.011,nmax=2.83,coherence=1]`{}",
+        if ["bump", "step", "sine", "chirp", "csv", "flat"].contains(&kind) {
+            format!("; a `{kind}` road is a time history: run it with `qov sim --road {text}`")
+        } else {
+            String::new()
+        }
+    ))
+}
+
+impl RoadSpec {
+    /// Reads `text` (the [`RoadSpec`] grammar) as a random road given by its spectrum: an `iso8608`
+    /// spec's [`RoadSpec::spectrum`]; any other kind is refused first, pointing to the time-domain run.
+    pub fn spectrum_of(text: &str) -> Result<RoadSpectrum, RoadSpecError> {
+        let kind = text.split_once(':').map_or(text, |(kind, _)| kind).trim();
+        if !matches!(keys_of(kind), Some(("iso8608", _))) {
+            return Err(not_spectral(text, kind));
+        }
+        text.parse::<RoadSpec>()?.spectrum()
+    }
+
+    /// The spectral density of an `iso8608` spec: its class, speed, band and right-track coherence
+    /// (defaults those of [`RoadSpectrum::default`]), checked; the settings that shape one drawn profile
+    /// (`seed`, `length`, `spacing`, `taper`) are refused, as the spectrum is every profile's average.
+    pub fn spectrum(&self) -> Result<RoadSpectrum, RoadSpecError> {
+        if self.kind != "iso8608" {
+            return Err(not_spectral(&self.to_string(), self.kind));
+        }
+        let mut road = RoadSpectrum::default();
+        for (key, v) in &self.values {
+            let number = || {
+                v.parse::<f64>()
+                    .ok()
+                    .filter(|x| x.is_finite())
+                    .ok_or_else(|| {
+                        invalid(format!(
+                            "`{key}` of --road iso8608 must be a finite number, found `{v}`"
+                        ))
+                    })
+            };
+            match *key {
+                "class" => road.class = RoadClass::parse(v).map_err(|e| invalid(e.to_string()))?,
+                "speed" => road.speed = number()?,
+                "nmin" => road.n_min = number()?,
+                "nmax" => road.n_max = number()?,
+                "coherence" => road.coherence = number()?,
+                other => {
+                    return Err(invalid(format!(
+                        "`{other}` is not a setting of the spectral `--road iso8608`; its settings are {}; \
+                         `{other}` shapes one generated profile, and the spectral RMS draws none (it is the \
+                         average over every profile of the class)",
+                        SPECTRAL_SETTINGS.join(", ")
+                    )));
+                }
+            }
+        }
+        road.validate()
+            .map_err(|e| invalid(format!("--road: {e}")))?;
         Ok(road)
     }
 }
