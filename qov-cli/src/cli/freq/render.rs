@@ -187,6 +187,39 @@ impl View<'_> {
             }
         }
         let _ = writeln!(out, "{grid}; magnitudes per unit {per}");
+        self.peaks(&mut out);
+        if !self.study.criteria.rows.is_empty() {
+            let how = if self
+                .study
+                .responses
+                .iter()
+                .all(|r| r.method == ResponseMethod::Linear)
+                && !self
+                    .study
+                    .criteria
+                    .rows
+                    .iter()
+                    .any(|r| r.criteria.method == Method::Sampled)
+            {
+                "peaks found on the exact linear response, not on the grid above"
+            } else {
+                "peaks the largest of the grid's samples, for every controller alike"
+            };
+            let _ = writeln!(out, "\ncriteria (paper section 3.3), {how}");
+            for line in self.study.criteria.render().lines() {
+                let _ = writeln!(out, "  {line}");
+            }
+        }
+        for note in &self.study.notes {
+            let _ = writeln!(out, "\nnote: {note}");
+        }
+        out
+    }
+
+    /// The peak of every output over the grid: per controller, with the change against passive.
+    fn peaks(&self, out: &mut String) {
+        let t = &self.study.first().table;
+        let f = &t.frequency_hz;
         let band = criteria::Band::new(f64::NEG_INFINITY, f64::INFINITY);
         let width = t.outputs.iter().map(|o| o.len()).max().unwrap_or(6).max(6);
         let _ = writeln!(out, "\npeak of each output over these frequencies");
@@ -269,32 +302,6 @@ impl View<'_> {
                 "  (* at an end of the range: no resonance peak inside it)"
             );
         }
-        if !self.study.criteria.rows.is_empty() {
-            let how = if self
-                .study
-                .responses
-                .iter()
-                .all(|r| r.method == ResponseMethod::Linear)
-                && !self
-                    .study
-                    .criteria
-                    .rows
-                    .iter()
-                    .any(|r| r.criteria.method == Method::Sampled)
-            {
-                "peaks found on the exact linear response, not on the grid above"
-            } else {
-                "peaks the largest of the grid's samples, for every controller alike"
-            };
-            let _ = writeln!(out, "\ncriteria (paper section 3.3), {how}");
-            for line in self.study.criteria.render().lines() {
-                let _ = writeln!(out, "  {line}");
-            }
-        }
-        for note in &self.study.notes {
-            let _ = writeln!(out, "\nnote: {note}");
-        }
-        out
     }
 }
 
