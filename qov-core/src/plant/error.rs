@@ -9,6 +9,7 @@ use crate::freq::spectral::SpectralError;
 use crate::lang::diagnostic::UnknownName;
 use crate::model::ParameterError;
 use crate::model::parameter_file::ParameterFileError;
+use crate::study::sweep::SweepStudyError;
 use crate::time::control::ControlError;
 use crate::time::controller_spec::ControllerSpecError;
 use crate::time::road::RoadError;
@@ -96,6 +97,9 @@ pub enum Error {
     /// A random-road RMS failed.
     #[error(transparent)]
     Spectral(#[from] SpectralError),
+    /// A parameter sweep was refused or stopped.
+    #[error(transparent)]
+    Sweep(#[from] SweepStudyError),
 }
 
 impl From<Diagnostics> for Error {

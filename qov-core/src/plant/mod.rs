@@ -1,6 +1,7 @@
 //! [`Plant`]: a model with its parameter values, and every workflow on it as one call.
 
 pub mod error;
+mod sweep;
 
 use crate::assembly::SymbolicSystem;
 use crate::export::{self, Export, Provenance};

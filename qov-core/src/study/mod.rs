@@ -63,6 +63,8 @@
 //! for byte.
 
 pub mod batch;
+mod setup_cache;
+pub mod sweep;
 
 use crate::assembly::dense;
 use crate::lang::diagnostic::did_you_mean;
