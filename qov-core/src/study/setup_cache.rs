@@ -10,7 +10,7 @@
 //! on the scalar path, which gives its error.
 
 use super::batch::{LANES, LANES_F32, Lane, Outcome, Plan, Setup};
-use super::sweep::{Precision, RunLaw, Sweep, SweepStudyError, SweepRow};
+use super::sweep::{Precision, RunLaw, Sweep, SweepRow, SweepStudyError};
 use crate::model::{ParameterSet, Role};
 use crate::plant::error::Result;
 use crate::system::engine::Registry;

@@ -394,11 +394,7 @@ impl<'p, R: Registry> Sweep<'p, R> {
     pub fn choose_kernel(&mut self) -> Result<()> {
         let plan = match self.kernel {
             Kernel::Scalar => None,
-            _ => Some(Plan::new(
-                self.plant.model(),
-                &self.selection,
-                self.options,
-            )),
+            _ => Some(Plan::new(self.plant.model(), &self.selection, self.options)),
         };
         self.plan = match (self.kernel, plan, self.precision) {
             (Kernel::Scalar, _, Precision::F32) => return Err(SweepStudyError::ScalarF32.into()),
@@ -414,10 +410,12 @@ impl<'p, R: Registry> Sweep<'p, R> {
     pub fn check_corners(&self) -> Result<Engine> {
         let mut engine = Engine::Runtime;
         for corner in self.runs.corners() {
-            let (_, e) = self.run_values(&corner, true).map_err(|e| SweepStudyError::Corner {
-                values: self.describe_values(&corner),
-                source: Box::new(e),
-            })?;
+            let (_, e) = self
+                .run_values(&corner, true)
+                .map_err(|e| SweepStudyError::Corner {
+                    values: self.describe_values(&corner),
+                    source: Box::new(e),
+                })?;
             engine = e;
         }
         Ok(engine)
@@ -680,10 +678,10 @@ impl<'p, R: Registry> Sweep<'p, R> {
 /// What each range sets, checked against the controller at the first corner (which tells the gains
 /// its law uses) and against the names the caller fixed.
 fn resolve_all<R: Registry>(
-plant: &Plant<R>,
-controller: &ControllerSpec,
-ranges: &[Range],
-fixed: &[String],
+    plant: &Plant<R>,
+    controller: &ControllerSpec,
+    ranges: &[Range],
+    fixed: &[String],
 ) -> Result<Vec<Varied>> {
     let flags = flag_gains(controller);
     let mut start_gains = [None; 3];
@@ -694,7 +692,8 @@ fixed: &[String],
             start_gains[g] = Some(r.start);
         }
     }
-    let (law, _) = spec(controller, plant.controller_defaults(), start_gains).law(plant.parameters())?;
+    let (law, _) =
+        spec(controller, plant.controller_defaults(), start_gains).law(plant.parameters())?;
     let mut varied = Vec::with_capacity(ranges.len());
     for r in ranges {
         let v = resolve(plant.model(), controller, &r.name, &law)?;
@@ -710,7 +709,12 @@ fixed: &[String],
 }
 
 /// Which setting a varied name sets, or why it cannot be varied.
-fn resolve(model: &crate::Model, controller: &ControllerSpec, name: &str, law: &Law) -> Result<Varied> {
+fn resolve(
+    model: &crate::Model,
+    controller: &ControllerSpec,
+    name: &str,
+    law: &Law,
+) -> Result<Varied> {
     let parameter = model.parameter_index(name);
     let Some(g) = CONTROLLER_NAMES.iter().position(|n| *n == name) else {
         return match parameter {
@@ -757,7 +761,6 @@ fn resolve(model: &crate::Model, controller: &ControllerSpec, name: &str, law: &
         controller: used.then_some(g),
     })
 }
-
 
 /// The gains (csky, cgnd, alpha) a controller spec sets.
 fn flag_gains(controller: &ControllerSpec) -> [Option<f64>; 3] {

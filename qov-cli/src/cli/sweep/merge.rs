@@ -139,4 +139,3 @@ pub fn merge(files: &[PathBuf], out: Option<&Path>) -> Result<String, CliError> 
         files.len()
     ))
 }
-
