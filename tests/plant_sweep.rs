@@ -22,6 +22,9 @@ fn options() -> Options {
     }
 }
 
+/// One run's metrics, `None` where undefined.
+type Row = Vec<Option<f64>>;
+
 /// Skyhook on quarter-7dof, csky x ksp: six runs.
 fn study(kernel: Kernel) -> SweepStudy {
     SweepStudy {
@@ -38,7 +41,7 @@ fn study(kernel: Kernel) -> SweepStudy {
 }
 
 /// The selected metrics of one `Plant::simulate` run, in `METRICS` order.
-fn expected(m: &Metrics) -> Vec<Option<f64>> {
+fn expected(m: &Metrics) -> Row {
     let zsp = m.output("zsp").unwrap();
     vec![
         Some(zsp.peak),
@@ -50,7 +53,7 @@ fn expected(m: &Metrics) -> Vec<Option<f64>> {
 }
 
 /// Every row of a sweep of quarter-7dof on `kernel`, beside the metrics `simulate` gives for its run.
-fn rows_and_simulations(kernel: Kernel) -> Vec<(Vec<Option<f64>>, Vec<Option<f64>>)> {
+fn rows_and_simulations(kernel: Kernel) -> Vec<(Row, Row)> {
     let plant = Plant::builtin("quarter-7dof").unwrap();
     let rows = plant.sweep(&study(kernel)).unwrap();
     assert_eq!(rows.names(), ["csky", "ksp"]);

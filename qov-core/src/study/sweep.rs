@@ -286,6 +286,9 @@ pub(super) struct Varied {
     pub(super) controller: Option<usize>,
 }
 
+/// A run's metrics (`None` for a dry run, which only sets up the simulation).
+type RunMetrics = Option<Vec<Option<f64>>>;
+
 /// A run's parameters and control law, before its controller and road are made.
 pub(super) type RunLaw = (ParameterSet, Law, Limits);
 
@@ -631,7 +634,7 @@ impl<'p, R: Registry> Sweep<'p, R> {
         &self,
         values: &[f64],
         dry: bool,
-    ) -> std::result::Result<(Option<Vec<Option<f64>>>, Engine), RunError> {
+    ) -> std::result::Result<(RunMetrics, Engine), RunError> {
         let model = self.plant.model();
         let (params, law, limits) = self.law(values)?;
         let controller = Suspension::new(model, params.values(), law, limits)?;
@@ -697,7 +700,7 @@ fn resolve_all<R: Registry>(
     let mut varied = Vec::with_capacity(ranges.len());
     for r in ranges {
         let v = resolve(plant.model(), controller, &r.name, &law)?;
-        if fixed.iter().any(|n| *n == r.name) {
+        if fixed.contains(&r.name) {
             return Err(SweepStudyError::FixedAndVaried {
                 name: r.name.clone(),
             }
@@ -796,7 +799,7 @@ struct Job<'s> {
 }
 
 impl Visitor for Job<'_> {
-    type Output = std::result::Result<Option<Vec<Option<f64>>>, SimulateError>;
+    type Output = std::result::Result<RunMetrics, SimulateError>;
     fn visit<M: StateSpace + Sync>(self, system: &M) -> Self::Output {
         if self.dry {
             Simulation::new(system, self.road, self.controller, self.options)?;
