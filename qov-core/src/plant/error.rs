@@ -10,6 +10,7 @@ use crate::freq::study::StudyError;
 use crate::lang::diagnostic::UnknownName;
 use crate::model::ParameterError;
 use crate::model::parameter_file::ParameterFileError;
+use crate::study::sweep::SweepStudyError;
 use crate::time::control::ControlError;
 use crate::time::controller_spec::ControllerSpecError;
 use crate::time::road::RoadError;
@@ -119,6 +120,9 @@ pub enum Error {
     /// A frequency study was refused (its input, a ratio, the criteria).
     #[error(transparent)]
     Study(#[from] StudyError),
+    /// A parameter sweep was refused or stopped.
+    #[error(transparent)]
+    Sweep(#[from] SweepStudyError),
 }
 
 impl From<Diagnostics> for Error {

@@ -3,6 +3,7 @@
 pub mod error;
 mod frequency;
 mod report;
+mod sweep;
 
 use crate::assembly::SymbolicSystem;
 use crate::export::{self, Export, Provenance};

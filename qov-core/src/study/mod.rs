@@ -70,7 +70,9 @@ mod metrics;
 mod reducer;
 pub mod report;
 mod runs;
+mod setup_cache;
 mod shard;
+pub mod sweep;
 mod terms;
 
 pub use csv::{CSV_MAGIC, csv_header, csv_row, format_number};
