@@ -429,6 +429,37 @@ impl Controller for Suspension {
     }
 }
 
+/// `skyhook (classical, csky 5000 Ns/m, semi-active, |force| <= 300 N)`: a law and its limits in the
+/// words the command line and a sweep's header use.
+pub fn describe(law: &Law, limits: &Limits) -> String {
+    let mut parts = Vec::new();
+    match *law {
+        Law::Passive => return "passive".into(),
+        Law::Skyhook { gain, variant } => {
+            parts.push(variant.name().to_string());
+            parts.push(format!("csky {gain} Ns/m"));
+        }
+        Law::Groundhook { gain } => parts.push(format!("cgnd {gain} Ns/m")),
+        Law::Hybrid {
+            sky_gain,
+            ground_gain,
+            alpha,
+            variant,
+        } => {
+            parts.push(format!("alpha {alpha}"));
+            parts.push(format!("{} csky {sky_gain} Ns/m", variant.name()));
+            parts.push(format!("cgnd {ground_gain} Ns/m"));
+        }
+    }
+    if limits.semi_active {
+        parts.push("semi-active".into());
+    }
+    if let Some(m) = limits.max_force {
+        parts.push(format!("|force| <= {m} N"));
+    }
+    format!("{} ({})", law.name(), parts.join(", "))
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -19,7 +19,7 @@ mod render;
 
 pub use args::*;
 use out::OutFiles;
-pub(crate) use render::describe;
+pub(crate) use qov::core::time::control::describe;
 use render::{describe_json, text_report, write_csv};
 
 /// The model's defaults, then `--params` (model parameters at the top level or in `[parameters]`,

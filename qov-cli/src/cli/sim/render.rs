@@ -77,35 +77,6 @@ pub(super) fn write_csv(
     Ok(())
 }
 
-/// `skyhook (classical, csky 5000 Ns/m, semi-active, |fd| <= 300 N)`.
-pub(crate) fn describe(law: &Law, limits: &Limits) -> String {
-    let mut parts = Vec::new();
-    match *law {
-        Law::Passive => return "passive".into(),
-        Law::Skyhook { gain, variant } => {
-            parts.push(variant.name().to_string());
-            parts.push(format!("csky {gain} Ns/m"));
-        }
-        Law::Groundhook { gain } => parts.push(format!("cgnd {gain} Ns/m")),
-        Law::Hybrid {
-            sky_gain,
-            ground_gain,
-            alpha,
-            variant,
-        } => {
-            parts.push(format!("alpha {alpha}"));
-            parts.push(format!("{} csky {sky_gain} Ns/m", variant.name()));
-            parts.push(format!("cgnd {ground_gain} Ns/m"));
-        }
-    }
-    if limits.semi_active {
-        parts.push("semi-active".into());
-    }
-    if let Some(m) = limits.max_force {
-        parts.push(format!("|force| <= {m} N"));
-    }
-    format!("{} ({})", law.name(), parts.join(", "))
-}
 
 fn opt(v: Option<f64>, unit: &str) -> String {
     v.map_or("-".into(), |x| format!("{x:.4}{unit}"))
