@@ -77,7 +77,6 @@ pub(super) fn write_csv(
     Ok(())
 }
 
-
 fn opt(v: Option<f64>, unit: &str) -> String {
     v.map_or("-".into(), |x| format!("{x:.4}{unit}"))
 }

@@ -37,8 +37,8 @@ mod driver;
 mod resolve;
 mod rows;
 
-pub use driver::Sweep;
 pub use crate::time::control::describe as describe_law;
+pub use driver::Sweep;
 pub use rows::{SweepRows, available_metrics};
 
 /// The controller settings a sweep can vary besides the model's parameters.

@@ -41,7 +41,6 @@ impl Visitor for Probe {
     fn visit<M: StateSpace + Sync>(self, _: &M) {}
 }
 
-
 /// A finished sweep: the header, the column names and every run's row, in run order.
 #[derive(Debug, Clone)]
 pub struct SweepRows {
