@@ -21,12 +21,8 @@ pub struct ExportArgs {
     /// What to write.
     #[arg(long, value_enum)]
     pub to: Target,
-    /// Override a parameter, e.g. `--set ksp=25000`; repeatable, applied in order after --params.
-    #[arg(long = "set", value_name = "NAME=VALUE")]
-    pub set: Vec<String>,
-    /// A TOML file of `name = number` lines (or a `[parameters]` table), applied before --set.
-    #[arg(long, value_name = "FILE.toml")]
-    pub params: Option<PathBuf>,
+    #[command(flatten)]
+    pub parameters: crate::cli::args::ParameterArgs,
     /// Write to this file (whole or not at all) instead of stdout (`-`: stdout).
     #[arg(long, value_name = "FILE")]
     pub out: Option<PathBuf>,
@@ -69,7 +65,11 @@ pub fn run(args: ExportArgs) -> Result<String, CliError> {
         .map(Pending::new)
         .transpose()?;
     let loaded = load::load(&args.model)?;
-    let parameters = load::parameters(loaded.model(), args.params.as_deref(), &args.set)?;
+    let parameters = load::parameters(
+        loaded.model(),
+        args.parameters.params.as_deref(),
+        &args.parameters.set,
+    )?;
     let provenance = Provenance {
         command: command(&args),
         source: match loaded.source() {
@@ -109,11 +109,11 @@ fn command(args: &ExportArgs) -> String {
         "--to".into(),
         args.to.name().into(),
     ];
-    if let Some(path) = &args.params {
+    if let Some(path) = &args.parameters.params {
         words.push("--params".into());
         words.push(quote(&path.display().to_string()));
     }
-    for set in &args.set {
+    for set in &args.parameters.set {
         words.push("--set".into());
         words.push(quote(set));
     }

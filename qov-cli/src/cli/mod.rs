@@ -3,6 +3,7 @@
 //! Each subcommand returns its whole output as a `String` (the outputs are small), which `main` writes in one
 //! go; a closed stdout (`qov show ... | head`) ends the program quietly instead of panicking.
 
+mod args;
 mod check;
 mod codegen;
 mod error;
@@ -21,7 +22,6 @@ mod sweep;
 use clap::{Parser, Subcommand};
 use error::CliError;
 use std::io::{self, Write};
-use std::path::PathBuf;
 use std::process::ExitCode;
 
 /// Lumped mass-spring-damper vehicle and seated-human vibration models.
@@ -51,12 +51,8 @@ enum Command {
         /// Output format.
         #[arg(long, value_enum, default_value_t = ss::Format::Text)]
         format: ss::Format,
-        /// Override a parameter, e.g. `--set ksp=25000`; repeatable, applied in order after --params.
-        #[arg(long = "set", value_name = "NAME=VALUE")]
-        set: Vec<String>,
-        /// A TOML file of `name = number` lines (or a `[parameters]` table), applied before --set.
-        #[arg(long, value_name = "FILE.toml")]
-        params: Option<PathBuf>,
+        #[command(flatten)]
+        parameters: args::ParameterArgs,
     },
     /// The paper's whole study in one run: figures, tables, CSVs and an index.html.
     Report(report::ReportArgs),
@@ -89,11 +85,14 @@ fn run(command: Command) -> Result<String, CliError> {
         Command::Ss {
             model,
             format,
-            set,
-            params,
+            parameters,
         } => {
             let loaded = load::load(&model)?;
-            let parameters = load::parameters(loaded.model(), params.as_deref(), &set)?;
+            let parameters = load::parameters(
+                loaded.model(),
+                parameters.params.as_deref(),
+                &parameters.set,
+            )?;
             ss::run(&loaded, &parameters, format)
         }
         Command::Check { file } => check::run(&file),

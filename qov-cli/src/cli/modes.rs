@@ -6,7 +6,6 @@ use qov::core::freq::modal::{self, Modes};
 use qov::{NumericSystem, ParameterSet};
 use serde_json::{Value, json};
 use std::fmt::Write as _;
-use std::path::PathBuf;
 
 /// How `modes` prints.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
@@ -25,18 +24,18 @@ pub struct ModesArgs {
     /// Output format.
     #[arg(long, value_enum, default_value_t = Format::Text)]
     pub format: Format,
-    /// Override a parameter, e.g. `--set csp=0`; repeatable, applied in order after --params.
-    #[arg(long = "set", value_name = "NAME=VALUE")]
-    pub set: Vec<String>,
-    /// A TOML file of `name = number` lines (or a `[parameters]` table), applied before --set.
-    #[arg(long, value_name = "FILE.toml")]
-    pub params: Option<PathBuf>,
+    #[command(flatten)]
+    pub parameters: crate::cli::args::ParameterArgs,
 }
 
 /// Runs `qov modes`.
 pub fn run(args: ModesArgs) -> Result<String, CliError> {
     let loaded = load::load(&args.model)?;
-    let params = load::parameters(loaded.model(), args.params.as_deref(), &args.set)?;
+    let params = load::parameters(
+        loaded.model(),
+        args.parameters.params.as_deref(),
+        &args.parameters.set,
+    )?;
     let numeric = NumericSystem::new(loaded.symbolic(), &params);
     let modes = modal::analyse(&numeric).map_err(|e| {
         CliError::Invalid(format!(

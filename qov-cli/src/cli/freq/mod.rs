@@ -152,13 +152,8 @@ pub struct FreqArgs {
     /// Output format.
     #[arg(long, value_enum, default_value_t = Format::Text)]
     pub format: Format,
-    /// Override a parameter, e.g. `--set csp=2000`; repeatable, applied in order after --params.
-    #[arg(long = "set", value_name = "NAME=VALUE")]
-    pub set: Vec<String>,
-    /// A TOML file of `name = number` lines (or a `[parameters]` table), and optionally a
-    /// `[controller]` table as for `qov sim`; applied before --set.
-    #[arg(long, value_name = "FILE.toml")]
-    pub params: Option<PathBuf>,
+    #[command(flatten)]
+    pub parameters: crate::cli::args::ParameterArgs,
     /// Hidden timing flags for benches/peers (each linear response timed `--repeat` times).
     #[command(flatten)]
     pub measure: sim::TimingArgs,
@@ -197,7 +192,11 @@ pub fn run(args: FreqArgs) -> Result<String, CliError> {
     }
 
     let loaded = load::load(&args.model)?;
-    let (params, file) = sim::parameters(loaded.model(), args.params.as_deref(), &args.set)?;
+    let (params, file) = sim::parameters(
+        loaded.model(),
+        args.parameters.params.as_deref(),
+        &args.parameters.set,
+    )?;
     if kinds.is_empty() {
         kinds.push(
             sim::control(None, &args.gains, &file, &params)

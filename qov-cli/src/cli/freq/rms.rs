@@ -30,7 +30,11 @@ pub(super) fn run(args: &FreqArgs, kinds: &[ControllerKind]) -> Result<String, C
         prepare_out(dir)?;
     }
     let loaded = load::load(&args.model)?;
-    let (params, _) = sim::parameters(loaded.model(), args.params.as_deref(), &args.set)?;
+    let (params, _) = sim::parameters(
+        loaded.model(),
+        args.parameters.params.as_deref(),
+        &args.parameters.set,
+    )?;
     let plant = loaded.with_parameters(params)?;
     let study = plant.random_road_study(&road).map_err(|e| match e {
         Error::RoadInput(e) => CliError::Invalid(format!("--road: {e}")),

@@ -48,15 +48,6 @@ pub enum VariantArg {
     Paper,
 }
 
-/// The integrator.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
-pub enum IntegratorArg {
-    /// Classical fourth-order Runge-Kutta; the step is checked against the fastest mode first.
-    Rk4,
-    /// Exact discretisation (matrix exponential), force held and road interpolated over each step.
-    Zoh,
-}
-
 /// The control law's gains and limits, shared by `sim`, `sweep` and `freq`.
 #[derive(Debug, Clone, Default, clap::Args)]
 pub struct GainArgs {
@@ -119,22 +110,10 @@ pub struct SimArgs {
     pub controller: Option<ControllerKind>,
     #[command(flatten)]
     pub gains: GainArgs,
-    /// Simulated time, s.
-    #[arg(long, value_name = "S", default_value_t = 5.0)]
-    pub duration: f64,
-    /// Time step, s.
-    #[arg(long, value_name = "S", default_value_t = 1e-4)]
-    pub dt: f64,
-    /// The integrator.
-    #[arg(long, value_enum, default_value_t = IntegratorArg::Rk4)]
-    pub integrator: IntegratorArg,
-    /// Override a parameter, e.g. `--set ksp=25000`; repeatable, applied in order after --params.
-    #[arg(long = "set", value_name = "NAME=VALUE")]
-    pub set: Vec<String>,
-    /// A TOML file of `name = number` parameters (or a `[parameters]` table), and optionally a
-    /// `[controller]` table: kind, csky, cgnd, alpha, variant, semi_active, max_force.
-    #[arg(long, value_name = "FILE.toml")]
-    pub params: Option<PathBuf>,
+    #[command(flatten)]
+    pub run: crate::cli::args::RunArgs,
+    #[command(flatten)]
+    pub parameters: crate::cli::args::ParameterArgs,
     /// Write `timeseries.csv` and `metrics.json` into this folder (created if missing).
     #[arg(long, value_name = "DIR")]
     pub out: Option<PathBuf>,

@@ -8,7 +8,7 @@ use super::load::{self, Loaded};
 use qov::core::time::control::{Law, Limits, SkyhookVariant, Suspension};
 use qov::core::time::controller_spec::ControllerKind as Kind;
 use qov::core::time::run::{Outcome, RunPlan};
-use qov::core::time::simulate::{Integrator, Options, SimulateError, Trajectory};
+use qov::core::time::simulate::{SimulateError, Trajectory};
 use qov::{Controller, Engine, Model, ParameterSet, Road};
 use serde_json::{Value, json};
 use std::path::Path;
@@ -147,7 +147,11 @@ pub(crate) fn run_model_into(
 pub fn run(args: SimArgs) -> Result<String, CliError> {
     let loaded = load::load(&args.model)?;
     let model = loaded.model();
-    let (params, controller_file) = parameters(model, args.params.as_deref(), &args.set)?;
+    let (params, controller_file) = parameters(
+        model,
+        args.parameters.params.as_deref(),
+        &args.parameters.set,
+    )?;
     if args.csv_every == 0 {
         return Err(CliError::Invalid("--csv-every must be at least 1".into()));
     }
@@ -161,7 +165,7 @@ pub fn run(args: SimArgs) -> Result<String, CliError> {
             names.join(", ")
         )));
     }
-    for (flag, value) in [("--dt", args.dt), ("--duration", args.duration)] {
+    for (flag, value) in [("--dt", args.run.dt), ("--duration", args.run.duration)] {
         if !(value.is_finite() && value > 0.0) {
             return Err(CliError::Invalid(format!(
                 "{flag} must be a positive number of seconds, found {value}"
@@ -171,19 +175,12 @@ pub fn run(args: SimArgs) -> Result<String, CliError> {
     // An unwritable folder is an error before the run.
     let out = args.out.as_deref().map(OutFiles::open).transpose()?;
     let values = params.values().to_vec();
-    let road = road_spec(&args)?.input(model, &values, args.duration)?;
+    let road = road_spec(&args)?.input(model, &values, args.run.duration)?;
     let (law, limits, controller_json) =
         control(args.controller, &args.gains, &controller_file, &params)?;
     let controller = Suspension::new(model, &values, law, limits)
         .map_err(|e| CliError::Invalid(e.to_string()))?;
-    let options = Options {
-        dt: args.dt,
-        duration: args.duration,
-        integrator: match args.integrator {
-            IntegratorArg::Rk4 => Integrator::Rk4,
-            IntegratorArg::Zoh => Integrator::Zoh,
-        },
-    };
+    let options = args.run.options();
     let plan = Plan {
         model,
         values,

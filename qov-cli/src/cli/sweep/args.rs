@@ -1,6 +1,6 @@
 //! The arguments of `qov sweep` and its long help.
 
-use crate::cli::sim::{ControllerKind, GainArgs, IntegratorArg};
+use crate::cli::sim::{ControllerKind, GainArgs};
 use qov::core::study::sweep::{Kernel, Precision};
 use std::path::PathBuf;
 
@@ -79,21 +79,10 @@ pub struct SweepArgs {
     pub controller: Option<ControllerKind>,
     #[command(flatten)]
     pub gains: GainArgs,
-    /// Simulated time of each run, s.
-    #[arg(long, value_name = "S", default_value_t = 5.0)]
-    pub duration: f64,
-    /// Time step, s.
-    #[arg(long, value_name = "S", default_value_t = 1e-4)]
-    pub dt: f64,
-    /// The integrator.
-    #[arg(long, value_enum, default_value_t = IntegratorArg::Rk4)]
-    pub integrator: IntegratorArg,
-    /// Fix a parameter for every run, e.g. `--set kt=200000`; repeatable, applied after --params.
-    #[arg(long = "set", value_name = "NAME=VALUE")]
-    pub set: Vec<String>,
-    /// A TOML file of parameters and an optional [controller] table, as for `qov sim`.
-    #[arg(long, value_name = "FILE.toml")]
-    pub params: Option<PathBuf>,
+    #[command(flatten)]
+    pub run: crate::cli::args::RunArgs,
+    #[command(flatten)]
+    pub parameters: crate::cli::args::ParameterArgs,
     /// A metric per column, e.g. `--metric zsp.peak_acceleration,iso2631.a_w` (see --help).
     #[arg(long = "metric", value_name = "NAME", value_delimiter = ',')]
     pub metrics: Vec<String>,

@@ -22,7 +22,6 @@ use args::PrecisionArg;
 use merge::{OutFile, Sink};
 use qov::core::study::Shard;
 use qov::core::study::sweep::{self as library, RunError, SweepStudy, SweepStudyError};
-use qov::core::time::simulate::{Integrator, Options};
 use std::io::IsTerminal;
 use std::path::Path;
 use std::time::Instant;
@@ -146,11 +145,11 @@ fn failure(e: qov::Error) -> CliError {
 
 /// The plant with `--params` and each `--set` applied.
 fn plant(args: &SweepArgs, loaded: Loaded) -> Result<Loaded, CliError> {
-    let mut plant = match &args.params {
+    let mut plant = match &args.parameters.params {
         Some(path) => loaded.with_parameter_file(path)?,
         None => loaded,
     };
-    for text in &args.set {
+    for text in &args.parameters.set {
         plant = plant.assign(text).map_err(|e| match e {
             qov::Error::Parameter(source) => CliError::Set {
                 text: text.clone(),
@@ -170,17 +169,11 @@ fn study(args: &SweepArgs) -> Result<SweepStudy, CliError> {
         seed: args.seed,
         road: args.road.parse()?,
         controller: sim::controller_spec(args.controller, &args.gains),
-        options: Options {
-            dt: args.dt,
-            duration: args.duration,
-            integrator: match args.integrator {
-                sim::IntegratorArg::Rk4 => Integrator::Rk4,
-                sim::IntegratorArg::Zoh => Integrator::Zoh,
-            },
-        },
+        options: args.run.options(),
         metrics: args.metrics.clone(),
         comfort_at: args.comfort_at.clone(),
         fixed: args
+            .parameters
             .set
             .iter()
             .filter_map(|s| s.split_once('=').map(|(n, _)| n.trim().to_string()))
@@ -196,7 +189,7 @@ fn list_metrics(args: &SweepArgs, loaded: &Loaded) -> Result<String, CliError> {
     let names = library::available_metrics(
         loaded.model(),
         &road,
-        args.duration,
+        args.run.duration,
         args.comfort_at.as_deref(),
     )?;
     let mut out = String::new();
