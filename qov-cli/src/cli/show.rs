@@ -128,6 +128,60 @@ fn output_table(system: &SymbolicSystem) -> String {
     out
 }
 
+/// Newton's equations and the symbolic A, Bu, Bw (Bw_rate), C and D of the text view.
+fn equations_and_matrices(out: &mut String, system: &SymbolicSystem) {
+    let ns = system.states.len();
+    let _ = writeln!(out, "\nNewton's equations");
+    for e in &system.equations {
+        let _ = writeln!(out, "  {}", e.text);
+    }
+
+    let x = state_symbols(ns);
+    let _ = writeln!(
+        out,
+        "\nA ({ns} x {ns}, {} nonzeros; columns x1..x{ns} as above)",
+        system.a.nonzero_count()
+    );
+    out.push_str(&system.a.to_table(&x));
+    let _ = writeln!(
+        out,
+        "\nBu ({ns} x {}, columns: {})",
+        system.controls.len(),
+        list(&system.controls)
+    );
+    out.push_str(&or_zero(system.bu.to_table(&system.controls)));
+    let _ = writeln!(
+        out,
+        "\nBw ({ns} x {}, columns: {})",
+        system.roads.len(),
+        list(&system.roads)
+    );
+    out.push_str(&or_zero(system.bw.to_table(&system.roads)));
+    if system.bw_rate.nonzero_count() > 0 {
+        let rates: Vec<String> = system.roads.iter().map(|r| format!("{r}'")).collect();
+        let _ = writeln!(
+            out,
+            "\nBw_rate ({ns} x {}, road velocity inputs, columns: {})",
+            rates.len(),
+            list(&rates)
+        );
+        out.push_str(&system.bw_rate.to_table(&rates));
+    }
+    let d_columns = output_columns(system).split_off(ns);
+    let _ = writeln!(
+        out,
+        "\nC and D = [Du | Dw{}] ({} outputs; columns: the states by name, then {})",
+        if system.dw_rate.nonzero_count() > 0 {
+            " | Dw_rate"
+        } else {
+            ""
+        },
+        system.outputs.len(),
+        list(&d_columns)
+    );
+    out.push_str(&output_table(system));
+}
+
 fn text(loaded: &Loaded) -> String {
     let (origin, model, system) = (loaded.source(), loaded.model(), loaded.symbolic());
     let ns = system.states.len();
@@ -232,55 +286,8 @@ fn text(loaded: &Loaded) -> String {
     }
     out.push_str(&columns(&rows, "  "));
 
-    let _ = writeln!(out, "\nNewton's equations");
-    for e in &system.equations {
-        let _ = writeln!(out, "  {}", e.text);
-    }
+    equations_and_matrices(&mut out, system);
 
-    let x = state_symbols(ns);
-    let _ = writeln!(
-        out,
-        "\nA ({ns} x {ns}, {} nonzeros; columns x1..x{ns} as above)",
-        system.a.nonzero_count()
-    );
-    out.push_str(&system.a.to_table(&x));
-    let _ = writeln!(
-        out,
-        "\nBu ({ns} x {}, columns: {})",
-        system.controls.len(),
-        list(&system.controls)
-    );
-    out.push_str(&or_zero(system.bu.to_table(&system.controls)));
-    let _ = writeln!(
-        out,
-        "\nBw ({ns} x {}, columns: {})",
-        system.roads.len(),
-        list(&system.roads)
-    );
-    out.push_str(&or_zero(system.bw.to_table(&system.roads)));
-    if system.bw_rate.nonzero_count() > 0 {
-        let rates: Vec<String> = system.roads.iter().map(|r| format!("{r}'")).collect();
-        let _ = writeln!(
-            out,
-            "\nBw_rate ({ns} x {}, road velocity inputs, columns: {})",
-            rates.len(),
-            list(&rates)
-        );
-        out.push_str(&system.bw_rate.to_table(&rates));
-    }
-    let d_columns = output_columns(system).split_off(ns);
-    let _ = writeln!(
-        out,
-        "\nC and D = [Du | Dw{}] ({} outputs; columns: the states by name, then {})",
-        if system.dw_rate.nonzero_count() > 0 {
-            " | Dw_rate"
-        } else {
-            ""
-        },
-        system.outputs.len(),
-        list(&d_columns)
-    );
-    out.push_str(&output_table(system));
     out
 }
 
