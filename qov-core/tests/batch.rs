@@ -5,6 +5,7 @@
 //! beyond RK4's limit giving the scalar path's outcome; and the two step propagators against
 //! `Rk4::step` and `Hold::step`.
 
+mod common;
 use qov_core::model::ParameterSet;
 use qov_core::study::batch::{
     LANES, LANES_F32, Lane as BatchLane, Outcome, Plan, Real, Run, Unsupported,
@@ -27,7 +28,7 @@ fn close(a: f64, b: f64) -> bool {
 }
 
 fn load(text: &str) -> Model {
-    qov_core::load("test.qov", text).unwrap_or_else(|d| panic!("{}", d.render()))
+    common::model("test.qov", text)
 }
 
 /// Every metric the batch supports on this model and road.

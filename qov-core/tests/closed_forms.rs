@@ -4,10 +4,11 @@
 //! entrywise, relative to the largest magnitude in the same row of the same matrix (so that an entry that
 //! is a small difference of large terms, e.g. `a*kf - b*kr`, is judged on the scale of those terms).
 
+mod common;
 use nalgebra::DMatrix;
 use qov_core::Model;
 use qov_core::assembly::dense;
-use qov_core::assembly::{SymMatrix, SymbolicSystem, assemble};
+use qov_core::assembly::{SymMatrix, SymbolicSystem};
 use qov_core::model::ParameterSet;
 use qov_core::system::NumericSystem;
 
@@ -94,13 +95,7 @@ spring kt wheel -- zr
 actuator fd body -- wheel
 ";
 
-fn load(name: &str, text: &str) -> Model {
-    qov_core::load(name, text).unwrap_or_else(|d| panic!("{name} does not load:\n{}", d.render()))
-}
-
-fn system(model: &Model) -> SymbolicSystem {
-    assemble(model).unwrap_or_else(|e| panic!("{} does not assemble: {e}", model.name))
-}
+use common::{model as load, system};
 
 fn half_car_with_inerters() -> String {
     format!("{HALF_CAR}{HALF_CAR_INERTERS}")

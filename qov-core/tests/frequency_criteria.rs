@@ -1,7 +1,7 @@
 //! The criteria's plumbing: corners resolved from the actuators of any model (lever arms included), sampled
 //! and refined peaks agreeing, and the table's comparison of two controllers' responses.
 
-use qov_core::assembly::assemble;
+mod common;
 use qov_core::freq::criteria::{
     self, Band, CriteriaError, CriteriaSpec, CriteriaTable, Method, output_peaks, percent_change,
 };
@@ -10,9 +10,7 @@ use qov_core::model::ParameterSet;
 use qov_core::system::NumericSystem;
 
 fn load(name: &str, text: &str) -> (qov_core::Model, NumericSystem, ParameterSet) {
-    let model = qov_core::load(name, text).unwrap_or_else(|d| panic!("{}", d.render()));
-    let params = ParameterSet::defaults(&model);
-    let numeric = NumericSystem::new(&assemble(&model).unwrap(), &params);
+    let (model, params, numeric, _) = common::at_defaults(name, text);
     (model, numeric, params)
 }
 

@@ -2,15 +2,14 @@
 //! the same vehicle, so the same total mass and the same shared suspension and tyre values.
 //! Tolerance: 1e-12 relative.
 
+mod common;
 use qov_core::Model;
 
 const QUARTER_2DOF: &str = include_str!("../../models/quarter-2dof.qov");
 const QUARTER_3DOF: &str = include_str!("../../models/quarter-3dof.qov");
 const QUARTER_7DOF: &str = include_str!("../../models/quarter-7dof.qov");
 
-fn load(name: &str, text: &str) -> Model {
-    qov_core::load(name, text).unwrap_or_else(|d| panic!("{name} does not load:\n{}", d.render()))
-}
+use common::model as load;
 
 fn value(model: &Model, name: &str) -> f64 {
     let i = model

@@ -5,7 +5,7 @@
 //!
 //! Run with `--nocapture` to see the largest deviations found.
 
-use qov_core::assembly::assemble;
+mod common;
 use qov_core::freq::frequency::{LinearResponse, Spacing, grid};
 use qov_core::freq::sine_sweep::{self, SweepError, SweepOptions};
 use qov_core::model::ParameterSet;
@@ -23,8 +23,8 @@ struct Loaded {
 }
 
 fn load(name: &str, text: &str) -> Loaded {
-    let model = qov_core::load(name, text).unwrap_or_else(|d| panic!("{}", d.render()));
-    let symbolic = assemble(&model).unwrap();
+    let model = common::model(name, text);
+    let symbolic = common::system(&model);
     let params = ParameterSet::defaults(&model);
     Loaded {
         numeric: NumericSystem::new(&symbolic, &params),

@@ -3,6 +3,7 @@
 //!
 //! Run with `--nocapture` to see the numbers.
 
+mod common;
 use nalgebra::Complex;
 use qov_core::assembly::assemble;
 use qov_core::freq::frequency::{InputChannel, LinearResponse};
@@ -20,12 +21,7 @@ use qov_core::time::simulate::{Integrator, Observer, Options, Sample, Simulation
 use std::f64::consts::PI;
 
 fn load(name: &str, text: &str) -> (qov_core::Model, ParameterSet, NumericSystem, RuntimeModel) {
-    let model = qov_core::load(name, text).unwrap_or_else(|d| panic!("{}", d.render()));
-    let symbolic = assemble(&model).unwrap();
-    let params = ParameterSet::defaults(&model);
-    let numeric = NumericSystem::new(&symbolic, &params);
-    let runtime = RuntimeModel::new(&symbolic, &params);
-    (model, params, numeric, runtime)
+    common::at_defaults(name, text)
 }
 
 /// A mass on a spring and a damper to the road.

@@ -3,7 +3,8 @@
 //! several actuators), the run list (grid order, random draws, ranges refused), shards, the ordered
 //! parallel driver, and merging shard CSVs back into the whole study's CSV byte for byte.
 
-use qov_core::model::ParameterSet;
+mod common;
+use qov_core::Model;
 use qov_core::study::{
     self, Design, Range, Reducer, RunList, Selection, Shard, StudyError, csv_header, csv_row,
     merge_csv, run_ordered,
@@ -15,7 +16,6 @@ use qov_core::time::control::{
 use qov_core::time::metrics::{self, Context};
 use qov_core::time::road::{Bump, Iso8608, Profile, RoadClass, RoadInput, Sine, SplitMix64, Step};
 use qov_core::time::simulate::{Integrator, Options, Recorder, Simulation};
-use qov_core::{Model, assembly::assemble};
 use serde_json::Value;
 use std::sync::Arc;
 
@@ -25,10 +25,7 @@ const HALF_CAR: &str = include_str!("../../models/half-car.qov");
 const FULL_CAR_PASSENGER: &str = include_str!("../../models/full-car-passenger.qov");
 
 fn load(text: &str) -> (Model, RuntimeModel, Vec<f64>) {
-    let model = qov_core::load("test.qov", text).unwrap_or_else(|d| panic!("{}", d.render()));
-    let sys = assemble(&model).unwrap();
-    let params = ParameterSet::defaults(&model);
-    let rt = RuntimeModel::new(&sys, &params);
+    let (model, params, _, rt) = common::at_defaults("test.qov", text);
     let values = params.values().to_vec();
     (model, rt, values)
 }
