@@ -1,7 +1,7 @@
 //! `qov list`: the built-in models, one line each.
 
 use super::error::CliError;
-use std::fmt::Write as _;
+use super::table::{Align, TextTable};
 
 /// One line per built-in model: name, DOF count, description.
 pub fn run() -> Result<String, CliError> {
@@ -16,14 +16,13 @@ pub fn run() -> Result<String, CliError> {
             model.description.clone().unwrap_or_default(),
         ));
     }
-    let name_width = rows.iter().map(|r| r.0.len()).max().unwrap_or(0);
-    let dof_width = rows.iter().map(|r| r.1.len()).max().unwrap_or(0);
-    let mut out = String::new();
+    let mut table = TextTable::new("")
+        .column(Align::Left, 0, "")
+        .column(Align::Right, 0, "  ")
+        .column(Align::Left, 0, "  ");
     for (name, dofs, description) in rows {
-        let _ = writeln!(
-            out,
-            "{name:<name_width$}  {dofs:>dof_width$}  {description}"
-        );
+        table.row([name.to_string(), dofs, description]);
     }
+    let out = table.render();
     Ok(out)
 }

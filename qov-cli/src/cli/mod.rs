@@ -18,6 +18,7 @@ mod show;
 mod sim;
 mod ss;
 mod sweep;
+mod table;
 
 use clap::{Parser, Subcommand};
 use error::CliError;

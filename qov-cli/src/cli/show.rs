@@ -3,6 +3,7 @@
 
 use super::error::CliError;
 use super::load::{Loaded, Origin};
+use super::table::TextTable;
 use qov::core::model::{Measure, Model, OutputInfo};
 use qov::{SymMatrix, SymbolicSystem};
 use serde_json::{Value, json};
@@ -43,30 +44,11 @@ fn plural(n: usize, one: &str, many: &str) -> String {
 
 /// Lays rows of cells out in columns, two spaces apart, the last column unpadded.
 fn columns(rows: &[Vec<String>], indent: &str) -> String {
-    let ncols = rows.iter().map(Vec::len).max().unwrap_or(0);
-    let widths: Vec<usize> = (0..ncols)
-        .map(|c| {
-            rows.iter()
-                .filter_map(|r| r.get(c))
-                .map(|s| s.chars().count())
-                .max()
-                .unwrap_or(0)
-        })
-        .collect();
-    let mut out = String::new();
+    let mut table = TextTable::new(indent).trimmed();
     for row in rows {
-        let mut line = String::from(indent);
-        for (c, cell) in row.iter().enumerate() {
-            if c + 1 == row.len() {
-                line.push_str(cell);
-            } else {
-                let _ = write!(line, "{cell:<width$}  ", width = widths[c]);
-            }
-        }
-        out.push_str(line.trim_end());
-        out.push('\n');
+        table.row(row.iter().cloned());
     }
-    out
+    table.render()
 }
 
 /// What an output measures, in the model language's words: `deflection(chassis, wheel)`.

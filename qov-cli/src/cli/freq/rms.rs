@@ -6,6 +6,7 @@ use super::{Format, FreqArgs, name_of};
 use crate::cli::error::CliError;
 use crate::cli::load;
 use crate::cli::sim::{self, ControllerKind};
+use crate::cli::table::{Align, TextTable};
 use qov::Error;
 use qov::core::freq::study::RmsStudy;
 use qov::core::model::Model;
@@ -182,18 +183,12 @@ fn rms_text(model: &Model, study: &RmsStudy) -> String {
         result.intervals,
         result.relative_change
     );
-    let width = result
-        .outputs
-        .iter()
-        .map(|o| o.len())
-        .max()
-        .unwrap_or(6)
-        .max(6);
-    let _ = writeln!(
-        out,
-        "\n  {:<width$}  {:>12}  {:<7}  what",
-        "output", "rms", "unit"
-    );
+    let mut table = TextTable::new("  ")
+        .column(Align::Left, 0, "")
+        .column(Align::Right, 12, "  ")
+        .column(Align::Left, 7, "  ")
+        .column(Align::Left, 0, "  ");
+    table.row(["output", "rms", "unit", "what"]);
     for (((name, v), u), d) in result
         .outputs
         .iter()
@@ -201,8 +196,10 @@ fn rms_text(model: &Model, study: &RmsStudy) -> String {
         .zip(&study.units)
         .zip(&study.descriptions)
     {
-        let _ = writeln!(out, "  {name:<width$}  {v:>12.5e}  {u:<7}  {d}");
+        table.row([name.clone(), format!("{v:.5e}"), u.clone(), d.clone()]);
     }
+    out.push('\n');
+    out.push_str(&table.render());
     for (name, a_w) in result.outputs.iter().zip(&result.rms) {
         if name.ends_with("_ddot_wk") {
             let comfort: Vec<&str> = iso2631::Comfort::of(*a_w)

@@ -1,5 +1,6 @@
 //! How `qov sim` shows a run: the text summary, the JSON description of the controller, the CSV.
 
+use crate::cli::table::{Align, TextTable};
 use qov::Model;
 use qov::core::time::control::{Law, Limits};
 use qov::core::time::metrics::Metrics;
@@ -84,31 +85,35 @@ fn opt(v: Option<f64>, unit: &str) -> String {
 pub(super) fn text_report(header: &str, m: &Metrics) -> String {
     let mut out = String::new();
     let _ = writeln!(out, "{header}\n");
-    let width = m
-        .metrics
-        .0
-        .iter()
-        .map(|(n, _)| n.len())
-        .max()
-        .unwrap_or(6)
-        .max(6);
-    let _ = writeln!(
-        out,
-        "{:<width$}  {:>11} {:>10} {:>10} {:>11} {:>12} {:>12}",
-        "output", "peak", "overshoot", "settling", "rms", "peak accel", "rms accel"
-    );
+    let mut table = TextTable::new("")
+        .column(Align::Left, 0, "")
+        .column(Align::Right, 11, "  ")
+        .column(Align::Right, 10, " ")
+        .column(Align::Right, 10, " ")
+        .column(Align::Right, 11, " ")
+        .column(Align::Right, 12, " ")
+        .column(Align::Right, 12, " ");
+    table.row([
+        "output",
+        "peak",
+        "overshoot",
+        "settling",
+        "rms",
+        "peak accel",
+        "rms accel",
+    ]);
     for (name, o) in &m.metrics.0 {
-        let _ = writeln!(
-            out,
-            "{name:<width$}  {:>11.5e} {:>10} {:>10} {:>11.5e} {:>12} {:>12}",
-            o.peak,
+        table.row([
+            name.clone(),
+            format!("{:.5e}", o.peak),
             opt(o.overshoot, ""),
             opt(o.settling_time, "s"),
-            o.rms,
+            format!("{:.5e}", o.rms),
             opt(o.peak_acceleration, ""),
-            opt(o.rms_acceleration, "")
-        );
+            opt(o.rms_acceleration, ""),
+        ]);
     }
+    out.push_str(&table.render());
     let _ = writeln!(out);
     if let Some(d) = &m.suspension_deflection {
         let _ = writeln!(
