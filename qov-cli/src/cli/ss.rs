@@ -2,6 +2,7 @@
 
 use super::error::CliError;
 use super::load::Loaded;
+use super::table::{Align, TextTable};
 use nalgebra::DMatrix;
 use qov::{NumericSystem, ParameterSet};
 
@@ -69,35 +70,17 @@ fn table(
     let cells: Vec<Vec<String>> = (0..m.nrows())
         .map(|r| (0..m.ncols()).map(|c| number(m[(r, c)])).collect())
         .collect();
-    let label_width = row_names
-        .iter()
-        .map(|s| s.chars().count())
-        .max()
-        .unwrap_or(0);
-    let widths: Vec<usize> = (0..m.ncols())
-        .map(|c| {
-            cells
-                .iter()
-                .map(|row| row[c].len())
-                .chain(col_names.get(c).map(|s| s.chars().count()))
-                .max()
-                .unwrap_or(1)
-        })
-        .collect();
-    let mut header = format!("  {:label_width$}", "");
-    for (c, w) in widths.iter().enumerate() {
-        let name = col_names.get(c).map_or("", String::as_str);
-        let _ = write!(header, "  {name:>w$}");
+    let mut table = TextTable::new("  ").trimmed().column(Align::Left, 0, "");
+    for _ in 0..m.ncols() {
+        table = table.column(Align::Right, 0, "  ");
     }
-    let _ = writeln!(out, "{}", header.trim_end());
-    for (r, row) in cells.iter().enumerate() {
-        let name = row_names.get(r).map_or("", String::as_str);
-        let mut line = format!("  {name:<label_width$}");
-        for (cell, w) in row.iter().zip(&widths) {
-            let _ = write!(line, "  {cell:>w$}");
-        }
-        let _ = writeln!(out, "{line}");
+    let column_name = |c: usize| col_names.get(c).cloned().unwrap_or_default();
+    table.row(std::iter::once(String::new()).chain((0..m.ncols()).map(column_name)));
+    for (r, row) in cells.into_iter().enumerate() {
+        let name = row_names.get(r).cloned().unwrap_or_default();
+        table.row(std::iter::once(name).chain(row));
     }
+    out.push_str(&table.render());
 }
 
 fn text(loaded: &Loaded, params: &ParameterSet, n: &NumericSystem) -> String {
