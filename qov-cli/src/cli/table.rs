@@ -18,6 +18,8 @@ struct Column {
     align: Align,
     min_width: usize,
     gap: &'static str,
+    /// Padded to `min_width` exactly: a longer cell overflows it instead of widening the column.
+    fixed: bool,
 }
 
 /// Rows of cells laid out in aligned columns.
@@ -38,12 +40,26 @@ impl TextTable {
         }
     }
 
-    /// Adds a column aligned `align`, at least `min_width` wide, `gap` before it (ignored for the first).
+    /// Adds a column aligned `align`, as wide as its widest cell and at least `min_width`, `gap` before
+    /// it (ignored for the first).
     pub fn column(mut self, align: Align, min_width: usize, gap: &'static str) -> Self {
         self.columns.push(Column {
             align,
             min_width,
             gap,
+            fixed: false,
+        });
+        self
+    }
+
+    /// Adds a column of width `width` whatever its cells (a longer one overflows its place, as a fixed
+    /// `format!` width does), `gap` before it.
+    pub fn fixed(mut self, align: Align, width: usize, gap: &'static str) -> Self {
+        self.columns.push(Column {
+            align,
+            min_width: width,
+            gap,
+            fixed: true,
         });
         self
     }
@@ -67,10 +83,14 @@ impl TextTable {
                 align: Align::Left,
                 min_width: 0,
                 gap: "  ",
+                fixed: false,
             })
         };
         let widths: Vec<usize> = (0..ncols)
             .map(|c| {
+                if column(c).fixed {
+                    return column(c).min_width;
+                }
                 self.rows
                     .iter()
                     .filter_map(|r| r.get(c))
@@ -125,5 +145,15 @@ mod tests {
             t.render(),
             "  a           1.5  first\n  longer  12345.5  x\n"
         );
+    }
+
+    #[test]
+    fn a_fixed_column_lets_a_long_cell_overflow() {
+        let mut t = TextTable::new("")
+            .fixed(Align::Right, 4, "")
+            .column(Align::Left, 0, " ");
+        t.row(["1", "a"]);
+        t.row(["123456", "b"]);
+        assert_eq!(t.render(), "   1 a\n123456 b\n");
     }
 }

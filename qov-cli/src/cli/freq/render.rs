@@ -4,6 +4,7 @@
 use super::files::csv_field;
 use super::{FreqArgs, SpacingArg};
 use crate::cli::sim;
+use crate::cli::table::{Align, TextTable};
 use qov::core::freq::criteria::{self, Method};
 use qov::core::freq::frequency::Transmissibility;
 use qov::core::freq::sine_sweep::SweepOptions;
@@ -224,11 +225,13 @@ impl View<'_> {
         let width = t.outputs.iter().map(|o| o.len()).max().unwrap_or(6).max(6);
         let _ = writeln!(out, "\npeak of each output over these frequencies");
         if self.study.responses.len() == 1 {
-            let _ = writeln!(
-                out,
-                "  {:<width$}  {:>12}  {:>9}  {:>8}  unit",
-                "output", "peak", "at Hz", "phase"
-            );
+            let mut table = TextTable::new("  ")
+                .fixed(Align::Left, width, "")
+                .fixed(Align::Right, 12, "  ")
+                .fixed(Align::Right, 9, "  ")
+                .fixed(Align::Right, 8, "  ")
+                .column(Align::Left, 0, "  ");
+            table.row(["output", "peak", "at Hz", "phase", "unit"]);
             for ((p, unit), o) in criteria::output_peaks(t, band)
                 .iter()
                 .zip(&self.study.units)
@@ -239,34 +242,38 @@ impl View<'_> {
                     .position(|x| *x == p.peak.frequency_hz)
                     .unwrap_or(0);
                 let phase = t.phase_deg.as_ref().map_or(f64::NAN, |ph| ph[o][i]);
-                let _ = writeln!(
-                    out,
-                    "  {:<width$}  {:>12.6}  {:>9.4}  {:>8.1}  {unit}{}",
-                    p.output,
-                    p.peak.value,
-                    p.peak.frequency_hz,
-                    phase,
-                    if p.peak.at_band_edge {
-                        "  (at an end of the range)"
-                    } else {
-                        ""
-                    }
-                );
+                let edge = if p.peak.at_band_edge {
+                    "  (at an end of the range)"
+                } else {
+                    ""
+                };
+                table.row([
+                    p.output.clone(),
+                    format!("{:.6}", p.peak.value),
+                    format!("{:.4}", p.peak.frequency_hz),
+                    format!("{phase:.1}"),
+                    format!("{unit}{edge}"),
+                ]);
             }
+            out.push_str(&table.render());
         } else {
-            let mut header = format!("  {:<width$}", "output");
+            let passive = self.study.responses.iter().any(|q| q.name == "passive");
+            let mut table = TextTable::new("  ").fixed(Align::Left, width, "");
+            let mut header = vec!["output".to_string()];
             for r in &self.study.responses {
-                let _ = write!(
-                    header,
-                    "  {:>12}  {:>8}",
-                    format!("{} peak", r.name),
-                    "at Hz"
-                );
-                if r.name != "passive" && self.study.responses.iter().any(|q| q.name == "passive") {
-                    let _ = write!(header, "  {:>9}", "change");
+                table = table
+                    .fixed(Align::Right, 12, "  ")
+                    .fixed(Align::Right, 8, "  ");
+                header.push(format!("{} peak", r.name));
+                header.push("at Hz".into());
+                if r.name != "passive" && passive {
+                    table = table.fixed(Align::Right, 9, "  ");
+                    header.push("change".into());
                 }
             }
-            let _ = writeln!(out, "{header}  unit");
+            table = table.column(Align::Left, 0, "  ");
+            header.push("unit".into());
+            table.row(header);
             let baseline = self.study.responses.iter().find(|r| r.name == "passive");
             let base_peaks = baseline.map(|b| criteria::output_peaks(&b.table, band));
             let peaks: Vec<_> = self
@@ -276,27 +283,23 @@ impl View<'_> {
                 .map(|r| criteria::output_peaks(&r.table, band))
                 .collect();
             for (o, (name, unit)) in t.outputs.iter().zip(&self.study.units).enumerate() {
-                let mut line = format!("  {name:<width$}");
+                let mut row = vec![name.clone()];
                 for (r, p) in self.study.responses.iter().zip(&peaks) {
                     let peak = &p[o].peak;
                     let edge = if peak.at_band_edge { "*" } else { " " };
-                    let _ = write!(
-                        line,
-                        "  {:>12.6}  {:>7.4}{edge}",
-                        peak.value, peak.frequency_hz
-                    );
+                    row.push(format!("{:.6}", peak.value));
+                    row.push(format!("{:.4}{edge}", peak.frequency_hz));
                     if let Some(base) = &base_peaks
                         && r.name != "passive"
                     {
-                        let _ = write!(
-                            line,
-                            "  {:>+8.1}%",
-                            criteria::percent_change(base[o].peak.value, peak.value)
-                        );
+                        let change = criteria::percent_change(base[o].peak.value, peak.value);
+                        row.push(format!("{change:+.1}%"));
                     }
                 }
-                let _ = writeln!(out, "{line}  {unit}");
+                row.push(unit.clone());
+                table.row(row);
             }
+            out.push_str(&table.render());
             let _ = writeln!(
                 out,
                 "  (* at an end of the range: no resonance peak inside it)"

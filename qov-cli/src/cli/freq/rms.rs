@@ -185,8 +185,8 @@ fn rms_text(model: &Model, study: &RmsStudy) -> String {
     );
     let mut table = TextTable::new("  ")
         .column(Align::Left, 0, "")
-        .column(Align::Right, 12, "  ")
-        .column(Align::Left, 7, "  ")
+        .fixed(Align::Right, 12, "  ")
+        .fixed(Align::Left, 7, "  ")
         .column(Align::Left, 0, "  ");
     table.row(["output", "rms", "unit", "what"]);
     for (((name, v), u), d) in result

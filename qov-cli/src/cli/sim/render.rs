@@ -87,12 +87,12 @@ pub(super) fn text_report(header: &str, m: &Metrics) -> String {
     let _ = writeln!(out, "{header}\n");
     let mut table = TextTable::new("")
         .column(Align::Left, 0, "")
-        .column(Align::Right, 11, "  ")
-        .column(Align::Right, 10, " ")
-        .column(Align::Right, 10, " ")
-        .column(Align::Right, 11, " ")
-        .column(Align::Right, 12, " ")
-        .column(Align::Right, 12, " ");
+        .fixed(Align::Right, 11, "  ")
+        .fixed(Align::Right, 10, " ")
+        .fixed(Align::Right, 10, " ")
+        .fixed(Align::Right, 11, " ")
+        .fixed(Align::Right, 12, " ")
+        .fixed(Align::Right, 12, " ");
     table.row([
         "output",
         "peak",
