@@ -1,6 +1,6 @@
 """qov against the tools a user would otherwise pick, the same work timed in one run on this machine, printed
 as ONE markdown table of medians and ratios with the machine it ran on (CPU model and cores from
-/proc/cpuinfo). The rows (issue 8):
+/proc/cpuinfo). The rows:
 
 1. quarter-7dof, 10 s at dt = 1e-4 over the paper's 3 cm raised-cosine bump (t0 = 0.5 s, T = 0.25 s),
    passive: `qov sim --integrator zoh` (the exact discretisation with the road interpolated linearly, every

@@ -1,4 +1,4 @@
-//! The paper's time-domain findings (shared/docs/paper-model.md, "What the paper reports"), reproduced on
+//! The paper's time-domain findings (docs/paper-model.md, "What the paper reports"), reproduced on
 //! the generated `Quarter7Dof` with the 3 cm raised-cosine bump, passive against skyhook at
 //! csky = 5000 Ns/m, for both skyhook variants; and the default variant is the one that reproduces them.
 //!

@@ -1,4 +1,4 @@
-//! The 7-DOF model's state-space matrices against the table of `shared/docs/paper-model.md` (Eq. (9)).
+//! The 7-DOF model's state-space matrices against the table of `docs/paper-model.md` (Eq. (9)).
 
 use qov_core::assembly::{SymMatrix, SymbolicSystem, assemble};
 use std::collections::BTreeMap;

@@ -157,7 +157,7 @@ impl Controller for Passive {
     }
 }
 
-/// The two readings of the paper's skyhook law, Eq. (12) (shared/docs/paper-model.md).
+/// The two readings of the paper's skyhook law, Eq. (12) (docs/paper-model.md).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum SkyhookVariant {
     /// As the paper's extracted text reads: fd = csky vs when vs vu > 0, else 0.

@@ -2,7 +2,7 @@
 
 use super::{Axis, RoadError, Table, check};
 
-/// The paper's road bump (shared/docs/paper-model.md): a raised cosine of height `height` (m) that
+/// The paper's road bump (docs/paper-model.md): a raised cosine of height `height` (m) that
 /// starts at `start` (s) and lasts `duration` (s): zr = (h/2)(1 - cos(2 pi (t - t0)/T)) for
 /// t0 <= t <= t0 + T, else 0.
 #[derive(Debug, Clone, Copy, PartialEq)]
