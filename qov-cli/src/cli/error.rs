@@ -1,24 +1,15 @@
 //! The errors a subcommand can end with, each rendered as a clear message for stderr.
 
-use qov::{AssembleError, Diagnostics, ParameterError};
+use qov::{Diagnostics, ParameterError};
 use std::io;
 
 /// Why a subcommand failed. Every variant maps to exit code 1.
 #[derive(Debug, thiserror::Error)]
 pub enum CliError {
-    /// MODEL is neither a built-in name nor a file.
-    #[error(
-        "unknown model `{name}`: it is not a built-in model and no file of that name exists\n  built-in models: {builtins}{}\n  (a path to a .qov file works too, e.g. `./my-car.qov`)",
-        hint.as_ref().map(|h| format!("\n  hint: {h}")).unwrap_or_default()
-    )]
-    UnknownModel {
-        /// The argument given.
-        name: String,
-        /// The built-in model names, comma-separated.
-        builtins: String,
-        /// A near built-in name, if any.
-        hint: Option<String>,
-    },
+    /// The library refused the work (an unknown model, a model that does not assemble, ...); its message
+    /// names the fix.
+    #[error(transparent)]
+    Library(qov::Error),
     /// A model or parameter file could not be read.
     #[error("cannot read `{path}`: {source}")]
     Read {
@@ -30,14 +21,6 @@ pub enum CliError {
     /// The model text has errors; the rendering carries its own `error:` lines.
     #[error("{}", .0.render())]
     Diagnostics(Box<Diagnostics>),
-    /// The model validated but its equations could not be built.
-    #[error("cannot assemble model `{model}`: {source}")]
-    Assemble {
-        /// The model's name.
-        model: String,
-        /// Why.
-        source: AssembleError,
-    },
     /// A `--set` assignment was refused.
     #[error("in `--set {text}`: {source}")]
     Set {
@@ -97,22 +80,12 @@ impl From<qov::Error> for CliError {
     /// The library's errors as the command line has always worded them.
     fn from(e: qov::Error) -> Self {
         match e {
-            qov::Error::UnknownModel {
-                name,
-                builtins,
-                hint,
-            } => CliError::UnknownModel {
-                name,
-                builtins,
-                hint,
-            },
             qov::Error::Read { path, source } => CliError::Read { path, source },
             qov::Error::Model(d) => CliError::Diagnostics(d),
-            qov::Error::Assemble { model, source } => CliError::Assemble { model, source },
             qov::Error::ParameterFile(e) => e.into(),
             qov::Error::Road(e) => e.into(),
             qov::Error::Simulate(e) => super::sim::simulate_error(e),
-            other => CliError::Invalid(other.to_string()),
+            other => CliError::Library(other),
         }
     }
 }

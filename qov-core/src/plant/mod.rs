@@ -242,14 +242,13 @@ impl<R: Registry> Plant<R> {
     /// Runs `work` on the plant's engine: the generated type of a built-in model (its parameters applied
     /// by name), else the run-time evaluator.
     pub fn on_engine<V: Visitor>(&self, work: V) -> Result<(V::Output, Engine)> {
-        struct Once<V>(Option<V>);
-        let mut work = Once(Some(work));
+        let mut work = Some(work);
         if let Source::Builtin(b) = self.source
-            && let Some(out) = R::with_generated(b.name, self.params.iter(), Forward(&mut work.0))
+            && let Some(out) = R::with_generated(b.name, self.params.iter(), Forward(&mut work))
         {
             return Ok((out?, Engine::Generated));
         }
-        let work = work.0.take().expect("the work is run once");
+        let work = work.take().expect("the work is run once");
         Ok((
             work.visit(&RuntimeModel::new(&self.system, &self.params)),
             Engine::Runtime,

@@ -63,7 +63,7 @@ impl<'p, R: Registry> Sweep<'p, R> {
         let varied = resolve_all(plant, &study.controller, &ranges, &study.fixed)?;
         let runs = RunList::new(ranges, design).map_err(SweepStudyError::Range)?;
         let generated = match plant.source() {
-            Source::Builtin(b) if R::with_generated(b.name, [], Probe).is_some() => Some(b.name),
+            Source::Builtin(b) if plant.engine() == Engine::Generated => Some(b.name),
             _ => None,
         };
         let sweep = Sweep {

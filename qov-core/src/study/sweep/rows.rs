@@ -33,14 +33,6 @@ impl Visitor for Job<'_> {
     }
 }
 
-/// Finds out whether a built-in model has a generated type.
-pub(super) struct Probe;
-
-impl Visitor for Probe {
-    type Output = ();
-    fn visit<M: StateSpace + Sync>(self, _: &M) {}
-}
-
 /// A finished sweep: the header, the column names and every run's row, in run order.
 #[derive(Debug, Clone)]
 pub struct SweepRows {
