@@ -4,7 +4,9 @@
 //! equations) at random states, for agreement with qov's state space; the texts of quarter-2dof are
 //! snapshots; bad input is refused before any work.
 //!
-//! The tools are not optional: when one is missing the test fails and says to run `.ci/install-tools`.
+//! When a tool is missing, the tests that need it say on stderr that they are skipped and why, and pass;
+//! with `QOV_REQUIRE_TOOLS=1` in the environment (`.ci/run` sets it, after `.ci/install-tools`) a missing
+//! tool fails them instead.
 
 use nalgebra::{Complex, DMatrix};
 use serde_json::Value;
@@ -321,25 +323,61 @@ fn check_against_qov(tool: &str, printed: &BTreeMap<String, Printed>) -> Vec<Str
     report
 }
 
-fn require_tool(program: &str, args: &[&str], what: &str) {
+/// Whether a missing tool fails the tests that need it (`QOV_REQUIRE_TOOLS=1`) rather than skipping them.
+fn tools_required() -> bool {
+    std::env::var_os("QOV_REQUIRE_TOOLS").is_some_and(|v| !v.is_empty() && v != "0")
+}
+
+/// Whether `program args` runs and succeeds. When it does not, fails if tools are required, and otherwise
+/// says on stderr (past the test harness's capture, so `cargo test` shows it) that `test` is skipped.
+fn require_tool(program: &str, args: &[&str], what: &str, test: &str) -> bool {
     let found = Command::new(program)
         .args(args)
         .stdin(Stdio::null())
         .output();
-    match found {
-        Ok(o) if o.status.success() => {}
-        Ok(o) => panic!(
-            "{what} is not usable (`{program} {}` failed: {}): {INSTALL_HINT}",
+    let why = match found {
+        Ok(o) if o.status.success() => return true,
+        Ok(o) => format!(
+            "{what} is not usable (`{program} {}` failed: {})",
             args.join(" "),
             text(&o.stderr).trim()
         ),
-        Err(e) => panic!("{what} is missing (`{program}`: {e}): {INSTALL_HINT}"),
-    }
+        Err(e) => format!("{what} is missing (`{program}`: {e})"),
+    };
+    assert!(!tools_required(), "{why}: {INSTALL_HINT}");
+    use std::io::Write;
+    let _ = writeln!(
+        std::io::stderr(),
+        "skipped: {test}: {why}; {INSTALL_HINT}, or set QOV_REQUIRE_TOOLS=1 to make this a failure"
+    );
+    false
+}
+
+/// Whether Octave can load its control package (`test` names the test that is skipped when it cannot).
+fn octave_available(test: &str) -> bool {
+    require_tool(
+        "octave-cli",
+        &["--no-gui", "--norc", "--quiet", "--eval", "pkg load control"],
+        "Octave (octave-cli) with its control package",
+        test,
+    )
+}
+
+/// Whether python-control >= 0.10 with numpy can be imported (`test` as for `octave_available`).
+fn python_control_available(test: &str) -> bool {
+    require_tool(
+        "python3",
+        &[
+            "-c",
+            "import control, numpy; assert tuple(map(int, control.__version__.split('.')[:2])) >= (0, 10)",
+        ],
+        "python-control >= 0.10 with numpy",
+        test,
+    )
 }
 
 /// Runs exported Octave scripts (case name, path) in one Octave and parses what the driver prints.
 fn run_octave(scripts: &[(String, String)], dir: &Path) -> BTreeMap<String, Printed> {
-    require_tool("octave-cli", &["--version"], "Octave (octave-cli)");
     let mut driver = String::from("pkg load control\n");
     for (case, path) in scripts {
         driver.push_str(&format!(
@@ -371,14 +409,6 @@ fn run_octave(scripts: &[(String, String)], dir: &Path) -> BTreeMap<String, Prin
 
 /// Runs exported Python scripts (case name, path) in one Python and parses what the driver prints.
 fn run_python(scripts: &[(String, String)], dir: &Path) -> BTreeMap<String, Printed> {
-    require_tool(
-        "python3",
-        &[
-            "-c",
-            "import control, numpy; assert tuple(map(int, control.__version__.split('.')[:2])) >= (0, 10)",
-        ],
-        "python-control >= 0.10 with numpy",
-    );
     let mut driver = String::from(
         "import runpy\nimport numpy as np\n\n\
          def show(case, path):\n\
@@ -425,6 +455,9 @@ fn export_cases(to: &str, extension: &str, dir: &Path) -> Vec<(String, String)> 
 
 #[test]
 fn octave_scripts_give_qovs_eigenvalues_and_matrices() {
+    if !octave_available("octave_scripts_give_qovs_eigenvalues_and_matrices") {
+        return;
+    }
     let dir = tempfile::tempdir().expect("a temporary folder");
     let printed = run_octave(&export_cases("octave", "m", dir.path()), dir.path());
     for line in check_against_qov("octave", &printed) {
@@ -434,6 +467,9 @@ fn octave_scripts_give_qovs_eigenvalues_and_matrices() {
 
 #[test]
 fn python_scripts_give_qovs_eigenvalues_and_matrices() {
+    if !python_control_available("python_scripts_give_qovs_eigenvalues_and_matrices") {
+        return;
+    }
     let dir = tempfile::tempdir().expect("a temporary folder");
     let printed = run_python(&export_cases("python", "py", dir.path()), dir.path());
     for line in check_against_qov("python", &printed) {
@@ -1400,10 +1436,17 @@ fn clashing_names_inerters_and_tyre_damping_export_everywhere() {
         d
     };
     let ours: Vec<Complex<f64>> = n.a.clone().complex_eigenvalues().iter().copied().collect();
+    const TEST: &str = "clashing_names_inerters_and_tyre_damping_export_everywhere (its Octave or Python part)";
     for (tool, list) in scripts {
         let printed = if tool == "octave" {
+            if !octave_available(TEST) {
+                continue;
+            }
             run_octave(&list, dir.path())
         } else {
+            if !python_control_available(TEST) {
+                continue;
+            }
             run_python(&list, dir.path())
         };
         let got = &printed["corners"];
