@@ -357,7 +357,13 @@ fn require_tool(program: &str, args: &[&str], what: &str, test: &str) -> bool {
 fn octave_available(test: &str) -> bool {
     require_tool(
         "octave-cli",
-        &["--no-gui", "--norc", "--quiet", "--eval", "pkg load control"],
+        &[
+            "--no-gui",
+            "--norc",
+            "--quiet",
+            "--eval",
+            "pkg load control",
+        ],
         "Octave (octave-cli) with its control package",
         test,
     )
@@ -1436,7 +1442,8 @@ fn clashing_names_inerters_and_tyre_damping_export_everywhere() {
         d
     };
     let ours: Vec<Complex<f64>> = n.a.clone().complex_eigenvalues().iter().copied().collect();
-    const TEST: &str = "clashing_names_inerters_and_tyre_damping_export_everywhere (its Octave or Python part)";
+    const TEST: &str =
+        "clashing_names_inerters_and_tyre_damping_export_everywhere (its Octave or Python part)";
     for (tool, list) in scripts {
         let printed = if tool == "octave" {
             if !octave_available(TEST) {
