@@ -1,7 +1,8 @@
 //! The tour in README.md is true: every `$ qov ...` command of its console blocks runs with the built
 //! binary and succeeds, and the output shown under it is what the binary prints. A shown output without
 //! `...` lines is the whole output (`qov list`); otherwise `...` marks lines left out, and every run of
-//! shown lines between them appears in the output as consecutive lines, the runs in order.
+//! shown lines between them appears in the output as consecutive lines, the runs in order. And the
+//! Newton's equations that docs/paper-model.md shows are the ones `qov show quarter-7dof` prints.
 
 use std::path::Path;
 use std::process::{Command, Stdio};
@@ -222,4 +223,26 @@ fn the_excerpt_check_rejects_what_the_output_does_not_have() {
     assert!(mismatch(&lines(&["...", "a", "c", "..."]), output).is_some());
     assert!(mismatch(&lines(&["...", "c", "...", "a", "..."]), output).is_some());
     assert!(mismatch(&lines(&["...", "e", "..."]), output).is_some());
+}
+
+#[test]
+fn the_paper_pages_equations_are_what_qov_show_prints() {
+    let page = include_str!("../../docs/paper-model.md");
+    let start = page
+        .find("```\nm1*z1''")
+        .expect("docs/paper-model.md shows Newton's equations")
+        + 4;
+    let end = start + page[start..].find("```").expect("the block ends");
+    let shown: Vec<&str> = page[start..end].lines().collect();
+    let dir = tempfile::tempdir().expect("a temporary folder");
+    let out = run(&["show".into(), "quarter-7dof".into()], dir.path())
+        .unwrap_or_else(|e| panic!("qov show: {e}"));
+    let printed: Vec<&str> = out
+        .lines()
+        .skip_while(|l| *l != "Newton's equations")
+        .skip(1)
+        .take_while(|l| !l.is_empty())
+        .map(str::trim)
+        .collect();
+    assert_eq!(shown, printed);
 }
