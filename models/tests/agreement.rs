@@ -158,7 +158,7 @@ fn symbolic_constants_are_the_assembly_text() {
         .map(|(r, c, t)| (*r, *c, t.to_string()))
         .collect();
     assert_eq!(generated, expected);
-    // paper-model.md's table has 45 nonzeros (design.md's "50" miscounts it): 7 ones, 38 coefficients.
+    // docs/paper-model.md's table has 45 nonzeros: 7 ones, 38 coefficients.
     assert_eq!(Quarter7Dof::A_SYMBOLIC.len(), 45);
 }
 
