@@ -24,6 +24,12 @@ pub const OUTPUT_KINDS: &[&str] = &[
     "force",
 ];
 
+/// The deepest nesting an expression may have: parentheses and unary minus signs, each one level.
+pub const MAX_EXPRESSION_DEPTH: usize = 256;
+
+/// The most numbers and parameter names one expression may hold.
+pub const MAX_EXPRESSION_OPERANDS: usize = 1024;
+
 /// Parses a model text into IR; returns the IR built from the good lines and every error found.
 pub fn parse(text: &str) -> (ModelIr, Vec<Diagnostic>) {
     let (tokens, mut errors) = tokenize(text);
@@ -32,6 +38,8 @@ pub fn parse(text: &str) -> (ModelIr, Vec<Diagnostic>) {
         pos: 0,
         ir: ModelIr::default(),
         errors: Vec::new(),
+        depth: 0,
+        operands: 0,
     };
     p.statements();
     errors.append(&mut p.errors);
@@ -43,6 +51,10 @@ struct Parser {
     pos: usize,
     ir: ModelIr,
     errors: Vec<Diagnostic>,
+    /// The nesting depth inside the expression being parsed.
+    depth: usize,
+    /// The operands read so far in the expression being parsed.
+    operands: usize,
 }
 
 type PResult<T> = Result<T, Diagnostic>;
@@ -308,7 +320,7 @@ impl Parser {
             self.punct('=')
                 .map_err(|e| e.with_hint(format!("write `{} = ...`", key.name)))?;
             let value = if expressions.contains(&key.name.as_str()) {
-                Attr::Expr(self.expr()?)
+                Attr::Expr(self.expression()?)
             } else {
                 Attr::Name(self.ident("a name")?)
             };
@@ -550,45 +562,122 @@ impl Parser {
         Ok(())
     }
 
-    // expr := term (('+'|'-') term)* ; term := unary (('*'|'/') unary)* ; unary := '-' unary | atom
+    /// One whole expression (a lever arm or a delay), within the depth and size limits.
+    fn expression(&mut self) -> PResult<Expr> {
+        self.depth = 0;
+        self.operands = 0;
+        self.expr()
+    }
+
+    // expr := term (('+'|'-') term)* ; term := unary (('*'|'/') unary)* ; unary := '-' unary | atom ;
+    // atom := NUMBER | NAME | '(' expr ')'. Read by operator precedence with explicit stacks, so the
+    // parser itself never recurses; parentheses and unary minus count towards MAX_EXPRESSION_DEPTH and the
+    // numbers and names towards MAX_EXPRESSION_OPERANDS, which bound the depth of every later pass.
     fn expr(&mut self) -> PResult<Expr> {
-        self.binary(['+', '-'], Self::term)
-    }
-
-    fn term(&mut self) -> PResult<Expr> {
-        self.binary(['*', '/'], Self::unary)
-    }
-
-    /// A left-associative chain of `operand (op operand)*` with the two operators of one precedence level.
-    fn binary(&mut self, ops: [char; 2], operand: fn(&mut Self) -> PResult<Expr>) -> PResult<Expr> {
-        let mut lhs = operand(self)?;
-        while let TokenKind::Punct(op) = self.peek().kind
-            && ops.contains(&op)
-        {
-            self.bump();
-            let rhs = operand(self)?;
-            let span = lhs.span.join(rhs.span);
-            lhs = Expr {
-                node: ExprNode::Binary(op, Box::new(lhs), Box::new(rhs)),
-                span,
-            };
+        let mut operands: Vec<Expr> = Vec::new();
+        let mut ops: Vec<Pending> = Vec::new();
+        loop {
+            // An operand: minus signs and open parentheses first, then a number or a name.
+            loop {
+                match self.peek().kind.clone() {
+                    TokenKind::Punct('-') => {
+                        let at = self.bump().span;
+                        self.enter(at)?;
+                        ops.push(Pending::Negate(at));
+                    }
+                    TokenKind::Punct('(') => {
+                        let at = self.bump().span;
+                        self.enter(at)?;
+                        ops.push(Pending::Open(at));
+                    }
+                    _ => break,
+                }
+            }
+            operands.push(self.atom()?);
+            // An operator, a closing parenthesis, or the end of the expression.
+            loop {
+                match self.peek().kind {
+                    TokenKind::Punct(op @ ('+' | '-' | '*' | '/')) => {
+                        self.bump();
+                        let level = precedence(op);
+                        while let Some(top) = ops.last() {
+                            match top {
+                                Pending::Negate(_) => {}
+                                Pending::Binary(o) if precedence(*o) >= level => {}
+                                _ => break,
+                            }
+                            reduce(&mut operands, ops.pop());
+                        }
+                        ops.push(Pending::Binary(op));
+                        break;
+                    }
+                    TokenKind::Punct(')') if ops.iter().any(|o| matches!(o, Pending::Open(_))) => {
+                        let close = self.bump().span;
+                        let open = loop {
+                            match ops.pop() {
+                                Some(Pending::Open(at)) => break at,
+                                None => break close,
+                                other => reduce(&mut operands, other),
+                            }
+                        };
+                        self.depth -= 1;
+                        if let Some(inner) = operands.last_mut() {
+                            inner.span = open.join(close);
+                        }
+                    }
+                    _ => {
+                        if ops.iter().any(|o| matches!(o, Pending::Open(_))) {
+                            return Err(self.unexpected("`)`"));
+                        }
+                        while !ops.is_empty() {
+                            reduce(&mut operands, ops.pop());
+                        }
+                        return operands
+                            .pop()
+                            .ok_or_else(|| self.unexpected("a number, a parameter or `(`"));
+                    }
+                }
+            }
         }
-        Ok(lhs)
     }
 
-    fn unary(&mut self) -> PResult<Expr> {
-        if self.peek().kind == TokenKind::Punct('-') {
-            let start = self.bump().span;
-            let inner = self.unary()?;
-            let span = start.join(inner.span);
-            return Ok(Expr {
-                node: ExprNode::Negate(Box::new(inner)),
-                span,
-            });
+    /// Enters one level of nesting at `at`, or refuses past [`MAX_EXPRESSION_DEPTH`].
+    fn enter(&mut self, at: Span) -> PResult<()> {
+        self.depth += 1;
+        if self.depth > MAX_EXPRESSION_DEPTH {
+            return Err(Diagnostic::new(
+                at,
+                format!(
+                    "expression nested too deeply: more than {MAX_EXPRESSION_DEPTH} levels of parentheses and minus signs"
+                ),
+            )
+            .with_label("the limit is reached here")
+            .with_hint("simplify the expression: remove redundant parentheses and double minus signs"));
         }
+        Ok(())
+    }
+
+    /// Counts one number or parameter at `at`, or refuses past [`MAX_EXPRESSION_OPERANDS`].
+    fn operand(&mut self, at: Span) -> PResult<()> {
+        self.operands += 1;
+        if self.operands > MAX_EXPRESSION_OPERANDS {
+            return Err(Diagnostic::new(
+                at,
+                format!(
+                    "expression too long: more than {MAX_EXPRESSION_OPERANDS} numbers and parameters"
+                ),
+            )
+            .with_label("the limit is reached here")
+            .with_hint("shorten the expression: combine its numbers into one, or declare a parameter for part of it"));
+        }
+        Ok(())
+    }
+
+    fn atom(&mut self) -> PResult<Expr> {
         match self.peek().kind.clone() {
             TokenKind::Number(s) => {
                 let span = self.bump().span;
+                self.operand(span)?;
                 if parse_number(&s).is_none_or(|v| !v.is_finite()) {
                     return Err(Diagnostic::new(
                         span,
@@ -602,22 +691,56 @@ impl Parser {
             }
             TokenKind::Ident(s) => {
                 let span = self.bump().span;
+                self.operand(span)?;
                 Ok(Expr {
                     node: ExprNode::Parameter(s),
                     span,
                 })
             }
-            TokenKind::Punct('(') => {
-                let open = self.bump().span;
-                let inner = self.expr()?;
-                let close = self.punct(')')?;
-                Ok(Expr {
-                    node: inner.node,
-                    span: open.join(close),
-                })
-            }
             _ => Err(self.unexpected("a number, a parameter or `(`")),
         }
+    }
+}
+
+/// An operator waiting for its operands while an expression is read.
+enum Pending {
+    /// A unary minus at its place.
+    Negate(Span),
+    /// A binary operator.
+    Binary(char),
+    /// An open parenthesis at its place.
+    Open(Span),
+}
+
+/// The binding strength of a binary operator.
+fn precedence(op: char) -> u8 {
+    if matches!(op, '*' | '/') { 2 } else { 1 }
+}
+
+/// Applies one pending operator to the operands on top of the stack.
+fn reduce(operands: &mut Vec<Expr>, op: Option<Pending>) {
+    match op {
+        Some(Pending::Negate(at)) => {
+            if let Some(inner) = operands.pop() {
+                let span = at.join(inner.span);
+                operands.push(Expr {
+                    node: ExprNode::Negate(Box::new(inner)),
+                    span,
+                });
+            }
+        }
+        Some(Pending::Binary(op)) => {
+            if operands.len() >= 2
+                && let (Some(rhs), Some(lhs)) = (operands.pop(), operands.pop())
+            {
+                let span = lhs.span.join(rhs.span);
+                operands.push(Expr {
+                    node: ExprNode::Binary(op, Box::new(lhs), Box::new(rhs)),
+                    span,
+                });
+            }
+        }
+        Some(Pending::Open(_)) | None => {}
     }
 }
 
@@ -682,5 +805,77 @@ output f = force(k)
             parse("param = 1 kg\nsprung k a -- b\nparam m = 1 furlong\nmass x dof = z\n");
         assert_eq!(errors.len(), 4, "{errors:#?}");
         assert!(errors[1].hint.as_deref().unwrap().contains("spring"));
+    }
+
+    fn point_x(x: &str) -> Result<Expr, Vec<Diagnostic>> {
+        let (ir, errors) = parse(&format!("point p on b x = {x}\n"));
+        if errors.is_empty() {
+            Ok(ir.points[0].x.clone().expect("an x"))
+        } else {
+            Err(errors)
+        }
+    }
+
+    #[test]
+    fn precedence_and_spans_of_expressions() {
+        let cases = [
+            ("-a*b", "-a * b", -6.0),
+            ("a - -b", "a - -b", 5.0),
+            ("-(a+b)*c", "-(a + b) * c", -20.0),
+            ("a*(b+c)/2-a", "a * (b + c) / 2 - a", 6.0),
+            ("a-b-c", "a - b - c", -3.0),
+            ("a/b/c", "a / b / c", 0.375),
+            ("((a))", "a", 3.0),
+            ("a+b*c-a/b", "a + (b * c) - (a / b)", 9.5),
+        ];
+        let value = |n: &str| match n {
+            "a" => 3.0,
+            "b" => 2.0,
+            _ => 4.0,
+        };
+        for (text, printed, v) in cases {
+            let e = point_x(text).unwrap_or_else(|e| panic!("{text}: {e:?}"));
+            assert_eq!(e.to_text(), printed, "{text}");
+            assert_eq!(e.evaluate(&value), v, "{text}");
+            // The span covers the whole expression, after `x = ` (byte 17) to the end of the line.
+            assert_eq!(e.span, Span::new(17, 17 + text.len()), "{text}");
+        }
+    }
+
+    #[test]
+    fn unbalanced_parentheses_are_errors() {
+        let e = point_x("(a+b").unwrap_err();
+        assert_eq!(e[0].message, "expected `)`, found end of line");
+        let e = point_x("a+)").unwrap_err();
+        assert!(
+            e[0].message
+                .starts_with("expected a number, a parameter or `(`")
+        );
+        let e = point_x("(a))").unwrap_err();
+        assert!(e[0].message.contains("found `)`"), "{e:?}");
+    }
+
+    #[test]
+    fn nesting_and_length_limits() {
+        let deep = format!(
+            "{}a{}",
+            "(".repeat(MAX_EXPRESSION_DEPTH),
+            ")".repeat(MAX_EXPRESSION_DEPTH)
+        );
+        assert!(point_x(&deep).is_ok());
+        let deeper = format!("-{deep}");
+        let e = point_x(&deeper).unwrap_err();
+        assert_eq!(e.len(), 1);
+        assert!(e[0].message.contains("nested too deeply"));
+        // The error points at the first parenthesis past the limit.
+        assert_eq!(
+            e[0].span,
+            Span::new(17 + MAX_EXPRESSION_DEPTH, 18 + MAX_EXPRESSION_DEPTH)
+        );
+        let long = vec!["1"; MAX_EXPRESSION_OPERANDS].join("*");
+        assert!(point_x(&long).is_ok());
+        let e = point_x(&format!("{long}+a")).unwrap_err();
+        assert!(e[0].message.contains("expression too long"));
+        assert_eq!(e[0].span, Span::new(18 + long.len(), 19 + long.len()));
     }
 }

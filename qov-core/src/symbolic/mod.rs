@@ -5,5 +5,5 @@ mod poly;
 mod print;
 
 pub use expr::SymExpr;
-pub use poly::{Monomial, Poly, Rational, natural_cmp};
+pub use poly::{MAX_EXPANDED_TERMS, Monomial, Poly, Rational, natural_cmp};
 pub use print::{Notation, latex_symbol};

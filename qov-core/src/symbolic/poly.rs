@@ -6,6 +6,9 @@ use num_traits::{One, Signed, ToPrimitive, Zero};
 use std::cmp::Ordering;
 use std::collections::BTreeMap;
 
+/// The most terms a lever arm's expanded polynomial may have (checked where the model is validated).
+pub const MAX_EXPANDED_TERMS: usize = 64;
+
 /// An exact rational coefficient.
 pub type Rational = BigRational;
 
@@ -275,10 +278,16 @@ impl Poly {
     pub fn add(&self, other: &Poly) -> Poly {
         let mut out = self.0.clone();
         for (m, c) in &other.0 {
-            let e = out.entry(m.clone()).or_insert_with(Rational::zero);
-            *e += c;
-            if e.is_zero() {
-                out.remove(m);
+            match out.entry(m.clone()) {
+                std::collections::btree_map::Entry::Vacant(v) => {
+                    v.insert(c.clone());
+                }
+                std::collections::btree_map::Entry::Occupied(mut o) => {
+                    *o.get_mut() += c;
+                    if o.get().is_zero() {
+                        o.remove();
+                    }
+                }
             }
         }
         Poly(out)
@@ -296,13 +305,25 @@ impl Poly {
 
     /// `self * other`.
     pub fn mul(&self, other: &Poly) -> Poly {
-        let mut out = Poly::zero();
+        // Products accumulate in place: the cost is one map update per pair of terms.
+        let mut out: BTreeMap<Monomial, Rational> = BTreeMap::new();
         for (m1, c1) in &self.0 {
             for (m2, c2) in &other.0 {
-                out = out.add(&Poly::term(c1 * c2, m1.mul(m2)));
+                let c = c1 * c2;
+                match out.entry(m1.mul(m2)) {
+                    std::collections::btree_map::Entry::Vacant(v) => {
+                        v.insert(c);
+                    }
+                    std::collections::btree_map::Entry::Occupied(mut o) => {
+                        *o.get_mut() += c;
+                        if o.get().is_zero() {
+                            o.remove();
+                        }
+                    }
+                }
             }
         }
-        out
+        Poly(out)
     }
 
     /// `c * self`.
@@ -402,5 +423,34 @@ mod tests {
         assert_eq!(s, a.mul(&a).sub(&b.mul(&b)));
         assert!(s.sub(&s).is_zero());
         assert_eq!(s.evaluate(&|x| if x == "a" { 3.0 } else { 2.0 }), 5.0);
+    }
+
+    #[test]
+    fn powers_of_a_sum_have_binomial_coefficients() {
+        // (a + b)^n = sum over k of C(n, k) a^k b^(n-k): n + 1 terms.
+        let s = Poly::symbol("a").add(&Poly::symbol("b"));
+        let n = 12u32;
+        let mut p = Poly::one();
+        for _ in 0..n {
+            p = p.mul(&s);
+        }
+        assert_eq!(p.len(), n as usize + 1);
+        let mut binomial = 1u64;
+        for k in 0..=n {
+            let m = match (n - k, k) {
+                (0, k) => Monomial(vec![("b".into(), k)]),
+                (j, 0) => Monomial(vec![("a".into(), j)]),
+                (j, k) => Monomial(vec![("a".into(), j), ("b".into(), k)]),
+            };
+            assert_eq!(
+                p.0.get(&m),
+                Some(&Rational::from_integer(binomial.into())),
+                "k = {k}"
+            );
+            binomial = binomial * u64::from(n - k) / u64::from(k + 1);
+        }
+        // (a + b)(a - b) cancels to two terms.
+        let d = Poly::symbol("a").sub(&Poly::symbol("b"));
+        assert_eq!(s.mul(&d).len(), 2);
     }
 }

@@ -2,6 +2,7 @@
 //! polynomials of lever-arm and delay expressions.
 
 use super::*;
+use crate::symbolic::MAX_EXPANDED_TERMS;
 
 impl<'a> Validator<'a> {
     /// Resolves a parameter used in `role`, checking its unit.
@@ -96,93 +97,165 @@ impl<'a> Validator<'a> {
         self.polynomial(e)
     }
 
-    pub(super) fn polynomial(&mut self, e: &Expr) -> Option<Poly> {
-        Some(match &e.node {
-            ExprNode::Number(s) => match Poly::parse_decimal(s) {
-                Some(c) => Poly::constant(c),
-                None => {
-                    // Without this error the lever arm would be dropped silently.
-                    self.error(
-                        Diagnostic::new(e.span, format!("`{s}` cannot be used as an exact lever arm"))
-                            .with_hint("lever arms are exact: round the number so that it needs no power of ten beyond 10^400"),
-                    );
-                    return None;
-                }
-            },
-            ExprNode::Parameter(p) => Poly::symbol(p),
-            ExprNode::Negate(a) => self.polynomial(a)?.neg(),
-            ExprNode::Binary(op, a, b) => {
-                let (pa, pb) = (self.polynomial(a)?, self.polynomial(b)?);
-                match op {
-                    '+' => pa.add(&pb),
-                    '-' => pa.sub(&pb),
-                    '*' => pa.mul(&pb),
-                    _ => match pb.as_constant() {
-                        Some(c) if !num_traits::Zero::is_zero(&c) => {
-                            pa.scale(&(<crate::symbolic::Rational as num_traits::One>::one() / c))
-                        }
-                        Some(_) => {
-                            self.error(Diagnostic::new(b.span, "division by zero"));
-                            return None;
-                        }
+    /// The exact polynomial of a lever arm, within [`MAX_EXPANDED_TERMS`] terms; the first error ends it.
+    pub(super) fn polynomial(&mut self, root: &Expr) -> Option<Poly> {
+        // Post-order over an explicit stack: no recursion, whatever the expression's depth.
+        let mut stack = vec![Visit::Enter(root)];
+        let mut values: Vec<Poly> = Vec::new();
+        while let Some(visit) = stack.pop() {
+            match visit {
+                Visit::Enter(e) => match &e.node {
+                    ExprNode::Number(s) => match Poly::parse_decimal(s) {
+                        Some(c) => values.push(Poly::constant(c)),
                         None => {
+                            // Without this error the lever arm would be dropped silently.
                             self.error(
-                                Diagnostic::new(b.span, "a lever arm may be divided only by a number")
-                                    .with_hint("declare a parameter for the quotient, e.g. `param half_track = 0.75 m`"),
+                                Diagnostic::new(e.span, format!("`{s}` cannot be used as an exact lever arm"))
+                                    .with_hint("lever arms are exact: round the number so that it needs no power of ten beyond 10^400"),
                             );
                             return None;
                         }
                     },
-                }
-            }
-        })
-    }
-
-    /// The dimension of an expression; numbers are dimensionless. Reports unknown names and sums of unlike units.
-    pub(super) fn dimension(&mut self, e: &Expr) -> Option<Dimension> {
-        match &e.node {
-            ExprNode::Number(_) => Some(Dimension::ONE),
-            ExprNode::Parameter(p) => match self.params.get(p.as_str()) {
-                Some(&i) => Some(self.ir.parameters[i].unit),
-                None => {
-                    let hint =
-                        did_you_mean(p, self.ir.parameters.iter().map(|q| q.name.name.as_str()))
-                            .unwrap_or_else(|| format!("declare it with `param {p} = VALUE UNIT`"));
-                    self.error(
-                        Diagnostic::new(e.span, format!("unknown parameter `{p}`"))
-                            .with_label("not a declared parameter")
-                            .with_hint(hint),
-                    );
-                    None
-                }
-            },
-            ExprNode::Negate(a) => self.dimension(a),
-            ExprNode::Binary(op, a, b) => {
-                let (da, db) = (self.dimension(a), self.dimension(b));
-                let (da, db) = (da?, db?);
-                let numeric_a = a.parameters().is_empty();
-                let numeric_b = b.parameters().is_empty();
-                match op {
-                    '*' => Some(da * db),
-                    '/' => Some(da / db),
-                    _ => {
-                        if numeric_a {
-                            Some(db)
-                        } else if numeric_b || da == db {
-                            Some(da)
-                        } else {
-                            self.error(
-                                Diagnostic::new(
-                                    e.span,
-                                    format!("cannot add {} and {}", da.unit_name(), db.unit_name()),
-                                )
-                                .with_hint("both sides of `+` and `-` need the same unit"),
-                            );
-                            None
-                        }
+                    ExprNode::Parameter(p) => values.push(Poly::symbol(p)),
+                    ExprNode::Negate(a) => stack.extend([Visit::Exit(e), Visit::Enter(a)]),
+                    ExprNode::Binary(_, a, b) => {
+                        stack.extend([Visit::Exit(e), Visit::Enter(b), Visit::Enter(a)]);
                     }
+                },
+                Visit::Exit(e) => {
+                    let p = match &e.node {
+                        ExprNode::Negate(_) => values.pop()?.neg(),
+                        ExprNode::Binary(op, _, b) => {
+                            let pb = values.pop()?;
+                            let pa = values.pop()?;
+                            match op {
+                                '+' => pa.add(&pb),
+                                '-' => pa.sub(&pb),
+                                '*' => pa.mul(&pb),
+                                _ => match pb.as_constant() {
+                                    Some(c) if !num_traits::Zero::is_zero(&c) => pa.scale(
+                                        &(<crate::symbolic::Rational as num_traits::One>::one()
+                                            / c),
+                                    ),
+                                    Some(_) => {
+                                        self.error(Diagnostic::new(b.span, "division by zero"));
+                                        return None;
+                                    }
+                                    None => {
+                                        self.error(
+                                            Diagnostic::new(b.span, "a lever arm may be divided only by a number")
+                                                .with_hint("declare a parameter for the quotient, e.g. `param half_track = 0.75 m`"),
+                                        );
+                                        return None;
+                                    }
+                                },
+                            }
+                        }
+                        ExprNode::Number(_) | ExprNode::Parameter(_) => continue,
+                    };
+                    // Every partial result stays within the limit, so no product costs more than its square.
+                    if p.len() > MAX_EXPANDED_TERMS {
+                        self.error(
+                            Diagnostic::new(
+                                e.span,
+                                format!(
+                                    "lever arm too large: it expands to {} terms, more than the limit of {MAX_EXPANDED_TERMS}",
+                                    p.len()
+                                ),
+                            )
+                            .with_label("expands to too many terms")
+                            .with_hint("lever arms are exact polynomials: multiply out fewer sums, or declare a parameter for the offset"),
+                        );
+                        return None;
+                    }
+                    values.push(p);
                 }
             }
         }
+        values.pop()
     }
+
+    /// The dimension of an expression; numbers are dimensionless. Reports unknown names and sums of unlike units.
+    pub(super) fn dimension(&mut self, root: &Expr) -> Option<Dimension> {
+        // Post-order over an explicit stack; each value carries whether its subexpression names a parameter.
+        let mut stack = vec![Visit::Enter(root)];
+        let mut values: Vec<(Option<Dimension>, bool)> = Vec::new();
+        while let Some(visit) = stack.pop() {
+            match visit {
+                Visit::Enter(e) => match &e.node {
+                    ExprNode::Number(_) => values.push((Some(Dimension::ONE), false)),
+                    ExprNode::Parameter(p) => {
+                        let dim = match self.params.get(p.as_str()) {
+                            Some(&i) => Some(self.ir.parameters[i].unit),
+                            None => {
+                                let hint = did_you_mean(
+                                    p,
+                                    self.ir.parameters.iter().map(|q| q.name.name.as_str()),
+                                )
+                                .unwrap_or_else(|| {
+                                    format!("declare it with `param {p} = VALUE UNIT`")
+                                });
+                                self.error(
+                                    Diagnostic::new(e.span, format!("unknown parameter `{p}`"))
+                                        .with_label("not a declared parameter")
+                                        .with_hint(hint),
+                                );
+                                None
+                            }
+                        };
+                        values.push((dim, true));
+                    }
+                    ExprNode::Negate(a) => stack.extend([Visit::Exit(e), Visit::Enter(a)]),
+                    ExprNode::Binary(_, a, b) => {
+                        stack.extend([Visit::Exit(e), Visit::Enter(b), Visit::Enter(a)]);
+                    }
+                },
+                Visit::Exit(e) => match &e.node {
+                    ExprNode::Binary(op, ..) => {
+                        let (db, params_b) = values.pop()?;
+                        let (da, params_a) = values.pop()?;
+                        let dim = match (da, db) {
+                            (Some(da), Some(db)) => match op {
+                                '*' => Some(da * db),
+                                '/' => Some(da / db),
+                                _ => {
+                                    if !params_a {
+                                        Some(db)
+                                    } else if !params_b || da == db {
+                                        Some(da)
+                                    } else {
+                                        self.error(
+                                            Diagnostic::new(
+                                                e.span,
+                                                format!(
+                                                    "cannot add {} and {}",
+                                                    da.unit_name(),
+                                                    db.unit_name()
+                                                ),
+                                            )
+                                            .with_hint(
+                                                "both sides of `+` and `-` need the same unit",
+                                            ),
+                                        );
+                                        None
+                                    }
+                                }
+                            },
+                            _ => None,
+                        };
+                        values.push((dim, params_a || params_b));
+                    }
+                    // A negation keeps its operand's value.
+                    ExprNode::Negate(_) | ExprNode::Number(_) | ExprNode::Parameter(_) => {}
+                },
+            }
+        }
+        values.pop()?.0
+    }
+}
+
+/// A step of a post-order walk over an expression: first its operands, then the node itself.
+enum Visit<'e> {
+    Enter(&'e Expr),
+    Exit(&'e Expr),
 }
