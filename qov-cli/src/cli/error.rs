@@ -19,7 +19,7 @@ pub enum CliError {
         source: io::Error,
     },
     /// The model text has errors; the rendering carries its own `error:` lines.
-    #[error("{}", .0.render())]
+    #[error("{}", render_diagnostics(.0))]
     Diagnostics(Box<Diagnostics>),
     /// A `--set` assignment was refused.
     #[error("in `--set {text}`: {source}")]
@@ -64,10 +64,37 @@ impl CliError {
     /// The text for stderr, each error line starting with `error:`.
     pub fn render(&self) -> String {
         match self {
-            CliError::Diagnostics(d) => d.render(),
+            CliError::Diagnostics(d) => render_diagnostics(d),
             other => format!("error: {other}"),
         }
     }
+}
+
+/// The environment variable that sets how many model-file errors are printed (default
+/// [`qov::core::lang::diagnostic::MAX_RENDERED`]).
+pub const MAX_ERRORS_VAR: &str = "QOV_MAX_ERRORS";
+
+/// The model-file errors, the first `QOV_MAX_ERRORS` of them (50 unless set), then a count of the rest.
+fn render_diagnostics(d: &Diagnostics) -> String {
+    let default = qov::core::lang::diagnostic::MAX_RENDERED;
+    let (max, note) = match std::env::var(MAX_ERRORS_VAR) {
+        Err(_) => (default, String::new()),
+        Ok(v) => match v.trim().parse::<usize>() {
+            Ok(n) => (n, String::new()),
+            Err(_) => (
+                default,
+                format!(
+                    "\nerror: {MAX_ERRORS_VAR}=`{v}` is not a count of errors; printed the first {default}"
+                ),
+            ),
+        },
+    };
+    let mut out = d.render_first(max);
+    if d.errors.len() > max {
+        out.push_str(&format!(" (set {MAX_ERRORS_VAR} to print more)"));
+    }
+    out.push_str(&note);
+    out
 }
 
 impl From<Diagnostics> for CliError {

@@ -1,8 +1,15 @@
 //! Diagnostics: an error at a place in a model text, with what was expected and a hint, rendered with a caret.
 
+use crate::lang::lexer::is_invisible;
 use crate::lang::span::{SourceFile, Span};
 use serde::Serialize;
 use std::fmt::{self, Write as _};
+
+/// The most diagnostics [`Diagnostics::render`] shows; the rest are counted in one line.
+pub const MAX_RENDERED: usize = 50;
+
+/// The most characters of a source line a rendered diagnostic shows; longer lines are cut around the caret.
+pub const MAX_LINE_SHOWN: usize = 160;
 
 /// One error found in a model: where, what, what was expected there, and how to fix it.
 #[derive(Debug, Clone, PartialEq, Serialize)]
@@ -56,21 +63,45 @@ impl Diagnostic {
     }
 
     /// Renders the diagnostic against its source: `error: ...`, `--> file:line:col`, the line and a caret.
+    ///
+    /// Invisible characters of the line are shown as `\u{FFFD}`, and a line longer than
+    /// [`MAX_LINE_SHOWN`] characters is cut to a window around the caret.
     pub fn render(&self, source: &SourceFile) -> String {
         let start = source.line_column(self.span.start);
-        let line_text = source.line_text(start.line);
+        let line: Vec<char> = source.line_text(start.line).chars().collect();
         let width = if self.span.end > self.span.start {
             let end = source.line_column(self.span.end);
             if end.line == start.line {
                 (end.column - start.column).max(1)
             } else {
-                (line_text.chars().count() + 1)
-                    .saturating_sub(start.column)
-                    .max(1)
+                (line.len() + 1).saturating_sub(start.column).max(1)
             }
         } else {
             1
         };
+        let col = (start.column - 1).min(line.len());
+        let (from, to) = if line.len() > MAX_LINE_SHOWN {
+            let from = col.saturating_sub(MAX_LINE_SHOWN / 3);
+            (from, (from + MAX_LINE_SHOWN).min(line.len()))
+        } else {
+            (0, line.len())
+        };
+        let cut = "...";
+        let mut line_text = String::new();
+        if from > 0 {
+            line_text.push_str(cut);
+        }
+        line_text.extend(line[from..to].iter().map(|&c| {
+            if c != '\t' && is_invisible(c) {
+                '\u{FFFD}'
+            } else {
+                c
+            }
+        }));
+        if to < line.len() {
+            line_text.push_str(cut);
+        }
+        let width = width.min((to.max(col + 1) - col).max(1));
         let gutter = start.line.to_string().len();
         let pad = " ".repeat(gutter);
         let mut out = String::new();
@@ -82,9 +113,9 @@ impl Diagnostic {
         );
         let _ = writeln!(out, "{pad} |");
         let _ = writeln!(out, "{} | {}", start.line, line_text);
-        let caret_indent: String = line_text
+        let caret_indent: String = (if from > 0 { cut } else { "" })
             .chars()
-            .take(start.column - 1)
+            .chain(line[from..col].iter().copied())
             .map(|c| if c == '\t' { '\t' } else { ' ' })
             .collect();
         let _ = write!(out, "{pad} | {caret_indent}{}", "^".repeat(width));
@@ -124,14 +155,27 @@ impl Diagnostics {
         Diagnostics { source, errors }
     }
 
-    /// Renders all errors, then a count line.
+    /// Renders the first [`MAX_RENDERED`] errors, a line counting the rest, then a count line.
     pub fn render(&self) -> String {
+        self.render_first(MAX_RENDERED)
+    }
+
+    /// Renders the first `max` errors, a line counting the rest, then a count line.
+    pub fn render_first(&self, max: usize) -> String {
         let mut out = String::new();
-        for e in &self.errors {
+        for e in self.errors.iter().take(max) {
             out.push_str(&e.render(&self.source));
             out.push('\n');
         }
         let n = self.errors.len();
+        if n > max {
+            let more = n - max;
+            let _ = writeln!(
+                out,
+                "... and {more} more error{} (the first {max} are shown)\n",
+                if more == 1 { "" } else { "s" }
+            );
+        }
         let _ = write!(
             out,
             "{n} error{} in {}",
@@ -204,6 +248,64 @@ mod tests {
             r,
             "error: unknown parameter `k9`\n --> m.qov:2:8\n  |\n2 | spring k9 a -- b\n  |        ^^ not declared\n  = hint: did you mean `k`?\n"
         );
+    }
+
+    #[test]
+    fn invisible_characters_in_the_line_are_replaced() {
+        let src = SourceFile::new("m.qov", "model \0x\u{1b}[2J\n");
+        let d = Diagnostic::new(
+            Span::new(6, 7),
+            "unexpected character U+0000 (an invisible character)",
+        );
+        let r = d.render(&src);
+        assert!(r.contains("1 | model \u{FFFD}x\u{FFFD}[2J\n"), "{r}");
+        assert!(r.contains("  |       ^\n"), "{r}");
+        assert!(!r.contains('\0') && !r.contains('\u{1b}'));
+    }
+
+    #[test]
+    fn long_lines_are_cut_around_the_caret() {
+        let text = format!(
+            "param x = {} $ {}\n",
+            "a".repeat(10_000),
+            "b".repeat(10_000)
+        );
+        let src = SourceFile::new("m.qov", text.as_str());
+        let at = 10 + 10_000 + 1;
+        let d = Diagnostic::new(Span::new(at, at + 1), "unexpected character `$`");
+        let r = d.render(&src);
+        assert!(r.len() < 3 * MAX_LINE_SHOWN, "{} bytes", r.len());
+        assert!(r.contains("--> m.qov:1:10012"), "{r}");
+        let lines: Vec<&str> = r.lines().collect();
+        let shown = lines[3].trim_start_matches("1 | ");
+        let caret = lines[4].trim_start_matches("  | ");
+        // The caret sits under the `$`.
+        assert_eq!(
+            shown.chars().nth(caret.find('^').unwrap()),
+            Some('$'),
+            "{r}"
+        );
+        assert!(shown.starts_with("...") && shown.ends_with("..."));
+        assert_eq!(shown.chars().count(), MAX_LINE_SHOWN + 6);
+    }
+
+    #[test]
+    fn only_the_first_errors_are_rendered() {
+        let text = "$\n".repeat(120);
+        let src = SourceFile::new("m.qov", text.as_str());
+        let errors = (0..120)
+            .map(|i| Diagnostic::new(Span::new(2 * i, 2 * i + 1), "bad"))
+            .collect();
+        let d = Diagnostics::new(src, errors);
+        let r = d.render();
+        assert_eq!(r.matches("error: bad").count(), MAX_RENDERED);
+        assert!(
+            r.contains("... and 70 more errors (the first 50 are shown)"),
+            "{r}"
+        );
+        assert!(r.ends_with("120 errors in m.qov"), "{r}");
+        assert!(r.contains("m.qov:50:1") && !r.contains("m.qov:51:1"));
+        assert_eq!(d.render_first(200).matches("error: bad").count(), 120);
     }
 
     #[test]

@@ -46,13 +46,71 @@ impl TokenKind {
     }
 }
 
+/// The byte-order mark, skipped at the start of a text.
+pub const BOM: char = '\u{feff}';
+
+/// Whether a character shows as nothing (or moves the cursor) on a terminal: control characters,
+/// spaces other than the plain one, and format characters such as zero-width spaces and bidi marks.
+pub fn is_invisible(c: char) -> bool {
+    c.is_control()
+        || (c.is_whitespace() && c != ' ')
+        || matches!(c,
+            '\u{00ad}' | '\u{034f}' | '\u{061c}' | '\u{115f}' | '\u{1160}' | '\u{17b4}' | '\u{17b5}'
+            | '\u{180b}'..='\u{180f}' | '\u{200b}'..='\u{200f}' | '\u{202a}'..='\u{202e}'
+            | '\u{2060}'..='\u{206f}' | '\u{3164}' | '\u{fe00}'..='\u{fe0f}' | '\u{feff}'
+            | '\u{ffa0}' | '\u{fff0}'..='\u{fffb}' | '\u{e0000}'..='\u{e0fff}')
+}
+
+/// The largest model text the tokenizer reads, in bytes.
+pub const MAX_MODEL_BYTES: usize = 4 << 20;
+
+/// The most errors collected from one text; reading stops after them with one more error saying so.
+pub const MAX_ERRORS: usize = 1000;
+
+/// The error that ends reading at byte `at` after [`MAX_ERRORS`] errors.
+pub fn stopped(at: usize) -> Diagnostic {
+    Diagnostic::new(
+        Span::new(at, at),
+        format!("too many errors: reading stopped here after {MAX_ERRORS}"),
+    )
+    .with_hint("fix the errors above and check the file again")
+}
+
+/// A character's code point as `U+0000`.
+pub fn code_point(c: char) -> String {
+    format!("U+{:04X}", u32::from(c))
+}
+
 /// Splits a text into tokens; lexical errors are collected and the bad characters skipped.
 pub fn tokenize(text: &str) -> (Vec<Token>, Vec<Diagnostic>) {
     let bytes = text.as_bytes();
     let mut tokens = Vec::new();
     let mut errors = Vec::new();
-    let mut i = 0;
+    // A byte-order mark at the start (as some editors write) is not part of the model.
+    let mut i = if text.starts_with(BOM) {
+        BOM.len_utf8()
+    } else {
+        0
+    };
+    if text.len() > MAX_MODEL_BYTES {
+        errors.push(
+            Diagnostic::new(
+                Span::new(0, 0),
+                format!(
+                    "model text too large: {} bytes, more than the limit of {} MiB",
+                    text.len(),
+                    MAX_MODEL_BYTES >> 20
+                ),
+            )
+            .with_hint("a model file is a few kilobytes; check that this is the file you meant"),
+        );
+        i = bytes.len();
+    }
     while i < bytes.len() {
+        if errors.len() >= MAX_ERRORS {
+            errors.push(stopped(i));
+            break;
+        }
         let c = text[i..].chars().next().unwrap_or('\0');
         let start = i;
         match c {
@@ -176,12 +234,20 @@ pub fn tokenize(text: &str) -> (Vec<Token>, Vec<Diagnostic>) {
             }
             other => {
                 i += other.len_utf8();
-                errors.push(
-                    Diagnostic::new(
-                        Span::new(start, i),
-                        format!("unexpected character `{other}`"),
+                let (shown, hint) = if is_invisible(other) {
+                    (
+                        format!("{} (an invisible character)", code_point(other)),
+                        "remove it: it may have come from copying text; comments start with `#`",
                     )
-                    .with_hint("comments start with `#`; names use letters, digits and `_`"),
+                } else {
+                    (
+                        format!("`{other}`"),
+                        "comments start with `#`; names use letters, digits and `_`",
+                    )
+                };
+                errors.push(
+                    Diagnostic::new(Span::new(start, i), format!("unexpected character {shown}"))
+                        .with_hint(hint),
                 );
             }
         }
@@ -222,6 +288,42 @@ mod tests {
                 Eof
             ]
         );
+    }
+
+    #[test]
+    fn a_leading_byte_order_mark_is_skipped() {
+        use TokenKind::*;
+        let (tokens, errs) = tokenize("\u{feff}model m\n");
+        assert!(errs.is_empty(), "{errs:?}");
+        assert_eq!(tokens[0].kind, Ident("model".into()));
+        assert_eq!(tokens[0].span, Span::new(3, 8));
+        // Anywhere else it is an invisible character, shown by its code point.
+        let (_, errs) = tokenize("model \u{feff}m\n");
+        assert_eq!(
+            errs[0].message,
+            "unexpected character U+FEFF (an invisible character)"
+        );
+    }
+
+    #[test]
+    fn invisible_characters_are_named_by_code_point() {
+        for (text, shown) in [
+            ("a \0 b", "U+0000"),
+            ("a \u{1b} b", "U+001B"),
+            ("a \u{200b} b", "U+200B"),
+            ("a \u{a0} b", "U+00A0"),
+            ("a \u{202e} b", "U+202E"),
+        ] {
+            let (_, errs) = tokenize(text);
+            assert_eq!(errs.len(), 1, "{text:?}");
+            assert_eq!(
+                errs[0].message,
+                format!("unexpected character {shown} (an invisible character)")
+            );
+            assert!(!errs[0].message.chars().any(is_invisible));
+        }
+        let (_, errs) = tokenize("a $ b");
+        assert_eq!(errs[0].message, "unexpected character `$`");
     }
 
     #[test]

@@ -4,7 +4,7 @@
 //! line, so one bad line costs one diagnostic and the rest of the file is still checked.
 
 use crate::lang::diagnostic::{Diagnostic, did_you_mean};
-use crate::lang::lexer::{Token, TokenKind, tokenize};
+use crate::lang::lexer::{MAX_ERRORS, Token, TokenKind, stopped, tokenize};
 use crate::lang::span::Span;
 use crate::model::ir::*;
 use crate::model::units::{ACCEPTED_UNITS, parse_unit};
@@ -41,7 +41,9 @@ pub fn parse(text: &str) -> (ModelIr, Vec<Diagnostic>) {
         depth: 0,
         operands: 0,
     };
-    p.statements();
+    if errors.len() <= MAX_ERRORS {
+        p.statements(errors.len());
+    }
     errors.append(&mut p.errors);
     (p.ir, errors)
 }
@@ -91,8 +93,14 @@ impl Parser {
         }
     }
 
-    fn statements(&mut self) {
+    /// Every statement, until the end or until `earlier` plus the parser's errors reach [`MAX_ERRORS`].
+    fn statements(&mut self, earlier: usize) {
         loop {
+            if earlier + self.errors.len() >= MAX_ERRORS {
+                let at = self.peek().span.start;
+                self.errors.push(stopped(at));
+                break;
+            }
             match self.peek().kind.clone() {
                 TokenKind::Eof => break,
                 TokenKind::Newline => {

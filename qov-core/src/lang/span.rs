@@ -59,7 +59,13 @@ impl SourceFile {
     pub fn line_column(&self, offset: usize) -> LineColumn {
         let offset = self.clamp(offset);
         let line = self.line_starts.partition_point(|&s| s <= offset) - 1;
-        let column = self.text[self.line_starts[line]..offset].chars().count() + 1;
+        // A leading byte-order mark is skipped by the tokenizer and is no column of line 1.
+        let from = if line == 0 {
+            self.bom_len().min(offset)
+        } else {
+            self.line_starts[line]
+        };
+        let column = self.text[from..offset].chars().count() + 1;
         LineColumn {
             line: line + 1,
             column,
@@ -68,7 +74,11 @@ impl SourceFile {
 
     /// The text of a 1-based line, without its line break.
     pub fn line_text(&self, line: usize) -> &str {
-        let start = self.line_starts[line - 1];
+        let start = if line == 1 {
+            self.bom_len()
+        } else {
+            self.line_starts[line - 1]
+        };
         let end = self
             .line_starts
             .get(line)
@@ -80,6 +90,14 @@ impl SourceFile {
     /// The text under a span.
     pub fn slice(&self, span: Span) -> &str {
         &self.text[self.clamp(span.start)..self.clamp(span.end)]
+    }
+
+    fn bom_len(&self) -> usize {
+        if self.text.starts_with(crate::lang::lexer::BOM) {
+            crate::lang::lexer::BOM.len_utf8()
+        } else {
+            0
+        }
     }
 
     fn clamp(&self, mut offset: usize) -> usize {
@@ -106,5 +124,15 @@ mod tests {
         assert_eq!(f.line_column(100), LineColumn { line: 4, column: 2 });
         assert_eq!(f.line_text(2), "cdé");
         assert_eq!(f.line_text(4), "x");
+    }
+
+    #[test]
+    fn a_byte_order_mark_is_no_column() {
+        let f = SourceFile::new("t", "\u{feff}ab\ncd");
+        assert_eq!(f.line_column(3), LineColumn { line: 1, column: 1 });
+        assert_eq!(f.line_column(4), LineColumn { line: 1, column: 2 });
+        assert_eq!(f.line_column(0), LineColumn { line: 1, column: 1 });
+        assert_eq!(f.line_text(1), "ab");
+        assert_eq!(f.line_column(6), LineColumn { line: 2, column: 1 });
     }
 }
