@@ -13,6 +13,12 @@ use crate::model::{DofKind, Measure, Model, Place};
 use crate::time::control::{Law, Limits};
 use crate::time::controller_spec::{ControllerKind, ControllerSpec};
 
+/// The most frequencies a study computes the responses at (each is a row of every response table).
+pub const MAX_FREQUENCY_POINTS: usize = 100_000;
+
+/// The most frequencies a study's sine sweep simulates (each is a simulation until periodic).
+pub const MAX_SWEEP_FREQUENCIES: usize = 10_000;
+
 /// What a frequency study computes: the controllers, the frequencies, the input and the ratios.
 #[derive(Debug, Clone, PartialEq)]
 pub struct FrequencyStudy {
@@ -212,6 +218,26 @@ pub enum StudyError {
     /// The criteria could not be evaluated.
     #[error("cannot evaluate the criteria: {0}")]
     Criteria(CriteriaError),
+    /// More frequencies than a study computes.
+    #[error(
+        "{points} frequencies is more than the limit of {max}; use fewer points (--points) or split the range into several studies (--from, --to)"
+    )]
+    TooManyFrequencies {
+        /// The frequencies asked for.
+        points: usize,
+        /// The limit, [`MAX_FREQUENCY_POINTS`].
+        max: usize,
+    },
+    /// More frequencies than a sine sweep simulates.
+    #[error(
+        "the sine sweep simulates each frequency until periodic: {points} frequencies is more than its limit of {max}; use fewer points (--points) or split the range into several studies (--from, --to)"
+    )]
+    TooManySweepFrequencies {
+        /// The frequencies asked for.
+        points: usize,
+        /// The limit, [`MAX_SWEEP_FREQUENCIES`].
+        max: usize,
+    },
 }
 
 /// The SI unit of an output's measure (before dividing by the input's): `m`, `rad`, `m/s^2`, `N`, ...

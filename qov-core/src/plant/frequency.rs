@@ -10,8 +10,9 @@ use crate::freq::frequency::{InputChannel, LinearResponse, OutputRow, Transmissi
 use crate::freq::sine_sweep::{self, SweepOptions, SweepResult};
 use crate::freq::spectral::{self, RoadChannels, RoadSpectrum, SpectralOptions};
 use crate::freq::study::{
-    ControllerResponse, FrequencyStudy, ResponseMethod, RmsStudy, StudyError, StudyResult,
-    SweepProgress as Progress, ratio_unit, unit_of,
+    ControllerResponse, FrequencyStudy, MAX_FREQUENCY_POINTS, MAX_SWEEP_FREQUENCIES,
+    ResponseMethod, RmsStudy, StudyError, StudyResult, SweepProgress as Progress, ratio_unit,
+    unit_of,
 };
 use crate::system::NumericSystem;
 use crate::system::engine::{Registry, Visitor};
@@ -53,6 +54,7 @@ impl<R: Registry> Plant<R> {
         study: &FrequencyStudy,
         progress: Option<Progress<'_>>,
     ) -> Result<StudyResult> {
+        self.check_study_size(study)?;
         let numeric = self.numeric();
         let mut setup = self.study_setup(study, &numeric)?;
         let mut responses = Vec::new();
@@ -76,6 +78,25 @@ impl<R: Registry> Plant<R> {
             criteria,
             notes: setup.notes,
         })
+    }
+
+    /// Refuses a study with more frequencies than [`MAX_FREQUENCY_POINTS`], or than
+    /// [`MAX_SWEEP_FREQUENCIES`] when a sine sweep is in it, before anything is computed.
+    fn check_study_size(&self, study: &FrequencyStudy) -> Result<(), StudyError> {
+        let points = study.frequencies.len();
+        if points > MAX_FREQUENCY_POINTS {
+            return Err(StudyError::TooManyFrequencies {
+                points,
+                max: MAX_FREQUENCY_POINTS,
+            });
+        }
+        if points > MAX_SWEEP_FREQUENCIES && self.sweep_count(study) > 0 {
+            return Err(StudyError::TooManySweepFrequencies {
+                points,
+                max: MAX_SWEEP_FREQUENCIES,
+            });
+        }
+        Ok(())
     }
 
     /// How many of the study's controllers are answered by the sine sweep (each simulates every frequency).

@@ -68,6 +68,8 @@ pub fn simulate_on<M: StateSpace>(
     storage: Trajectory,
 ) -> Result<Outcome, SimulateError> {
     let mut sim = Simulation::new(system, &plan.road, plan.controller.clone(), plan.options)?;
+    // The trajectory is reserved whole below: its size is checked against the memory limit first.
+    Recorder::check_memory(system, sim.steps(), 1)?;
     let mut recorder = Timed {
         inner: Recorder::reusing(system, sim.steps(), plan.options.dt, 1, storage),
         derive_seconds: 0.0,

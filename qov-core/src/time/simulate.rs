@@ -193,6 +193,30 @@ pub enum SimulateError {
         /// Values given.
         found: usize,
     },
+    /// The recorded trajectory would need more memory than the limit.
+    #[error(
+        "recording {samples} samples of {values} values each needs {needed}, more than the limit of {limit}; use a larger step (--dt) or a shorter duration (--duration), or raise the limit with {MAX_MEMORY_VAR}=SIZE (e.g. {MAX_MEMORY_VAR}=8GiB)",
+        needed = format_bytes(*bytes),
+        limit = format_bytes(*max)
+    )]
+    TooMuchMemory {
+        /// Samples to record.
+        samples: usize,
+        /// Values stored per sample.
+        values: usize,
+        /// Bytes needed.
+        bytes: u64,
+        /// The limit, bytes.
+        max: u64,
+    },
+    /// `QOV_MAX_MEMORY` is not a size.
+    #[error(
+        "{MAX_MEMORY_VAR}=`{text}` is not a size: write a number of bytes, optionally with KB, MB, GB, KiB, MiB or GiB (e.g. 8GiB)"
+    )]
+    BadMemoryLimit {
+        /// The variable's value.
+        text: String,
+    },
     /// The state became NaN or infinite.
     #[error(
         "the state `{state}` became {value} at t = {time} s; the run is stopped (a parameter, the road or the controller drives the model unstable)"
@@ -209,6 +233,73 @@ pub enum SimulateError {
 
 /// The most steps a run may have (the recorder stores every sample).
 pub const MAX_STEPS: usize = 100_000_000;
+
+/// The default limit of a recorded trajectory's memory, in bytes (2 GiB).
+pub const DEFAULT_MAX_TRAJECTORY_BYTES: u64 = 2 << 30;
+
+/// The environment variable that sets the trajectory memory limit, e.g. `QOV_MAX_MEMORY=8GiB`.
+pub const MAX_MEMORY_VAR: &str = "QOV_MAX_MEMORY";
+
+/// The limit set by [`set_max_trajectory_bytes`]; 0 means not set (then the environment or the default).
+static MAX_TRAJECTORY_BYTES: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(0);
+
+/// Sets the trajectory memory limit of this process, in bytes, over `QOV_MAX_MEMORY` and the default.
+pub fn set_max_trajectory_bytes(bytes: u64) {
+    MAX_TRAJECTORY_BYTES.store(bytes.max(1), std::sync::atomic::Ordering::Relaxed);
+}
+
+/// The trajectory memory limit in bytes: set by [`set_max_trajectory_bytes`], else `QOV_MAX_MEMORY`,
+/// else [`DEFAULT_MAX_TRAJECTORY_BYTES`]; a `QOV_MAX_MEMORY` that is not a size is an error.
+pub fn max_trajectory_bytes() -> Result<u64, SimulateError> {
+    let set = MAX_TRAJECTORY_BYTES.load(std::sync::atomic::Ordering::Relaxed);
+    if set > 0 {
+        return Ok(set);
+    }
+    match std::env::var(MAX_MEMORY_VAR) {
+        Err(_) => Ok(DEFAULT_MAX_TRAJECTORY_BYTES),
+        Ok(text) => parse_bytes(&text).ok_or(SimulateError::BadMemoryLimit { text }),
+    }
+}
+
+/// A size in bytes: a number, optionally followed by `B`, `KB`, `MB`, `GB` (powers of 1000) or `KiB`,
+/// `MiB`, `GiB`, `TiB` (powers of 1024); at least one byte.
+pub fn parse_bytes(text: &str) -> Option<u64> {
+    let t = text.trim();
+    let split = t
+        .find(|c: char| !(c.is_ascii_digit() || c == '.' || c == '_'))
+        .unwrap_or(t.len());
+    let (number, unit) = t.split_at(split);
+    let number: f64 = number.replace('_', "").parse().ok()?;
+    let scale: f64 = match unit.trim() {
+        "" | "B" => 1.0,
+        "KB" | "kB" => 1e3,
+        "MB" => 1e6,
+        "GB" => 1e9,
+        "TB" => 1e12,
+        "KiB" => 1024.0,
+        "MiB" => 1024.0 * 1024.0,
+        "GiB" => 1024.0 * 1024.0 * 1024.0,
+        "TiB" => 1024.0 * 1024.0 * 1024.0 * 1024.0,
+        _ => return None,
+    };
+    let bytes = number * scale;
+    (bytes.is_finite() && bytes >= 1.0 && bytes < u64::MAX as f64).then(|| bytes as u64)
+}
+
+/// A byte count for messages: `1.5 GiB`, `12.0 MiB`, `512 B`.
+pub fn format_bytes(bytes: u64) -> String {
+    const UNITS: [&str; 4] = ["KiB", "MiB", "GiB", "TiB"];
+    if bytes < 1024 {
+        return format!("{bytes} B");
+    }
+    let mut value = bytes as f64 / 1024.0;
+    let mut unit = 0;
+    while value >= 1024.0 && unit + 1 < UNITS.len() {
+        value /= 1024.0;
+        unit += 1;
+    }
+    format!("{value:.1} {}", UNITS[unit])
+}
 
 /// One sample of a run: the state at a step's start and the inputs applied from it.
 #[derive(Debug, Clone, Copy)]
@@ -589,6 +680,36 @@ impl<M: StateSpace> Recorder<M> {
     /// A recorder for a run of `steps` steps of `dt`, keeping every `every`-th sample (and the last).
     pub fn new(model: &M, steps: usize, dt: f64, every: usize) -> Self {
         Self::reusing(model, steps, dt, every, Trajectory::default())
+    }
+
+    /// The samples and values per sample a recorder of `steps` steps keeping every `every`-th stores.
+    pub fn size(model: &M, steps: usize, every: usize) -> (usize, usize) {
+        let (ns, nr, nc, no) = (
+            model.state_names().len(),
+            model.road_names().len(),
+            model.control_names().len(),
+            model.output_names().len(),
+        );
+        (steps / every.max(1) + 2, 1 + 2 * nr + ns + ns / 2 + nc + no)
+    }
+
+    /// Checks that a recorder of `steps` steps keeping every `every`-th fits in
+    /// [`max_trajectory_bytes`] ([`SimulateError::TooMuchMemory`] if not), before anything is allocated.
+    pub fn check_memory(model: &M, steps: usize, every: usize) -> Result<(), SimulateError> {
+        let (samples, values) = Self::size(model, steps, every);
+        let bytes = (samples as u64)
+            .saturating_mul(values as u64)
+            .saturating_mul(std::mem::size_of::<f64>() as u64);
+        let max = max_trajectory_bytes()?;
+        if bytes > max {
+            return Err(SimulateError::TooMuchMemory {
+                samples,
+                values,
+                bytes,
+                max,
+            });
+        }
+        Ok(())
     }
 
     /// [`Recorder::new`] recording into `storage`, an earlier run's trajectory, whose contents it

@@ -29,7 +29,7 @@ use super::sim::{self, ControllerKind};
 use files::{CSV_FILE, JSON_FILE, prepare_out, write_files};
 use qov::Error;
 use qov::core::freq::frequency::{self, Spacing};
-use qov::core::freq::study::{FrequencyStudy, StudyError};
+use qov::core::freq::study::{FrequencyStudy, MAX_FREQUENCY_POINTS, StudyError};
 use render::View;
 use std::io::IsTerminal;
 use std::path::PathBuf;
@@ -330,6 +330,16 @@ fn frequencies(args: &FreqArgs) -> Result<Vec<f64>, CliError> {
             Ok(list.clone())
         }
         None => {
+            // The grid is refused before it is made: its size is the user's number.
+            if args.points > MAX_FREQUENCY_POINTS {
+                return Err(CliError::Invalid(
+                    StudyError::TooManyFrequencies {
+                        points: args.points,
+                        max: MAX_FREQUENCY_POINTS,
+                    }
+                    .to_string(),
+                ));
+            }
             let spacing = match args.spacing {
                 SpacingArg::Log => Spacing::Log,
                 SpacingArg::Linear => Spacing::Linear,
