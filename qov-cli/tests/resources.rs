@@ -62,7 +62,10 @@ fn refused(limit: Duration, env: &[(&str, &str)], args: &[&str]) -> String {
     let err = String::from_utf8(o.stderr).expect("stderr is UTF-8");
     assert_eq!(o.status.code(), Some(1), "qov {args:?}; stderr:\n{err}");
     assert!(err.starts_with("error: "), "{err}");
-    assert!(!err.contains("panicked") && !err.contains("overflow"), "{err}");
+    assert!(
+        !err.contains("panicked") && !err.contains("overflow"),
+        "{err}"
+    );
     assert!(o.stdout.is_empty(), "qov {args:?} wrote to stdout");
     err
 }
@@ -103,7 +106,10 @@ fn deep_nesting_and_long_expressions_are_spanned_errors() {
         ),
         (
             "delay.qov",
-            model("a", &format!("{}t{}", "(".repeat(50_000), ")".repeat(50_000))),
+            model(
+                "a",
+                &format!("{}t{}", "(".repeat(50_000), ")".repeat(50_000)),
+            ),
             ":14:",
             "expression nested too deeply",
         ),
@@ -125,8 +131,14 @@ fn deep_nesting_and_long_expressions_are_spanned_errors() {
         let err = refused(SECONDS_20, &[], &["check", &path]);
         assert!(err.contains(message), "{name}: {err}");
         assert!(err.contains(&format!("{name}{place}")), "{name}: {err}");
-        assert!(err.contains("^") && err.contains("= hint: "), "{name}: {err}");
-        assert!(err.ends_with(&format!("1 error in {path}\n")), "{name}: {err}");
+        assert!(
+            err.contains("^") && err.contains("= hint: "),
+            "{name}: {err}"
+        );
+        assert!(
+            err.ends_with(&format!("1 error in {path}\n")),
+            "{name}: {err}"
+        );
     }
 }
 
@@ -155,7 +167,11 @@ fn an_expanding_lever_arm_is_refused_in_well_under_a_second() {
 
 #[test]
 fn a_simulation_too_large_to_record_is_refused_before_it_allocates() {
-    let err = refused(SECONDS_20, &[], &["sim", "quarter-2dof", "--duration", "10000"]);
+    let err = refused(
+        SECONDS_20,
+        &[],
+        &["sim", "quarter-2dof", "--duration", "10000"],
+    );
     assert!(
         err.contains(
             "recording 100000002 samples of 17 values each needs 12.7 GiB, more than the limit of 2.0 GiB"
@@ -169,7 +185,10 @@ fn a_simulation_too_large_to_record_is_refused_before_it_allocates() {
         &[("QOV_MAX_MEMORY", "1MiB")],
         &["sim", "quarter-2dof", "--duration", "1"],
     );
-    assert!(err.contains("needs 1.3 MiB, more than the limit of 1.0 MiB"), "{err}");
+    assert!(
+        err.contains("needs 1.3 MiB, more than the limit of 1.0 MiB"),
+        "{err}"
+    );
     let (o, _) = qov_within(
         SECONDS_20,
         &[("QOV_MAX_MEMORY", "2MiB")],
@@ -186,7 +205,11 @@ fn a_simulation_too_large_to_record_is_refused_before_it_allocates() {
 
 #[test]
 fn too_many_frequencies_are_refused_before_the_grid_is_made() {
-    let err = refused(SECONDS_20, &[], &["freq", "quarter-2dof", "--points", "1000000000"]);
+    let err = refused(
+        SECONDS_20,
+        &[],
+        &["freq", "quarter-2dof", "--points", "1000000000"],
+    );
     assert!(
         err.contains("1000000000 frequencies is more than the limit of 100000"),
         "{err}"
@@ -195,7 +218,14 @@ fn too_many_frequencies_are_refused_before_the_grid_is_made() {
     let err = refused(
         SECONDS_20,
         &[],
-        &["freq", "quarter-2dof", "--points", "20000", "--controller", "skyhook"],
+        &[
+            "freq",
+            "quarter-2dof",
+            "--points",
+            "20000",
+            "--controller",
+            "skyhook",
+        ],
     );
     assert!(
         err.contains("20000 frequencies is more than its limit of 10000"),
@@ -208,7 +238,11 @@ fn error_output_is_capped_at_50_diagnostics() {
     let dir = tempfile::tempdir().expect("a temporary folder");
     let path = write(dir.path(), "many.qov", "$\n".repeat(120).as_bytes());
     let err = refused(SECONDS_20, &[], &["check", &path]);
-    assert_eq!(err.matches("error: unexpected character").count(), 50, "{err}");
+    assert_eq!(
+        err.matches("error: unexpected character").count(),
+        50,
+        "{err}"
+    );
     assert!(err.contains("many.qov:50:1") && !err.contains("many.qov:51:1"));
     assert!(
         err.contains("... and 70 more errors (the first 50 are shown)"),
@@ -224,7 +258,11 @@ fn error_output_is_capped_at_50_diagnostics() {
     let path = write(dir.path(), "huge.qov", "$\n".repeat(1_500_000).as_bytes());
     let err = refused(Duration::from_secs(60), &[], &["check", &path]);
     assert!(err.len() < 20_000, "{} bytes of stderr", err.len());
-    assert!(err.contains("1001 errors in"), "{}", &err[err.len() - 300..]);
+    assert!(
+        err.contains("1001 errors in"),
+        "{}",
+        &err[err.len() - 300..]
+    );
     // A 5 MB file is refused whole, in one error.
     let path = write(dir.path(), "five.qov", "$\n".repeat(2_500_000).as_bytes());
     let err = refused(Duration::from_secs(60), &[], &["check", &path]);

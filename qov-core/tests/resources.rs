@@ -187,3 +187,38 @@ fn a_lever_arm_within_the_term_limit_assembles() {
     let sys = assemble(&model).expect("assembles");
     assert!(sys.a.nonzero_count() > 0);
 }
+
+/// Lever arms at the term limit on a body coupled to its wheel through inerters: the exact inverse of M
+/// would multiply out without bound; assembly stops at its budget of term products instead.
+#[test]
+fn assembly_stops_at_its_budget_of_term_products() {
+    use qov_core::assembly::AssembleError;
+    use qov_core::symbolic::MAX_TERM_PRODUCTS;
+    let params: String = (0..MAX_EXPANDED_TERMS)
+        .map(|i| format!("param q{i} = 0.01 m\n"))
+        .collect();
+    let x: Vec<String> = (0..MAX_EXPANDED_TERMS).map(|i| format!("q{i}")).collect();
+    let x = x.join("+");
+    let text = format!(
+        "model lim\nparam mb = 650 kg\nparam iy = 1100 kg*m^2\nparam ix = 500 kg*m^2\n\
+         param k = 1000 N/m\nparam b = 10 kg\nparam mu = 40 kg\n{params}\
+         rigid body heave = zb mass = mb pitch = th pitch_inertia = iy roll = ph roll_inertia = ix\n\
+         point p on body x = {x} y = {x}\npoint r on body x = -({x}) y = {x}\n\
+         point s on body x = 0 y = -({x})\nmass w dof = zw mass = mu\n\
+         spring k1 = k p -- w\nspring k2 = k r -- ground\nspring k3 = k s -- ground\n\
+         spring k4 = k w -- ground\ninerter b1 = b p -- w\ninerter b2 = b r -- ground\n\
+         inerter b3 = b s -- ground\n"
+    );
+    let result = on_small_stack(Duration::from_secs(120), move || {
+        let model = qov_core::load("lim.qov", &text).unwrap_or_else(|d| panic!("{}", d.render()));
+        assemble(&model).map(|_| ())
+    });
+    assert_eq!(
+        result,
+        Err(AssembleError::TooLarge {
+            limit: MAX_TERM_PRODUCTS
+        })
+    );
+    let message = result.unwrap_err().to_string();
+    assert!(message.contains("fewer terms"), "{message}");
+}

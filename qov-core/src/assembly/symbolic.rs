@@ -173,14 +173,27 @@ pub enum AssembleError {
         /// The limit.
         max: usize,
     },
+    /// The exact matrices need more polynomial arithmetic than one assembly may do.
+    #[error(
+        "the model's exact equations need more than {limit} products of terms (entries coupled through inerters, or lever arms with many terms, multiply out); give the lever arms fewer terms, or couple fewer DOFs through inerters"
+    )]
+    TooLarge {
+        /// The limit, [`crate::symbolic::MAX_TERM_PRODUCTS`].
+        limit: u64,
+    },
 }
 
 fn coefficients(k: &Kinematics, n: usize) -> Vec<Poly> {
     k.dense(n)
 }
 
-/// Builds the symbolic system of a validated model.
+/// Builds the symbolic system of a validated model, within [`crate::symbolic::MAX_TERM_PRODUCTS`].
 pub fn assemble(model: &Model) -> Result<SymbolicSystem, AssembleError> {
+    crate::symbolic::with_term_products(crate::symbolic::MAX_TERM_PRODUCTS, || exact(model))
+        .map_err(|e| AssembleError::TooLarge { limit: e.limit })?
+}
+
+fn exact(model: &Model) -> Result<SymbolicSystem, AssembleError> {
     let second = SecondOrder::of(model);
     // M^-1 by blocks of inerter-coupled DOFs: adjugate over determinant.
     let inverse = invert_mass(model, &second.mass)?;

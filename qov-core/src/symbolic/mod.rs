@@ -5,5 +5,8 @@ mod poly;
 mod print;
 
 pub use expr::SymExpr;
-pub use poly::{MAX_EXPANDED_TERMS, Monomial, Poly, Rational, natural_cmp};
+pub use poly::{
+    ExpansionTooLarge, MAX_EXPANDED_TERMS, MAX_TERM_PRODUCTS, Monomial, Poly, Rational,
+    natural_cmp, with_term_products,
+};
 pub use print::{Notation, latex_symbol};

@@ -9,6 +9,72 @@ use std::collections::BTreeMap;
 /// The most terms a lever arm's expanded polynomial may have (checked where the model is validated).
 pub const MAX_EXPANDED_TERMS: usize = 64;
 
+/// The most products of two terms one [`with_term_products`] scope may compute (the symbolic assembly
+/// of one model runs in one; the largest built-in model needs under 2,000).
+pub const MAX_TERM_PRODUCTS: u64 = 1_000_000;
+
+/// Polynomial arithmetic that needed more products of terms than its scope allowed.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, thiserror::Error)]
+#[error("the expansion needs more than {limit} products of terms")]
+pub struct ExpansionTooLarge {
+    /// The scope's limit.
+    pub limit: u64,
+}
+
+std::thread_local! {
+    /// The products of terms left in the current scope, if one is open on this thread.
+    static REMAINING: std::cell::Cell<Option<u64>> = const { std::cell::Cell::new(None) };
+    /// Whether the current scope ran out.
+    static EXCEEDED: std::cell::Cell<bool> = const { std::cell::Cell::new(false) };
+}
+
+/// Restores the enclosing scope's state when a scope ends, also by unwinding.
+struct Scope {
+    remaining: Option<u64>,
+    exceeded: bool,
+}
+
+impl Drop for Scope {
+    fn drop(&mut self) {
+        REMAINING.with(|r| r.set(self.remaining));
+        EXCEEDED.with(|e| e.set(self.exceeded));
+    }
+}
+
+/// Runs `f`, allowing the polynomial arithmetic it does on this thread at most `limit` products of two
+/// terms (sums count one per term added); past it every product and sum is zero, and the result is
+/// [`ExpansionTooLarge`] instead of `f`'s.
+pub fn with_term_products<T>(limit: u64, f: impl FnOnce() -> T) -> Result<T, ExpansionTooLarge> {
+    let _scope = Scope {
+        remaining: REMAINING.with(|r| r.replace(Some(limit))),
+        exceeded: EXCEEDED.with(|e| e.replace(false)),
+    };
+    let out = f();
+    if EXCEEDED.with(std::cell::Cell::get) {
+        Err(ExpansionTooLarge { limit })
+    } else {
+        Ok(out)
+    }
+}
+
+/// Charges `work` products to the open scope; true when the scope has run out (then nothing is computed).
+fn exhausted(work: usize) -> bool {
+    REMAINING.with(|r| match r.get() {
+        None => false,
+        Some(left) => {
+            let work = work as u64;
+            if EXCEEDED.with(std::cell::Cell::get) || work > left {
+                EXCEEDED.with(|e| e.set(true));
+                r.set(Some(0));
+                true
+            } else {
+                r.set(Some(left - work));
+                false
+            }
+        }
+    })
+}
+
 /// An exact rational coefficient.
 pub type Rational = BigRational;
 
@@ -276,6 +342,9 @@ impl Poly {
 
     /// `self + other`.
     pub fn add(&self, other: &Poly) -> Poly {
+        if exhausted(other.0.len()) {
+            return Poly::zero();
+        }
         let mut out = self.0.clone();
         for (m, c) in &other.0 {
             match out.entry(m.clone()) {
@@ -305,6 +374,9 @@ impl Poly {
 
     /// `self * other`.
     pub fn mul(&self, other: &Poly) -> Poly {
+        if exhausted(self.0.len().saturating_mul(other.0.len())) {
+            return Poly::zero();
+        }
         // Products accumulate in place: the cost is one map update per pair of terms.
         let mut out: BTreeMap<Monomial, Rational> = BTreeMap::new();
         for (m1, c1) in &self.0 {
@@ -423,6 +495,25 @@ mod tests {
         assert_eq!(s, a.mul(&a).sub(&b.mul(&b)));
         assert!(s.sub(&s).is_zero());
         assert_eq!(s.evaluate(&|x| if x == "a" { 3.0 } else { 2.0 }), 5.0);
+    }
+
+    #[test]
+    fn a_scope_bounds_the_products_of_terms() {
+        // (p0 + ... + p9)^2 costs 10 * 10 = 100 products, the sums 10 more.
+        let sum = (0..10).fold(Poly::zero(), |s, i| s.add(&Poly::symbol(&format!("p{i}"))));
+        let square = || sum.mul(&sum);
+        assert_eq!(with_term_products(100, square).map(|p| p.len()), Ok(55));
+        assert_eq!(
+            with_term_products(99, square),
+            Err(ExpansionTooLarge { limit: 99 })
+        );
+        // Outside a scope nothing is counted, and a scope ends with its closure.
+        assert_eq!(square().len(), 55);
+        let nested = with_term_products(1000, || {
+            let inner = with_term_products(10, square);
+            (inner.is_err(), square().len())
+        });
+        assert_eq!(nested, Ok((true, 55)));
     }
 
     #[test]
