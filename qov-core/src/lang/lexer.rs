@@ -150,7 +150,14 @@ pub fn tokenize(text: &str) -> (Vec<Token>, Vec<Diagnostic>) {
                                     errors.push(
                                         Diagnostic::new(
                                             Span::new(i, i + 1 + other.len_utf8()),
-                                            format!("unknown escape `\\{other}` in a string"),
+                                            if is_invisible(other) {
+                                                format!(
+                                                    "unknown escape: `\\` before {} (an invisible character) in a string",
+                                                    code_point(other)
+                                                )
+                                            } else {
+                                                format!("unknown escape `\\{other}` in a string")
+                                            },
                                         )
                                         .with_hint("the escapes are \\\" \\\\ and \\n"),
                                     );
