@@ -222,3 +222,46 @@ fn assembly_stops_at_its_budget_of_term_products() {
     let message = result.unwrap_err().to_string();
     assert!(message.contains("fewer terms"), "{message}");
 }
+
+/// Sizes for `QOV_MAX_MEMORY`, and the trajectory's size: samples x (time, 2 x roads, states,
+/// states / 2 accelerations, actuators, outputs) values of 8 bytes.
+#[test]
+fn memory_sizes_and_the_trajectory_bound() {
+    use qov_core::system::state_space::RuntimeModel;
+    use qov_core::time::simulate::{
+        Recorder, SimulateError, format_bytes, parse_bytes, set_max_trajectory_bytes,
+    };
+    assert_eq!(parse_bytes("8GiB"), Some(8 << 30));
+    assert_eq!(parse_bytes(" 1.5 MiB "), Some(3 << 19));
+    assert_eq!(parse_bytes("2_000KB"), Some(2_000_000));
+    assert_eq!(parse_bytes("512"), Some(512));
+    for bad in ["", "lots", "-1GiB", "0", "1 furlong", "1e3", "NaN"] {
+        assert_eq!(parse_bytes(bad), None, "{bad}");
+    }
+    assert_eq!(format_bytes(512), "512 B");
+    assert_eq!(format_bytes(3 << 19), "1.5 MiB");
+    assert_eq!(format_bytes(2 << 30), "2.0 GiB");
+
+    let text = include_str!("../../models/quarter-2dof.qov");
+    let model = qov_core::load("q.qov", text).expect("loads");
+    let sys = assemble(&model).expect("assembles");
+    let params = qov_core::model::ParameterSet::defaults(&model);
+    let rt = RuntimeModel::new(&sys, &params);
+    // 4 states, 1 road, 1 actuator, 7 outputs: 1 + 2 + 4 + 2 + 1 + 7 = 17 values a sample.
+    assert_eq!(Recorder::size(&rt, 1000, 1), (1002, 17));
+    assert_eq!(Recorder::size(&rt, 1000, 10), (102, 17));
+    let bytes = 1002 * 17 * 8;
+    set_max_trajectory_bytes(bytes);
+    assert_eq!(Recorder::check_memory(&rt, 1000, 1), Ok(()));
+    set_max_trajectory_bytes(bytes - 1);
+    assert_eq!(
+        Recorder::check_memory(&rt, 1000, 1),
+        Err(SimulateError::TooMuchMemory {
+            samples: 1002,
+            values: 17,
+            bytes,
+            max: bytes - 1
+        })
+    );
+    set_max_trajectory_bytes(qov_core::time::simulate::DEFAULT_MAX_TRAJECTORY_BYTES);
+}
