@@ -107,7 +107,7 @@ pub fn tokenize(text: &str) -> (Vec<Token>, Vec<Diagnostic>) {
         i = bytes.len();
     }
     while i < bytes.len() {
-        if errors.len() >= MAX_ERRORS {
+        if errors.len() >= MAX_ERRORS && !matches!(bytes[i], b' ' | b'\t' | b'\r' | b'\n') {
             errors.push(stopped(i));
             break;
         }

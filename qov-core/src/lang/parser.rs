@@ -97,8 +97,13 @@ impl Parser {
     fn statements(&mut self, earlier: usize) {
         loop {
             if earlier + self.errors.len() >= MAX_ERRORS {
-                let at = self.peek().span.start;
-                self.errors.push(stopped(at));
+                while self.peek().kind == TokenKind::Newline {
+                    self.bump();
+                }
+                if self.peek().kind != TokenKind::Eof {
+                    let at = self.peek().span.start;
+                    self.errors.push(stopped(at));
+                }
                 break;
             }
             match self.peek().kind.clone() {
@@ -861,6 +866,28 @@ output f = force(k)
         );
         let e = point_x("(a))").unwrap_err();
         assert!(e[0].message.contains("found `)`"), "{e:?}");
+    }
+
+    #[test]
+    fn reading_stops_after_the_most_errors() {
+        // One parse error a line: the parser stops after MAX_ERRORS, at the next line.
+        let text = "param = 1 kg\n".repeat(MAX_ERRORS + 10);
+        let (_, errors) = parse(&text);
+        assert_eq!(errors.len(), MAX_ERRORS + 1);
+        let last = &errors[MAX_ERRORS];
+        assert!(
+            last.message
+                .starts_with("too many errors: reading stopped here")
+        );
+        assert_eq!(last.span.start, MAX_ERRORS * "param = 1 kg\n".len());
+        // Exactly MAX_ERRORS errors and nothing after them: no stop is reported.
+        let text = "param = 1 kg\n".repeat(MAX_ERRORS);
+        assert_eq!(parse(&text).1.len(), MAX_ERRORS);
+        // Lexical errors count too: the lexer stops, and the parser adds nothing.
+        let text = "$\n".repeat(MAX_ERRORS + 10);
+        let (_, errors) = parse(&text);
+        assert_eq!(errors.len(), MAX_ERRORS + 1);
+        assert_eq!(errors[MAX_ERRORS].span.start, 2 * MAX_ERRORS);
     }
 
     #[test]
