@@ -16,7 +16,7 @@ const NO_ACTUATOR: &str = "model no_actuator\nparam m1 = 10 kg\nparam k1 = 1000 
 
 fn short() -> Options {
     Options {
-        duration: 0.2,
+        duration: 0.6,
         ..Options::default()
     }
 }

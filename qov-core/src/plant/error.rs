@@ -15,6 +15,7 @@ use crate::time::control::ControlError;
 use crate::time::controller_spec::ControllerSpecError;
 use crate::time::road::RoadError;
 use crate::time::road_spec::RoadSpecError;
+use crate::time::run::PlanError;
 use crate::time::simulate::SimulateError;
 
 /// Why a high-level call was refused; each message names the place and the fix.
@@ -123,6 +124,19 @@ pub enum Error {
     /// A parameter sweep was refused or stopped.
     #[error(transparent)]
     Sweep(#[from] SweepStudyError),
+    /// A run's road and timing would show nothing of the road (it ends before the event, the step
+    /// steps over it or does not divide the duration).
+    #[error(transparent)]
+    Plan(PlanError),
+}
+
+impl From<PlanError> for Error {
+    fn from(e: PlanError) -> Self {
+        match e {
+            PlanError::NoRoad { model, road } => Error::NoRoad { model, road },
+            other => Error::Plan(other),
+        }
+    }
 }
 
 impl From<Diagnostics> for Error {

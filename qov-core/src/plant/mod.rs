@@ -324,12 +324,14 @@ impl<R: Registry> Plant<R> {
     }
 
     /// Runs a prepared plan on the plant's engine, recording into `storage` (an earlier run's trajectory,
-    /// whose memory is reused).
+    /// whose memory is reused); refuses a plan whose run would show nothing of its road
+    /// ([`crate::time::run::check`]).
     pub fn simulate_plan(
         &self,
         plan: &RunPlan<'_>,
         storage: Trajectory,
     ) -> Result<(Outcome, Engine)> {
+        crate::time::run::check(plan)?;
         struct Work<'p, 'a>(&'p RunPlan<'a>, Trajectory);
         impl Visitor for Work<'_, '_> {
             type Output = Result<Outcome, crate::time::simulate::SimulateError>;

@@ -13,7 +13,8 @@
 //!   - `settling_time` is the time from t0 after which the output stays within a band around its final
 //!     value: 2 % of |h| for displacements and deflections, 2 % of the output's own largest deviation for
 //!     other outputs; `null` if it has not settled by the end of the run, 0 if it never left the band.
-//!   - For other roads both are `null`.
+//!   - For other roads, and for a run that ends before the bump or step starts, both are `null` (the
+//!     simulation entry points refuse such a run: [`crate::time::run::check`]).
 //! - `peak_acceleration` and `rms_acceleration` are those of the output's own second derivative, for
 //!   outputs that are displacements or deflections of bodies (a DOF's displacement gives that DOF's
 //!   acceleration); `null` for the others.
@@ -245,8 +246,11 @@ fn output_metrics(
     let min = y.iter().copied().fold(f64::INFINITY, f64::min);
     let peak = max.abs().max(min.abs());
     let (mut overshoot, mut settling_time) = (None, None);
+    // A run that ends before the bump or step starts has neither (`null`, not a number of it).
+    let reached = |tr: &Transient| times.last().is_some_and(|&end| end > tr.start);
     if let (Some(tr), Some(g)) = (transient, gain)
         && tr.height != 0.0
+        && reached(&tr)
     {
         let reference = g * tr.height;
         let final_value = g * tr.final_height;

@@ -43,6 +43,7 @@ impl<'p, R: Registry> Sweep<'p, R> {
             .into());
         }
         let profile = study.road.profile(o.duration)?;
+        crate::time::run::check_timing(model, &profile, o)?;
         let transient = profile.transient().is_some();
         let selection = Selection::new(model, &study.metrics, comfort_at, transient, o.dt)
             .map_err(SweepStudyError::Metric)?;
