@@ -9,7 +9,10 @@
 //! - Grid: COUNT points from START to STOP inclusive, evenly spaced (point i is
 //!   `START + (STOP - START) i / (COUNT - 1)`, the last exactly STOP; COUNT = 1 is START alone). The
 //!   runs are the cartesian product of the ranges in the order given, the first range varying slowest
-//!   (nested loops): run r has the mixed-radix digits of r.
+//!   (nested loops): run r has the mixed-radix digits of r. A COUNT above [`runs::MATLAB_COUNT`] that
+//!   MATLAB would read as START:STEP:STOP (STOP > 0 and COUNT >= START + STOP, e.g. `0:500:5000`) is
+//!   refused with both unmistakable spellings: `START:LAST:POINTS` for MATLAB's meaning, or
+//!   `START:STOP:n=COUNT` for COUNT points (`n=COUNT` is always read as a count).
 //! - Random: each varied parameter uniform in [START, STOP], independently. Run r's value of the j-th
 //!   of d ranges is `START + u (STOP - START)` with u the (r d + j)-th number (0-based) of the
 //!   [`SplitMix64`] stream from the seed, mapped to [0, 1) as [`SplitMix64::next_f64`] does. So a run's

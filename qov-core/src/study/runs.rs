@@ -6,6 +6,9 @@ use crate::time::road::SplitMix64;
 /// The most runs a study may have.
 pub const MAX_RUNS: usize = 1_000_000_000;
 
+/// A grid COUNT above this that MATLAB would read as START:STEP:STOP is refused unless written `n=COUNT`.
+pub const MATLAB_COUNT: usize = 10;
+
 /// SplitMix64's increment: one draw advances the state by this.
 const GOLDEN_GAMMA: u64 = 0x9E37_79B9_7F4A_7C15;
 
@@ -20,6 +23,8 @@ pub struct Range {
     pub stop: f64,
     /// Grid points (`None` for random sampling).
     pub count: Option<usize>,
+    /// Whether COUNT was written `n=COUNT`, so that it cannot be read as MATLAB's STOP.
+    pub explicit: bool,
 }
 
 impl Range {
@@ -57,25 +62,31 @@ impl Range {
         };
         let start = number("START", parts[0])?;
         let stop = number("STOP", parts[1])?;
+        let explicit = parts.get(2).is_some_and(|s| s.starts_with("n="));
         let count = match parts.get(2) {
             None => None,
-            Some(s) => Some(s.parse::<usize>().map_err(|_| {
-                bad(format!(
-                    "COUNT `{s}` is not a whole number of points (e.g. `:10`)"
-                ))
-            })?),
+            Some(s) => {
+                let digits = s.strip_prefix("n=").unwrap_or(s).trim();
+                Some(digits.parse::<usize>().map_err(|_| {
+                    bad(format!(
+                        "COUNT `{s}` is not a whole number of points (e.g. `:10` or `:n=10`)"
+                    ))
+                })?)
+            }
         };
         Ok(Range {
             name: name.to_string(),
             start,
             stop,
             count,
+            explicit,
         })
     }
 
     /// The range as written.
     pub fn text(&self) -> String {
         match self.count {
+            Some(n) if self.explicit => format!("{}={}:{}:n={n}", self.name, self.start, self.stop),
             Some(n) => format!("{}={}:{}:{n}", self.name, self.start, self.stop),
             None => format!("{}={}:{}", self.name, self.start, self.stop),
         }
@@ -135,6 +146,19 @@ impl Range {
             }
         }
         Ok(())
+    }
+
+    /// MATLAB's reading of a grid range `A:B:C` as START:STEP:STOP (A to C in steps of B), when it is a
+    /// range of at least two points and C, read here as a count, is above [`MATLAB_COUNT`] and not
+    /// written `n=C`: its number of points and its last point.
+    pub fn matlab_reading(&self) -> Option<(usize, f64)> {
+        let c = self.count.filter(|&c| c > MATLAB_COUNT && !self.explicit)?;
+        let (a, step, stop) = (self.start, self.stop, c as f64);
+        if !(step > 0.0 && stop >= a + step) {
+            return None;
+        }
+        let steps = ((stop - a) / step * (1.0 + 1e-12)).floor();
+        Some((steps as usize + 1, a + steps * step))
     }
 
     /// The i-th of the grid's points (COUNT = 1: START).
@@ -209,6 +233,23 @@ impl RunList {
                 "the study has more than {MAX_RUNS} runs; use fewer points, or split it into several studies"
             ))
         })?;
+        if design == Design::Grid {
+            for r in &ranges {
+                if let (Some((points, last)), Some(c)) = (r.matlab_reading(), r.count) {
+                    return Err(StudyError::BadRange {
+                        text: r.text(),
+                        reason: format!(
+                            "the third number is a COUNT of points here (NAME=START:STOP:COUNT): this asks for \
+                             {c} runs from {} to {}, where MATLAB's START:STEP:STOP would mean {points} points from {} to {last} \
+                             in steps of {}; write `{}={}:{last}:{points}` for those {points} points, or `{}={}:{}:n={c}` \
+                             for {c} points from {} to {}",
+                            r.start, r.stop, r.start, r.stop, r.name, r.start, r.name, r.start, r.stop,
+                            r.start, r.stop
+                        ),
+                    });
+                }
+            }
+        }
         Ok(RunList {
             ranges,
             design,
@@ -364,5 +405,38 @@ mod tests {
             assert_eq!(v[0], rng.next_f64());
             assert_eq!(v[1], 10.0 + rng.next_f64() * 10.0);
         }
+    }
+
+    fn grid(texts: &[&str]) -> Result<RunList, StudyError> {
+        let ranges = texts.iter().map(|t| Range::parse(t)).collect::<Result<_, _>>()?;
+        RunList::new(ranges, Design::Grid)
+    }
+
+    #[test]
+    fn a_range_matlab_would_read_as_start_step_stop_is_refused_with_both_spellings() {
+        // MATLAB's 0:500:5000 is 0, 500, ..., 5000 (11 points); here it would be 5000 runs over 0-500.
+        let e = grid(&["csky=0:500:5000"]).unwrap_err().to_string();
+        assert!(e.contains("5000 runs from 0 to 500"), "{e}");
+        assert!(e.contains("11 points from 0 to 5000"), "{e}");
+        assert!(e.contains("`csky=0:5000:11`") && e.contains("`csky=0:500:n=5000`"), "{e}");
+        // A MATLAB range that stops short of its STOP: 0:300:1000 is 0, 300, 600, 900.
+        let e = grid(&["ks=0:300:1000"]).unwrap_err().to_string();
+        assert!(e.contains("`ks=0:900:4`"), "{e}");
+        // Both suggested spellings are accepted and mean what they say.
+        let matlab = grid(&["csky=0:5000:11"]).unwrap();
+        let values: Vec<f64> = (0..11).map(|r| matlab.run_values(r)[0]).collect();
+        let expected: Vec<f64> = (0..11).map(|i| 500.0 * i as f64).collect();
+        assert_eq!(values, expected);
+        let explicit = grid(&["csky=0:500:n=5000"]).unwrap();
+        assert_eq!(explicit.len(), 5000);
+        assert_eq!(explicit.run_values(4999)[0], 500.0);
+        assert_eq!(explicit.ranges()[0].text(), "csky=0:500:n=5000");
+        assert_eq!(Range::parse(&explicit.ranges()[0].text()).unwrap(), explicit.ranges()[0]);
+        // Counts no MATLAB range could mean, and small counts, are taken as they are.
+        for ok in ["csky=1000:8000:100", "alpha=0:1:3", "k=0.1:0.7:7", "mu=-10:40:3"] {
+            assert!(grid(&[ok]).is_ok(), "{ok}");
+        }
+        // `n=` takes a whole number only.
+        assert!(Range::parse("csky=0:500:n=x").is_err());
     }
 }

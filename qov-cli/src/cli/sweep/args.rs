@@ -14,7 +14,11 @@ What can be varied (--vary NAME=START:STOP:COUNT, repeatable)
 
 Runs (in parallel on every core; RAYON_NUM_THREADS=N uses N threads, e.g. a batch job's allocation)
   Grid (default): COUNT points from START to STOP inclusive, evenly spaced (COUNT=1 is START); the
-  runs are the cartesian product of the ranges, the first --vary varying slowest.
+  runs are the cartesian product of the ranges, the first --vary varying slowest. The third number
+  is a count, not MATLAB's STOP: a COUNT above 10 that MATLAB would read as START:STEP:STOP
+  (COUNT >= START + STOP, e.g. csky=0:500:5000) is an error showing both spellings:
+  csky=0:5000:11 (MATLAB's 0:500:5000, 11 points) or csky=0:500:n=5000 (5000 points from 0 to
+  500); `n=COUNT` is always read as a count.
   Random: --samples N draws N runs, each varied parameter uniform in [START, STOP] (give
   NAME=START:STOP, no COUNT); run r's values are draws r*d .. r*d+d-1 of the SplitMix64 stream of
   --seed (default 1), so they depend only on the seed and r.
@@ -62,7 +66,8 @@ Road SPEC: as for `qov sim` (see `qov sim --help`); the ISO 8608 road's seed is 
 pub struct SweepArgs {
     /// A built-in model name (see `qov list`) or a path to a .qov file.
     pub model: Option<String>,
-    /// A range, e.g. `--vary csky=1000:8000:8` (NAME=START:STOP:COUNT; NAME=START:STOP with --samples).
+    /// A range, e.g. `--vary csky=1000:8000:8` (NAME=START:STOP:COUNT, COUNT also `n=COUNT`;
+    /// NAME=START:STOP with --samples).
     #[arg(long, value_name = "NAME=START:STOP:COUNT")]
     pub vary: Vec<String>,
     /// Draw N runs at random (uniform in each range) instead of a grid.
