@@ -39,6 +39,7 @@ pub fn validate(ir: &ModelIr, fallback_name: &str) -> Result<Model, Vec<Diagnost
     let elements = v.elements();
     let actuators = v.actuators();
     let outputs = v.outputs(&elements, &actuators);
+    v.signal_names();
     // Topology is judged only on a fully resolved model: a dropped element would make it look disconnected.
     if v.errors.is_empty() {
         v.connectivity(&elements, &actuators);
