@@ -3,7 +3,7 @@
 
 use super::error::CliError;
 use super::load::{Loaded, Origin};
-use super::table::TextTable;
+use super::table::{Align, TextTable, pad};
 use qov::core::model::{Measure, Model, OutputInfo};
 use qov::{SymMatrix, SymbolicSystem};
 use serde_json::{Value, json};
@@ -105,7 +105,8 @@ fn output_table(system: &SymbolicSystem) -> String {
             cells.push("0".to_string());
         }
         let label = format!("{output}:");
-        let _ = writeln!(out, "{label:<width$} {}", cells.join("   "));
+        pad(&mut out, &label, width, Align::Left);
+        let _ = writeln!(out, " {}", cells.join("   "));
     }
     out
 }

@@ -2,7 +2,6 @@
 //! minimum width), left- or right-aligned, with its own gap before it; a row's last cell, when
 //! left-aligned, is not padded.
 
-use std::fmt::Write as _;
 
 /// How a column's cells line up.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -111,12 +110,7 @@ impl TextTable {
                 let width = widths[c];
                 match col.align {
                     Align::Left if c + 1 == row.len() => line.push_str(cell),
-                    Align::Left => {
-                        let _ = write!(line, "{cell:<width$}");
-                    }
-                    Align::Right => {
-                        let _ = write!(line, "{cell:>width$}");
-                    }
+                    align => pad(&mut line, cell, width, align),
                 }
             }
             if self.trim {
@@ -126,6 +120,19 @@ impl TextTable {
             out.push('\n');
         }
         out
+    }
+}
+
+/// Appends `cell` to `line` padded with spaces to `width` characters, aligned `align` (by hand: a
+/// `format!` width above 65,535 panics, and a name may be that long).
+pub(crate) fn pad(line: &mut String, cell: &str, width: usize, align: Align) {
+    let fill = width.saturating_sub(cell.chars().count());
+    if align == Align::Right {
+        line.extend(std::iter::repeat_n(' ', fill));
+    }
+    line.push_str(cell);
+    if align == Align::Left {
+        line.extend(std::iter::repeat_n(' ', fill));
     }
 }
 

@@ -189,7 +189,9 @@ pub(crate) fn columns(rows: &[Vec<String>]) -> Vec<String> {
                 if c + 1 == row.len() {
                     line.push_str(cell);
                 } else {
-                    line.push_str(&format!("{cell:<width$}  ", width = widths[c]));
+                    line.push_str(cell);
+                    let fill = widths[c].saturating_sub(cell.chars().count()) + 2;
+                    line.extend(std::iter::repeat_n(' ', fill));
                 }
             }
             line.trim_end().to_string()
@@ -238,7 +240,7 @@ pub(crate) fn aligned_rows<'n>(
                 let line: Vec<String> = row
                     .iter()
                     .zip(&widths)
-                    .map(|(cell, w)| format!("{cell:>w$}"))
+                    .map(|(cell, w)| format!("{}{cell}", " ".repeat(w.saturating_sub(cell.len()))))
                     .collect();
                 (line.join(", "), row_names.get(r).map_or("", String::as_str))
             })
