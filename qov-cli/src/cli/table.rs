@@ -2,7 +2,6 @@
 //! minimum width), left- or right-aligned, with its own gap before it; a row's last cell, when
 //! left-aligned, is not padded.
 
-
 /// How a column's cells line up.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Align {

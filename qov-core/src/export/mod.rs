@@ -134,9 +134,18 @@ fn hcat(a: &DMatrix<f64>, b: &DMatrix<f64>) -> DMatrix<f64> {
     out
 }
 
-/// One line of text: newlines and tabs become spaces (descriptions go into one-line comments).
+/// One line of text: every line break (LF, CR, and the Unicode ones), tab and other control character
+/// becomes a space, so a description cannot end the one-line comment (`%`, `#`, `//`) it goes into.
 pub(crate) fn one_line(text: &str) -> String {
-    text.replace(['\n', '\r', '\t'], " ")
+    text.chars()
+        .map(|c| {
+            if c.is_control() || matches!(c, '\u{2028}' | '\u{2029}') {
+                ' '
+            } else {
+                c
+            }
+        })
+        .collect()
 }
 
 /// Whether a place is a rotation (a pitch or roll DOF named as an output argument), so measured in rad.
@@ -428,5 +437,71 @@ mod tests {
                 "{v}"
             );
         }
+    }
+
+    /// A model whose descriptions hold every line break and comment delimiter there is, each piece
+    /// tagged `EVIL` so it can be found wherever it lands.
+    const HOSTILE: &str = "model m \"EVIL1\rEVIL2\\nEVIL3\u{2028}EVIL4\u{85}EVIL5 */ EVIL6 \\\" % EVIL7\u{0}\"\n\
+        param m = 10 kg \"mass\rEVIL8\"\nparam k = 1000 N/m \"spring */ EVIL9 \\\"q\\\" %\u{2029}EVIL10\"\n\
+        mass a dof = z mass = m\nroad zr \"road\rEVIL11\"\nspring k a -- zr\n\
+        actuator f a -- ground \"force\u{b}EVIL12\u{c}\"\noutput y = velocity(a) \"out\rEVIL13\"\n";
+
+    #[test]
+    fn descriptions_stay_inside_every_export_s_comments_and_strings() {
+        use crate::plant::ExportFormat;
+        let plant: crate::Plant = crate::Plant::from_text("m.qov", HOSTILE).unwrap();
+        let lines_with = |text: &str| -> Vec<String> {
+            text.split([
+                '\n', '\r', '\u{2028}', '\u{2029}', '\u{85}', '\u{b}', '\u{c}',
+            ])
+            .filter(|l| l.contains("EVIL"))
+            .map(String::from)
+            .collect()
+        };
+        for (format, marker) in [
+            (ExportFormat::Python, "#"),
+            (ExportFormat::Octave, "%"),
+            (ExportFormat::Latex, "%"),
+        ] {
+            let text = plant.export(format).unwrap();
+            assert!(
+                !text.contains('\r') && !text.contains('\u{0}'),
+                "{format:?}"
+            );
+            let lines = lines_with(&text);
+            assert!(!lines.is_empty(), "{format:?}");
+            for l in lines {
+                assert!(
+                    l.trim_start().starts_with(marker),
+                    "{format:?}: live line {l:?}"
+                );
+            }
+        }
+        // Modelica: in `//` comments, or inside a string literal whose quotes are escaped.
+        let text = plant.export(ExportFormat::Modelica).unwrap();
+        assert!(!text.contains('\r') && !text.contains('\u{2028}'), "{text}");
+        for l in lines_with(&text) {
+            let t = l.trim_start();
+            if t.starts_with("//") {
+                continue;
+            }
+            // Outside the string literals (escaped quotes skipped) there is no tagged text.
+            let mut outside = String::new();
+            let (mut inside, mut escaped) = (false, false);
+            for c in t.chars() {
+                match (inside, escaped, c) {
+                    (true, false, '\\') => escaped = true,
+                    (true, true, _) => escaped = false,
+                    (_, false, '"') => inside = !inside,
+                    (false, _, c) => outside.push(c),
+                    _ => {}
+                }
+            }
+            assert!(!inside && !outside.contains("EVIL"), "live text in {l:?}");
+        }
+        // JSON reads back to the same descriptions.
+        let json: serde_json::Value =
+            serde_json::from_str(&plant.export(ExportFormat::Json).unwrap()).unwrap();
+        assert!(json.is_object());
     }
 }

@@ -59,7 +59,12 @@ fn run_list(name: &str, header: &str, runs: usize) -> Result<RunList, StudyError
             list.len()
         )));
     }
-    let columns: Vec<&str> = header.lines().last().unwrap_or_default().split(',').collect();
+    let columns: Vec<&str> = header
+        .lines()
+        .last()
+        .unwrap_or_default()
+        .split(',')
+        .collect();
     for (j, n) in list.names().enumerate() {
         if columns.get(j + 1) != Some(&n) {
             return Err(fail(format!(
@@ -332,7 +337,8 @@ mod tests {
         // Header: 2 + 3 comment lines and the columns (line 6); run 4 is on line 11.
         let e = merge(edit(&whole, 4, 3, "abc")).unwrap_err().to_string();
         assert!(
-            e.contains("`s.csv` line 11, column 4 (`m.peak`)") && e.contains("`abc` is not a number"),
+            e.contains("`s.csv` line 11, column 4 (`m.peak`)")
+                && e.contains("`abc` is not a number"),
             "{e}"
         );
         let e = merge(edit(&whole, 4, 1, "x1")).unwrap_err().to_string();
@@ -340,11 +346,16 @@ mod tests {
         // Run 4 is a = 1/3, b = 15: a value off the grid is named with the grid's.
         let e = merge(edit(&whole, 4, 2, "16")).unwrap_err().to_string();
         assert!(
-            e.contains("column 3 (`b`)") && e.contains("run 4 has `16`") && e.contains("gives it 15"),
+            e.contains("column 3 (`b`)")
+                && e.contains("run 4 has `16`")
+                && e.contains("gives it 15"),
             "{e}"
         );
         let e = merge(edit(&whole, 4, 2, "")).unwrap_err().to_string();
-        assert!(e.contains("column 3 (`b`)") && e.contains("not a number"), "{e}");
+        assert!(
+            e.contains("column 3 (`b`)") && e.contains("not a number"),
+            "{e}"
+        );
         // A metric may be empty (undefined) or any number.
         assert!(merge(edit(&whole, 4, 3, "")).is_ok());
         assert!(merge(edit(&whole, 4, 3, "-1.5e-300")).is_ok());
@@ -359,7 +370,9 @@ mod tests {
         let want = list.run_values(2)[0];
         assert!(e.contains(&format!("gives it {want}")), "{e}");
         // A header whose design and columns disagree.
-        let e = merge(csv.replace("run,a,b", "run,b,a")).unwrap_err().to_string();
+        let e = merge(csv.replace("run,a,b", "run,b,a"))
+            .unwrap_err()
+            .to_string();
         assert!(e.contains("column 2 is `b`"), "{e}");
     }
 }

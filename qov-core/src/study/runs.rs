@@ -243,8 +243,17 @@ impl RunList {
                              {c} runs from {} to {}, where MATLAB's START:STEP:STOP would mean {points} points from {} to {last} \
                              in steps of {}; write `{}={}:{last}:{points}` for those {points} points, or `{}={}:{}:n={c}` \
                              for {c} points from {} to {}",
-                            r.start, r.stop, r.start, r.stop, r.name, r.start, r.name, r.start, r.stop,
-                            r.start, r.stop
+                            r.start,
+                            r.stop,
+                            r.start,
+                            r.stop,
+                            r.name,
+                            r.start,
+                            r.name,
+                            r.start,
+                            r.stop,
+                            r.start,
+                            r.stop
                         ),
                     });
                 }
@@ -408,7 +417,10 @@ mod tests {
     }
 
     fn grid(texts: &[&str]) -> Result<RunList, StudyError> {
-        let ranges = texts.iter().map(|t| Range::parse(t)).collect::<Result<_, _>>()?;
+        let ranges = texts
+            .iter()
+            .map(|t| Range::parse(t))
+            .collect::<Result<_, _>>()?;
         RunList::new(ranges, Design::Grid)
     }
 
@@ -418,7 +430,10 @@ mod tests {
         let e = grid(&["csky=0:500:5000"]).unwrap_err().to_string();
         assert!(e.contains("5000 runs from 0 to 500"), "{e}");
         assert!(e.contains("11 points from 0 to 5000"), "{e}");
-        assert!(e.contains("`csky=0:5000:11`") && e.contains("`csky=0:500:n=5000`"), "{e}");
+        assert!(
+            e.contains("`csky=0:5000:11`") && e.contains("`csky=0:500:n=5000`"),
+            "{e}"
+        );
         // A MATLAB range that stops short of its STOP: 0:300:1000 is 0, 300, 600, 900.
         let e = grid(&["ks=0:300:1000"]).unwrap_err().to_string();
         assert!(e.contains("`ks=0:900:4`"), "{e}");
@@ -431,9 +446,17 @@ mod tests {
         assert_eq!(explicit.len(), 5000);
         assert_eq!(explicit.run_values(4999)[0], 500.0);
         assert_eq!(explicit.ranges()[0].text(), "csky=0:500:n=5000");
-        assert_eq!(Range::parse(&explicit.ranges()[0].text()).unwrap(), explicit.ranges()[0]);
+        assert_eq!(
+            Range::parse(&explicit.ranges()[0].text()).unwrap(),
+            explicit.ranges()[0]
+        );
         // Counts no MATLAB range could mean, and small counts, are taken as they are.
-        for ok in ["csky=1000:8000:100", "alpha=0:1:3", "k=0.1:0.7:7", "mu=-10:40:3"] {
+        for ok in [
+            "csky=1000:8000:100",
+            "alpha=0:1:3",
+            "k=0.1:0.7:7",
+            "mu=-10:40:3",
+        ] {
             assert!(grid(&[ok]).is_ok(), "{ok}");
         }
         // `n=` takes a whole number only.

@@ -297,7 +297,10 @@ mod tests {
             matches!(e, PlanError::EndsBeforeEvent { start, .. } if start == 0.5),
             "{e}"
         );
-        assert!(e.to_string().contains("before the bump starts at 0.5 s"), "{e}");
+        assert!(
+            e.to_string().contains("before the bump starts at 0.5 s"),
+            "{e}"
+        );
         let step = RoadSpec::step().with("start", 2).unwrap();
         assert!(timing(CAR, step, options(1e-3, 1.0)).is_err());
         assert!(timing(CAR, RoadSpec::bump(), options(1e-3, 0.6)).is_ok());
@@ -307,7 +310,9 @@ mod tests {
         let plan = plant
             .run_plan(&RoadSpec::bump(), &ControllerSpec::passive(), o)
             .unwrap();
-        let err = plant.simulate_plan(&plan, Trajectory::default()).unwrap_err();
+        let err = plant
+            .simulate_plan(&plan, Trajectory::default())
+            .unwrap_err();
         assert!(matches!(err, crate::Error::Plan(_)), "{err}");
         let system = RuntimeModel::new(plant.symbolic(), plant.parameters());
         let outcome = simulate_on(&system, &plan, Trajectory::default()).unwrap();
@@ -316,7 +321,11 @@ mod tests {
         assert_eq!(zs.peak, 0.0);
         // Past the bump's start both are numbers.
         let plan = plant
-            .run_plan(&RoadSpec::bump(), &ControllerSpec::passive(), options(1e-3, 2.0))
+            .run_plan(
+                &RoadSpec::bump(),
+                &ControllerSpec::passive(),
+                options(1e-3, 2.0),
+            )
             .unwrap();
         let (outcome, _) = plant.simulate_plan(&plan, Trajectory::default()).unwrap();
         let zs = outcome.metrics.output("zs").unwrap();
@@ -331,13 +340,19 @@ mod tests {
         // A plan built by hand (as the command line builds it) goes through the same check.
         let plant = plant(NO_ROAD);
         let flat = plant
-            .run_plan(&RoadSpec::flat(), &ControllerSpec::passive(), options(1e-3, 1.0))
+            .run_plan(
+                &RoadSpec::flat(),
+                &ControllerSpec::passive(),
+                options(1e-3, 1.0),
+            )
             .unwrap();
         let road = RoadSpec::bump()
             .input(plant.model(), plant.parameters().values(), 1.0)
             .unwrap();
         let plan = RunPlan { road, ..flat };
-        let err = plant.simulate_plan(&plan, Trajectory::default()).unwrap_err();
+        let err = plant
+            .simulate_plan(&plan, Trajectory::default())
+            .unwrap_err();
         assert!(matches!(err, crate::Error::NoRoad { .. }), "{err}");
     }
 

@@ -181,10 +181,16 @@ impl Validator<'_> {
                 errors.push(
                     Diagnostic::new(
                         ident.span,
-                        format!("`{TIME_COLUMN}` is the name of the time column of every time series"),
+                        format!(
+                            "`{TIME_COLUMN}` is the name of the time column of every time series"
+                        ),
                     )
-                    .with_label(format!("this {kind} would be a second `{TIME_COLUMN}` column"))
-                    .with_hint(format!("name the {kind} something else, e.g. `{kind}_{TIME_COLUMN}`")),
+                    .with_label(format!(
+                        "this {kind} would be a second `{TIME_COLUMN}` column"
+                    ))
+                    .with_hint(format!(
+                        "name the {kind} something else, e.g. `{kind}_{TIME_COLUMN}`"
+                    )),
                 );
             } else if let Some((what, origin)) = generated.get(&ident.name) {
                 errors.push(
@@ -225,9 +231,20 @@ mod tests {
         let (text, at) = errors("mass b dof = z_dot mass = m\nspring kb = k b -- a\n");
         assert_eq!(at.len(), 1, "{text}");
         assert_eq!((at[0].0, at[0].1), (8, 14), "{text}");
-        assert!(at[0].2.contains("`z_dot` is already the velocity state of DOF `z`"), "{text}");
-        assert!(text.contains("m.qov:8:14") && text.contains("^^^^^") && text.contains("hint:"), "{text}");
-        assert!(text.contains("m.qov:4:14"), "the note points at DOF `z`: {text}");
+        assert!(
+            at[0]
+                .2
+                .contains("`z_dot` is already the velocity state of DOF `z`"),
+            "{text}"
+        );
+        assert!(
+            text.contains("m.qov:8:14") && text.contains("^^^^^") && text.contains("hint:"),
+            "{text}"
+        );
+        assert!(
+            text.contains("m.qov:4:14"),
+            "the note points at DOF `z`: {text}"
+        );
         // A DOF `z_ddot`, outputs `time` and `zr_dot`, an actuator `z_dot`.
         let (text, at) = errors("mass b dof = z_ddot mass = m\nspring kb = k b -- a\n");
         assert!(at[0].2.contains("acceleration of DOF `z`"), "{text}");
@@ -239,6 +256,12 @@ mod tests {
         let (text, at) = errors("actuator z_dot a -- ground\n");
         assert!(at.iter().any(|e| e.2.contains("`z_dot`")), "{text}");
         // Names that merely look alike are fine.
-        assert!(crate::load("m.qov", &format!("{BASE}output z_vel = velocity(a)\noutput times = displacement(a)\n")).is_ok());
+        assert!(
+            crate::load(
+                "m.qov",
+                &format!("{BASE}output z_vel = velocity(a)\noutput times = displacement(a)\n")
+            )
+            .is_ok()
+        );
     }
 }
