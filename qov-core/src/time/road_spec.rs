@@ -70,6 +70,15 @@ impl fmt::Display for RoadSpec {
 }
 
 /// The settings each kind takes.
+/// `its settings are a, b` for a road with settings, `it takes no settings` for one without.
+fn settings_list(kind: &str, keys: &[&str]) -> String {
+    if keys.is_empty() {
+        format!("`--road {kind}` takes no settings")
+    } else {
+        format!("its settings are {}", keys.join(", "))
+    }
+}
+
 fn keys_of(kind: &str) -> Option<(&'static str, &'static [&'static str])> {
     Some(match kind {
         "bump" => ("bump", &["height", "start", "length"]),
@@ -143,8 +152,8 @@ impl FromStr for RoadSpec {
                     .map(|h| format!("; {h}"))
                     .unwrap_or_default();
                 return Err(invalid(format!(
-                    "`{k}` is not a setting of `--road {kind}`; its settings are {}{hint}",
-                    keys.join(", ")
+                    "`{k}` is not a setting of `--road {kind}`; {}{hint}",
+                    settings_list(kind, keys)
                 )));
             };
             if values.iter().any(|(existing, _)| existing == key) {
@@ -216,9 +225,9 @@ impl RoadSpec {
                 .map(|h| format!("; {h}"))
                 .unwrap_or_default();
             return Err(invalid(format!(
-                "`{key}` is not a setting of `--road {}`; its settings are {}{hint}",
+                "`{key}` is not a setting of `--road {}`; {}{hint}",
                 self.kind,
-                keys.join(", ")
+                settings_list(self.kind, keys)
             )));
         };
         if self.values.iter().any(|(k, _)| k == key) {

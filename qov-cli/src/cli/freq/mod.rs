@@ -273,6 +273,10 @@ fn study_error(e: qov::Error) -> CliError {
         };
     };
     CliError::Invalid(match e {
+        StudyError::NoRoadInput { model, inputs } if inputs.is_empty() => format!(
+            "model `{model}` has no road input and no actuator, so nothing drives it; add a `road` line \
+             and a spring or damper to it, or an `actuator`"
+        ),
         StudyError::NoRoadInput { model, inputs } => format!(
             "model `{model}` has no road input; name an actuator with `--input` (its inputs: {})",
             inputs.join(", ")

@@ -199,7 +199,7 @@ impl Validator<'_> {
                         format!("the name `{}` is already {what}", ident.name),
                     )
                     .with_label(format!("this {kind} would share it"))
-                    .with_note(origin.span, "the generated name comes from here")
+                    .with_note(origin.span, "the generated name is made from the declaration")
                     .with_hint(format!(
                         "the state space, the exports and the time series name signals `NAME_dot` and `NAME_ddot`: \
                          give this {kind} a name without that ending, or rename `{}`",

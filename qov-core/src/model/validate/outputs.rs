@@ -9,30 +9,33 @@ impl<'a> Validator<'a> {
         actuators: &[ActuatorInfo],
     ) -> Vec<OutputInfo> {
         let mut out = Vec::new();
-        let mut names: HashMap<String, crate::lang::span::Span> = HashMap::new();
+        // Each name taken so far, where, and by what.
+        let mut names: HashMap<String, (crate::lang::span::Span, &str)> = HashMap::new();
         for b in &self.ir.bodies {
-            names.insert(b.heave.name.clone(), b.heave.span);
+            names.insert(b.heave.name.clone(), (b.heave.span, "DOF"));
             if let BodyKind::Rigid { pitch, roll } = &b.kind {
                 for r in [pitch, roll].into_iter().flatten() {
-                    names.insert(r.dof.name.clone(), r.dof.span);
+                    names.insert(r.dof.name.clone(), (r.dof.span, "DOF"));
                 }
             }
         }
         for o in &self.ir.outputs {
-            if let Some(first) = names.get(&o.name.name) {
+            if let Some(&(first, by)) = names.get(&o.name.name) {
                 self.error(
                     Diagnostic::new(
                         o.name.span,
                         format!("output name `{}` is already taken", o.name.name),
                     )
-                    .with_note(*first, "taken by")
-                    .with_hint(
-                        "every DOF is an output under its own name; give this output another name",
-                    ),
+                    .with_note(first, format!("taken by the {by} declared"))
+                    .with_hint(if by == "DOF" {
+                        "every DOF is an output under its own name; give this output another name"
+                    } else {
+                        "each output needs its own name; give this output another name"
+                    }),
                 );
                 continue;
             }
-            names.insert(o.name.name.clone(), o.name.span);
+            names.insert(o.name.name.clone(), (o.name.span, "output"));
             let measure = match &o.kind {
                 OutputKind::Displacement(p) => {
                     self.resolve_output_place(p).map(Measure::Displacement)
