@@ -27,10 +27,12 @@ pub enum IntegratorArg {
 /// `--duration`, `--dt` and `--integrator`: how each time-domain run is simulated (`sim`, `sweep`).
 #[derive(Debug, Clone, clap::Args)]
 pub struct RunArgs {
-    /// Simulated time of each run, s.
+    /// Simulated time of each run, s; a run that ends before the road's bump, step, sine or chirp
+    /// starts is an error.
     #[arg(long, value_name = "S", default_value_t = 5.0)]
     pub duration: f64,
-    /// Time step, s.
+    /// Time step, s (any integrator): it must divide --duration and be no longer than the bump (or
+    /// the step's rise), else the run is an error naming a step that fits.
     #[arg(long, value_name = "S", default_value_t = 1e-4)]
     pub dt: f64,
     /// The integrator.
