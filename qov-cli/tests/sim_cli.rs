@@ -547,7 +547,7 @@ fn timing_repeat_reports_the_runs_and_leaves_the_results_alone() {
         "--controller",
         "skyhook",
         "--duration",
-        "0.5",
+        "0.8",
         "--format",
         "json",
         "--timing",

@@ -290,7 +290,7 @@ fn batched_shards_merge_into_the_whole_study_byte_for_byte() {
         "--vary",
         "ksp=15000:30000:2",
         "--duration",
-        "0.5",
+        "0.8",
         "--dt",
         "1e-3",
         "--kernel",
