@@ -253,12 +253,20 @@ pub fn latex(model: &Model, system: &SymbolicSystem, source: &str) -> String {
         .collect();
     let roads: Vec<String> = model.roads.iter().map(|r| latex_name(&r.name)).collect();
     let _ = writeln!(out, "\\paragraph{{State space.}}");
+    // An empty input vector is said in words rather than written `()`.
+    let vector = |symbol: &str, entries: &[String], none: &str| {
+        if entries.is_empty() {
+            format!("no ${symbol}$ ({none})")
+        } else {
+            format!("${symbol} = ({})^{{T}}$", entries.join(", "))
+        }
+    };
     let _ = writeln!(
         out,
-        "$\\dot{{x}} = A x + B_{{u}} u + B_{{w}} w$ with $x = ({})^{{T}}$, $u = ({})^{{T}}$, $w = ({})^{{T}}$.",
+        "$\\dot{{x}} = A x + B_{{u}} u + B_{{w}} w$ with $x = ({})^{{T}}$, {}, {}.",
         states.join(", "),
-        controls.join(", "),
-        roads.join(", ")
+        vector("u", &controls, "the model has no actuator"),
+        vector("w", &roads, "the model has no road")
     );
     latex_matrix(&mut out, "A", &system.a);
     latex_matrix(&mut out, "B_{u}", &system.bu);
@@ -342,6 +350,10 @@ mod tests {
         assert!(tex.contains("k_{\\_sp}z"), "{tex}");
         assert!(tex.contains("\\_kz"), "{tex}");
         assert!(!tex.contains("__{"), "{tex}");
+        assert!(
+            tex.contains("no $u$ (the model has no actuator), $w = (z_{r})^{T}$."),
+            "{tex}"
+        );
         // The matrices too: A's acceleration row sums the three.
         assert!(
             tex.contains("-\\frac{\\_k + k_{\\_sp} + k_{sp}}{m}"),
