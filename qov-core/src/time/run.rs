@@ -92,15 +92,27 @@ pub enum PlanError {
     },
 }
 
-/// The road's event: its kind, when it starts, and the length a step must not exceed (`what`, s).
-fn event(profile: &Profile) -> Option<(&'static str, f64, Option<(&'static str, f64)>)> {
-    match profile {
-        Profile::Bump(b) => Some(("bump", b.start, Some(("length", b.duration)))),
-        Profile::Step(s) => Some(("step", s.start, (s.rise > 0.0).then_some(("rise", s.rise)))),
-        Profile::Sine(s) => Some(("sine", s.start, None)),
-        Profile::Chirp(c) => Some(("chirp", c.start, None)),
-        Profile::Flat | Profile::Table(_) => None,
-    }
+/// The road's event: its kind, when it starts, and the length a step must not exceed.
+struct Event {
+    kind: &'static str,
+    start: f64,
+    /// `length` or `rise`, and its value, s.
+    length: Option<(&'static str, f64)>,
+}
+
+fn event(profile: &Profile) -> Option<Event> {
+    let (kind, start, length) = match profile {
+        Profile::Bump(b) => ("bump", b.start, Some(("length", b.duration))),
+        Profile::Step(s) => ("step", s.start, (s.rise > 0.0).then_some(("rise", s.rise))),
+        Profile::Sine(s) => ("sine", s.start, None),
+        Profile::Chirp(c) => ("chirp", c.start, None),
+        Profile::Flat | Profile::Table(_) => return None,
+    };
+    Some(Event {
+        kind,
+        start,
+        length,
+    })
 }
 
 /// Checks that a run of `options` on `model` over `profile` can show the road: the model has a road
@@ -118,7 +130,12 @@ pub fn check_timing(model: &Model, profile: &Profile, options: &Options) -> Resu
         // Refused with its own message when the simulation starts.
         return Ok(());
     }
-    if let Some((kind, start, length)) = event(profile) {
+    if let Some(Event {
+        kind,
+        start,
+        length,
+    }) = event(profile)
+    {
         if duration <= start {
             return Err(PlanError::EndsBeforeEvent {
                 kind,
