@@ -7,6 +7,7 @@ pub mod export;
 pub mod freq;
 pub mod lang;
 pub mod model;
+pub mod output;
 pub mod plant;
 pub mod study;
 pub mod symbolic;
