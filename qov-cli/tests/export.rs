@@ -1258,7 +1258,9 @@ fn out_writes_the_file_whole_and_leaves_nothing_else() {
 fn a_failed_export_leaves_an_existing_file_alone() {
     let dir = tempfile::tempdir().expect("a temporary folder");
     let path = dir.path().join("model.py");
-    std::fs::write(&path, "keep me\n").expect("written");
+    // A previous export (a file of the user's is not replaced at all: see the output tests).
+    let previous = ok(&["export", "quarter-3dof", "--to", "python"]);
+    std::fs::write(&path, &previous).expect("written");
     let shown = path.display().to_string();
     let err = fails(&[
         "export",
@@ -1273,7 +1275,7 @@ fn a_failed_export_leaves_an_existing_file_alone() {
     assert!(err.contains("ksp"), "{err}");
     assert_eq!(
         std::fs::read_to_string(&path).expect("still there"),
-        "keep me\n"
+        previous
     );
     let entries = std::fs::read_dir(dir.path())
         .expect("the folder lists")
@@ -1306,6 +1308,9 @@ fn bad_input_is_a_clear_error() {
 #[test]
 fn an_unwritable_out_is_an_error_before_any_work() {
     let dir = tempfile::tempdir().expect("a temporary folder");
+    // A missing folder is created; one that cannot be (a file is in its place) is the error.
+    let blocker = dir.path().join("no");
+    std::fs::write(&blocker, "").expect("written");
     let missing = dir.path().join("no/such/folder/model.m");
     let shown = missing.display().to_string();
     // The model is unknown too: the path is checked first, so that is the error reported.

@@ -1,7 +1,62 @@
 //! Argument groups several subcommands share (flattened into their argument structs).
 
+use super::error::CliError;
+use qov::core::output::{Note, Policy};
 use qov::core::time::simulate::{Integrator, Options};
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
+
+/// `--force`: let `--out` replace what qov did not write.
+#[derive(Debug, Clone, Copy, Default, clap::Args)]
+pub struct ForceArg {
+    /// Let --out replace a file or folder that is not a previous output of this command (by default
+    /// qov refuses and names it). The run's own input files are never written over.
+    #[arg(long)]
+    pub force: bool,
+}
+
+impl ForceArg {
+    /// The output policy: this flag, and the run's input files (none of which `--out` may replace).
+    pub fn policy<'a>(&self, inputs: impl IntoIterator<Item = &'a Path>) -> Policy {
+        Policy {
+            force: self.force,
+            inputs: inputs.into_iter().map(Path::to_path_buf).collect(),
+        }
+    }
+}
+
+/// Prints what the output step did by itself (leftovers of interrupted runs removed or restored).
+pub fn print_notes(notes: Vec<Note>) {
+    for note in notes {
+        eprintln!("note: {note}");
+    }
+}
+
+/// Refuses `--out -` for an output that is not a single stream (`why` says what it is).
+pub fn refuse_stdout(out: &Path, why: &str) -> Result<(), CliError> {
+    if out == Path::new("-") {
+        return Err(CliError::Invalid(format!(
+            "--out -: {why}, which cannot go to stdout; give a folder, e.g. `--out ./out`"
+        )));
+    }
+    Ok(())
+}
+
+/// Whether a file's first bytes are a JSON object with every one of `keys` (how qov recognises the
+/// JSON files it wrote).
+pub fn json_with_keys(head: &[u8], keys: &[&str]) -> bool {
+    serde_json::from_slice::<serde_json::Value>(head)
+        .ok()
+        .and_then(|v| {
+            v.as_object()
+                .map(|o| keys.iter().all(|k| o.contains_key(*k)))
+        })
+        .unwrap_or(false)
+}
+
+/// The library's output error worded for the command line.
+pub fn output_error(e: qov::core::output::Error) -> CliError {
+    CliError::Invalid(e.to_string())
+}
 
 /// `--set` and `--params`: the model's parameter values, for every subcommand that evaluates a model.
 #[derive(Debug, Clone, Default, clap::Args)]

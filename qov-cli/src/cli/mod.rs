@@ -117,27 +117,6 @@ fn report(text: &str) {
 }
 
 /// Parses the arguments, runs the subcommand and maps the outcome to an exit code.
-/// Refuses an output path that exists but is neither a regular file nor a folder (a device such as
-/// `/dev/null`, a FIFO, a socket): outputs are written beside it and renamed over it, which would replace
-/// it with a regular file.
-pub(crate) fn check_replaceable(path: &std::path::Path, flag: &str) -> Result<(), CliError> {
-    match std::fs::symlink_metadata(path) {
-        Ok(m)
-            if !m.file_type().is_file()
-                && !m.file_type().is_dir()
-                && !m.file_type().is_symlink() =>
-        {
-            Err(CliError::Invalid(format!(
-                "{flag} `{}` is not a regular file (a device, FIFO or socket): qov writes a file beside it \
-                 and renames it into place, which would replace it; leave {flag} off to print to stdout, or \
-                 give a file path",
-                path.display()
-            )))
-        }
-        _ => Ok(()),
-    }
-}
-
 pub fn main() -> ExitCode {
     let cli = match Cli::try_parse() {
         Ok(cli) => cli,

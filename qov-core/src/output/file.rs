@@ -14,6 +14,8 @@ pub struct FileKind {
     pub what: &'static str,
     /// Whether an existing file's first bytes are this kind's, as qov writes it.
     pub recognise: fn(&[u8]) -> bool,
+    /// A file name to suggest when the target is a folder ("sweep.csv").
+    pub example: &'static str,
 }
 
 /// An output file being written: bytes go to a temporary file beside the target, which
@@ -46,7 +48,7 @@ impl FileOutput {
             if m.is_dir() {
                 return Err(Error::IsFolder {
                     path: path.to_path_buf(),
-                    example: path.join("out.csv"),
+                    example: path.join(kind.example),
                 });
             }
             if !m.is_file() {

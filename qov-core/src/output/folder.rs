@@ -150,7 +150,8 @@ impl FolderOutput {
 
     /// Creates one file of the output, to be written by the caller.
     pub fn create(&mut self, name: &str) -> Result<fs::File, Error> {
-        let file = fs::File::create(self.partial.join(name)).map_err(Error::io(&self.shown.join(name)))?;
+        let file =
+            fs::File::create(self.partial.join(name)).map_err(Error::io(&self.shown.join(name)))?;
         self.record(name);
         Ok(file)
     }
@@ -216,7 +217,11 @@ impl FolderOutput {
             }
             // No atomic exchange here: the old folder aside first; a run dying between the two renames
             // leaves it in `.NAME.old-PID`, which the next run restores.
-            let name = self.target.file_name().unwrap_or_default().to_string_lossy();
+            let name = self
+                .target
+                .file_name()
+                .unwrap_or_default()
+                .to_string_lossy();
             let old = parent.join(format!(".{name}.old-{}", std::process::id()));
             fs::rename(&self.target, &old).map_err(Error::io(&shown))?;
             if let Err(e) = fs::rename(&self.partial, &self.target) {
@@ -302,8 +307,7 @@ pub fn recover(target: &Path) -> Result<Vec<Note>, Error> {
                 }
             }
             FolderLeftover::Old | FolderLeftover::LegacyOld => {
-                if !stale(pid, None)
-                    || (kind == FolderLeftover::LegacyOld && !legacy_report(&path))
+                if !stale(pid, None) || (kind == FolderLeftover::LegacyOld && !legacy_report(&path))
                 {
                     continue;
                 }
@@ -343,7 +347,12 @@ fn check_owned(
     let mut entries: Vec<(String, fs::FileType)> = fs::read_dir(target)
         .map_err(Error::io(shown))?
         .flatten()
-        .filter_map(|e| Some((e.file_name().to_string_lossy().into_owned(), e.file_type().ok()?)))
+        .filter_map(|e| {
+            Some((
+                e.file_name().to_string_lossy().into_owned(),
+                e.file_type().ok()?,
+            ))
+        })
         .collect();
     entries.sort_by(|a, b| a.0.cmp(&b.0));
     let listed: Option<Vec<String>> = match kind.ownership {
@@ -369,7 +378,9 @@ fn check_owned(
         match kind.ownership {
             Ownership::Marker(marker) => {
                 let ours = entry == marker
-                    || listed.as_ref().is_some_and(|l| l.iter().any(|n| n == entry));
+                    || listed
+                        .as_ref()
+                        .is_some_and(|l| l.iter().any(|n| n == entry));
                 if !ours && !policy.force {
                     return Err(foreign());
                 }

@@ -64,7 +64,10 @@ pub(super) fn stale(pid: Option<u32>, lock: Option<&Path>) -> bool {
 
 /// The process id in a `.NAME.partial-PID` or `.NAME.old-PID` name of target `name`, with the kind.
 pub(super) fn folder_leftover(entry: &str, name: &str) -> Option<(FolderLeftover, Option<u32>)> {
-    let rest = entry.strip_prefix('.')?.strip_prefix(name)?.strip_prefix('.')?;
+    let rest = entry
+        .strip_prefix('.')?
+        .strip_prefix(name)?
+        .strip_prefix('.')?;
     if rest == "old" {
         // Earlier versions renamed the old report to `.NAME.old`.
         return Some((FolderLeftover::LegacyOld, None));

@@ -92,7 +92,11 @@ pub enum Error {
         path: PathBuf,
     },
     /// A file was wanted and the target is a folder.
-    #[error("--out `{}` is a folder; give a file name, e.g. `{}`", path.display(), example.display())]
+    #[error(
+        "cannot write --out `{}`: it is a folder; give a file name, e.g. `{}`",
+        path.display(),
+        example.display()
+    )]
     IsFolder {
         /// The path.
         path: PathBuf,
@@ -281,7 +285,9 @@ fn same_file(a: &Path, b: &Path) -> bool {
 fn head(path: &Path) -> io::Result<Vec<u8>> {
     use std::io::Read as _;
     let mut buf = Vec::new();
-    fs::File::open(path)?.take(64 * 1024).read_to_end(&mut buf)?;
+    fs::File::open(path)?
+        .take(64 * 1024)
+        .read_to_end(&mut buf)?;
     Ok(buf)
 }
 

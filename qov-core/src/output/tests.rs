@@ -36,6 +36,7 @@ fn magic(head: &[u8]) -> bool {
 const KIND: FileKind = FileKind {
     what: "a test file",
     recognise: magic,
+    example: "out.txt",
 };
 
 fn csv_ok(head: &[u8]) -> bool {
@@ -86,7 +87,10 @@ fn a_file_is_written_whole_and_replaces_only_its_own_kind() {
     fs::write(&user, "mine").unwrap();
     let e = write_file(&user, "# qov test\n", &Policy::default()).unwrap_err();
     let text = e.to_string();
-    assert!(text.contains("user.txt") && text.contains("--force"), "{text}");
+    assert!(
+        text.contains("user.txt") && text.contains("--force"),
+        "{text}"
+    );
     assert_eq!(fs::read_to_string(&user).unwrap(), "mine");
     let force = Policy {
         force: true,
@@ -138,7 +142,12 @@ fn a_symbolic_link_is_followed_and_stays_a_link() {
     let link = s.join("link.txt");
     std::os::unix::fs::symlink("real.txt", &link).unwrap();
     write_file(&link, "# qov test new\n", &Policy::default()).unwrap();
-    assert!(fs::symlink_metadata(&link).unwrap().file_type().is_symlink());
+    assert!(
+        fs::symlink_metadata(&link)
+            .unwrap()
+            .file_type()
+            .is_symlink()
+    );
     assert_eq!(fs::read_to_string(&real).unwrap(), "# qov test new\n");
     // A folder behind a link: the folder is replaced, the link stays.
     let dir = s.join("real-dir");
@@ -150,7 +159,12 @@ fn a_symbolic_link_is_followed_and_stays_a_link() {
     let mut f = FolderOutput::open(&dir_link, &FILES, &Policy::default()).unwrap();
     f.write("a.csv", "time,2\n").unwrap();
     f.commit().unwrap();
-    assert!(fs::symlink_metadata(&dir_link).unwrap().file_type().is_symlink());
+    assert!(
+        fs::symlink_metadata(&dir_link)
+            .unwrap()
+            .file_type()
+            .is_symlink()
+    );
     assert_eq!(fs::read_to_string(dir.join("a.csv")).unwrap(), "time,2\n");
 }
 
@@ -219,10 +233,14 @@ fn a_folder_is_replaced_whole_only_when_it_is_qovs() {
     let e = FolderOutput::open(&docs, &MARKED, &policy).unwrap_err();
     assert!(e.to_string().contains("thesis.tex") && e.to_string().contains("--force"));
     // Dropped without a commit: the partial folder goes, the old folder stays.
-    let mut f = FolderOutput::open(&dir, &MARKED, &Policy {
-        force: true,
-        ..Policy::default()
-    })
+    let mut f = FolderOutput::open(
+        &dir,
+        &MARKED,
+        &Policy {
+            force: true,
+            ..Policy::default()
+        },
+    )
     .unwrap();
     f.write("one.csv", "never").unwrap();
     drop(f);

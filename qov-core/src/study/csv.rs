@@ -5,18 +5,6 @@ use std::fmt::Write as _;
 /// The first line of every study's CSV.
 pub const CSV_MAGIC: &str = "# qov sweep";
 
-/// The study's CSV as an output file: a file starting with [`CSV_MAGIC`] is a previous one, which
-/// `--out` may replace.
-pub const CSV_OUTPUT: crate::output::FileKind = crate::output::FileKind {
-    what: "a sweep CSV",
-    recognise: is_study_csv,
-};
-
-/// Whether a file's first bytes are a study's CSV.
-fn is_study_csv(head: &[u8]) -> bool {
-    head.starts_with(CSV_MAGIC.as_bytes())
-}
-
 /// A number for the CSV: the shortest text that reads back to the same `f64` (of two such texts equally
 /// near, the one ending in an even digit, in plain notation), in plain notation for magnitudes from 1e-4
 /// to 1e15 and in exponent notation (`1.5e-7`) outside; `None` is empty.

@@ -1,9 +1,11 @@
-//! The files `qov freq --out DIR` writes: the folder checked before any work, every file written whole
-//! or none.
+//! The files `qov freq --out DIR` writes: the folder checked before any work, built beside DIR and
+//! swapped in whole.
 
+use super::FreqArgs;
+use crate::cli::args::{json_with_keys, output_error, print_notes, refuse_stdout};
 use crate::cli::error::CliError;
-use std::io::Write as _;
-use std::path::{Path, PathBuf};
+use qov::core::output::{FolderKind, FolderOutput, Ownership};
+use std::path::Path;
 
 /// The response's CSV.
 pub(super) const CSV_FILE: &str = "frequency_response.csv";
@@ -23,62 +25,64 @@ pub(super) fn csv_field(name: &str) -> String {
     }
 }
 
-/// Creates DIR if needed and checks that a file can be written there, before any work.
-pub(super) fn prepare_out(dir: &Path) -> Result<(), CliError> {
-    let shown = dir.display().to_string();
-    let error = |source| CliError::Write {
-        path: shown.clone(),
-        source,
-    };
-    if dir.exists() && !dir.is_dir() {
-        return Err(error(std::io::Error::other(
-            "it exists and is not a folder",
-        )));
-    }
-    // The files are renamed into place: one that is a device, FIFO or socket would be replaced.
-    for name in [CSV_FILE, JSON_FILE, RMS_CSV_FILE, RMS_JSON_FILE] {
-        crate::cli::check_replaceable(&dir.join(name), "--out")?;
-    }
-    std::fs::create_dir_all(dir).map_err(error)?;
-    let probe = dir.join(format!(".qov-freq-probe-{}", std::process::id()));
-    std::fs::File::create(&probe).map_err(error)?;
-    let _ = std::fs::remove_file(&probe);
-    Ok(())
+/// Whether a file is one of `qov freq`'s CSVs.
+fn is_csv(head: &[u8]) -> bool {
+    head.starts_with(b"frequency_hz,") || head.starts_with(b"output,rms,unit\n")
 }
 
-/// Writes every file whole or none: each to a temporary file in DIR first, then all renamed into place.
-pub(super) fn write_files(dir: &Path, files: &[(&str, String)]) -> Result<(), CliError> {
-    let pid = std::process::id();
-    let mut temporaries: Vec<(PathBuf, PathBuf)> = Vec::new();
-    let clean = |temporaries: &[(PathBuf, PathBuf)]| {
-        for (tmp, _) in temporaries {
-            let _ = std::fs::remove_file(tmp);
-        }
+/// Whether a file is `frequency_response.json`.
+fn is_response_json(head: &[u8]) -> bool {
+    json_with_keys(head, &["model", "frequency_hz", "transmissibility"])
+}
+
+/// Whether a file is `rms.json`.
+fn is_rms_json(head: &[u8]) -> bool {
+    json_with_keys(head, &["model", "rms", "road"])
+}
+
+/// The folder of `qov freq --out`: it holds only these files, which later runs replace (a run writes
+/// two of them and keeps the other two).
+const FREQ_FOLDER: FolderKind = FolderKind {
+    what: "an output of `qov freq`",
+    ownership: Ownership::Files(&[
+        (CSV_FILE, is_csv),
+        (JSON_FILE, is_response_json),
+        (RMS_CSV_FILE, is_csv),
+        (RMS_JSON_FILE, is_rms_json),
+    ]),
+};
+
+/// Checks `--out`'s folder and creates its partial folder beside it, before any work.
+pub(super) fn prepare_out(args: &FreqArgs) -> Result<Option<FolderOutput>, CliError> {
+    let Some(dir) = args.out.as_deref() else {
+        return Ok(None);
     };
+    refuse_stdout(
+        dir,
+        "qov freq --out writes two files (a CSV and a JSON) into a folder; `--format csv` or `--format \
+         json` prints one of them on stdout",
+    )?;
+    let inputs = [
+        Some(Path::new(&args.model)),
+        args.parameters.params.as_deref(),
+    ];
+    let policy = args.force.policy(inputs.into_iter().flatten());
+    let mut folder = FolderOutput::open(dir, &FREQ_FOLDER, &policy).map_err(output_error)?;
+    print_notes(folder.take_notes());
+    Ok(Some(folder))
+}
+
+/// Writes the files, keeps the other files of an earlier run, and swaps the folder in whole.
+pub(super) fn write_files(
+    mut folder: FolderOutput,
+    files: &[(&str, String)],
+) -> Result<(), CliError> {
     for (name, contents) in files {
-        let tmp = dir.join(format!(".{name}.tmp-{pid}"));
-        let target = dir.join(name);
-        let written = std::fs::File::create(&tmp).and_then(|mut file| {
-            file.write_all(contents.as_bytes())?;
-            file.sync_all()
-        });
-        temporaries.push((tmp, target.clone()));
-        if let Err(source) = written {
-            clean(&temporaries);
-            return Err(CliError::Write {
-                path: target.display().to_string(),
-                source,
-            });
-        }
+        folder.write(name, contents).map_err(output_error)?;
     }
-    for (i, (tmp, target)) in temporaries.iter().enumerate() {
-        if let Err(source) = std::fs::rename(tmp, target) {
-            clean(&temporaries[i..]);
-            return Err(CliError::Write {
-                path: target.display().to_string(),
-                source,
-            });
-        }
-    }
+    folder
+        .carry_over(&[CSV_FILE, JSON_FILE, RMS_CSV_FILE, RMS_JSON_FILE])
+        .map_err(output_error)?;
+    folder.commit().map_err(output_error)?;
     Ok(())
 }

@@ -146,9 +146,13 @@ pub struct FreqArgs {
     #[arg(long, requires = "road", conflicts_with_all = ["simulate", "at", "ratio", "input"])]
     pub rms: bool,
     /// Also write `frequency_response.csv` and `.json` (with --rms: `rms.csv` and `rms.json`) into DIR
-    /// (created if missing).
+    /// (created if missing). The folder is built beside DIR and swapped in whole (the CSV and the JSON
+    /// are always of one run; the other pair of an earlier run is kept); an existing DIR is replaced only
+    /// if it holds nothing but these files (or with --force). Not `-`.
     #[arg(long, value_name = "DIR")]
     pub out: Option<PathBuf>,
+    #[command(flatten)]
+    pub force: crate::cli::args::ForceArg,
     /// Output format.
     #[arg(long, value_enum, default_value_t = Format::Text)]
     pub format: Format,
@@ -187,9 +191,7 @@ pub fn run(args: FreqArgs) -> Result<String, CliError> {
         .iter()
         .map(|r| parse_ratio(r))
         .collect::<Result<Vec<_>, _>>()?;
-    if let Some(dir) = &args.out {
-        prepare_out(dir)?;
-    }
+    let out = prepare_out(&args)?;
 
     let loaded = load::load(&args.model)?;
     let (params, file) = sim::parameters(
@@ -248,9 +250,9 @@ pub fn run(args: FreqArgs) -> Result<String, CliError> {
     };
 
     let rendered_json = || super::json::to_string(&view.json());
-    if let Some(dir) = &args.out {
+    if let Some(out) = out {
         write_files(
-            dir,
+            out,
             &[(CSV_FILE, view.csv()), (JSON_FILE, rendered_json()?)],
         )?;
     }

@@ -27,9 +27,7 @@ pub(super) fn run(args: &FreqArgs, kinds: &[ControllerKind]) -> Result<String, C
         )));
     }
     let road = RoadSpec::spectrum_of(args.road.as_deref().unwrap_or_default())?;
-    if let Some(dir) = &args.out {
-        prepare_out(dir)?;
-    }
+    let out = prepare_out(args)?;
     let loaded = load::load(&args.model)?;
     let (params, _) = sim::parameters(
         loaded.model(),
@@ -45,9 +43,9 @@ pub(super) fn run(args: &FreqArgs, kinds: &[ControllerKind]) -> Result<String, C
     let model = plant.model();
     let json_text = || crate::cli::json::to_string(&rms_json(args, model, &study));
     let csv = rms_csv(&study);
-    if let Some(dir) = &args.out {
+    if let Some(out) = out {
         write_files(
-            dir,
+            out,
             &[(RMS_CSV_FILE, csv.clone()), (RMS_JSON_FILE, json_text()?)],
         )?;
     }

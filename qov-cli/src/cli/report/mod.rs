@@ -18,7 +18,7 @@ use plot::{Chart, Series};
 use qov::core::study::report::{Block, Figure, Study, StudyOptions, Table};
 use std::fmt::Write as _;
 use std::io::IsTerminal;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 /// Arguments of `qov report`.
 #[derive(Debug, clap::Args)]
@@ -26,9 +26,14 @@ pub struct ReportArgs {
     /// A built-in model name (see `qov list`) or a path to a .qov file.
     #[arg(default_value = "quarter-7dof")]
     pub model: String,
-    /// The folder to write the report into (replaced whole when the report is complete).
+    /// The folder to write the report into. It is built beside the folder and swapped in whole when
+    /// complete (a killed run leaves the old report or the new one, and the next run tidies up); an
+    /// existing folder is replaced only if it is a report qov wrote (its `.qov-report` marker lists
+    /// every file in it) or with --force. Not `-`: a report is many files.
     #[arg(long, default_value = "report")]
     pub out: PathBuf,
+    #[command(flatten)]
+    pub force: crate::cli::args::ForceArg,
 }
 
 /// How many steps the progress bar counts.
@@ -137,9 +142,11 @@ fn summary(title: &str, study: &Study, target: &std::path::Path, seconds: f64) -
 /// Runs `qov report`.
 pub fn run(args: ReportArgs) -> Result<String, CliError> {
     let start = std::time::Instant::now();
+    crate::cli::args::refuse_stdout(&args.out, "qov report writes a folder of files")?;
     let loaded = load::load(&args.model)?;
     // An unwritable output folder fails here, before any work.
-    let staged = Staged::new(&args.out).map_err(invalid)?;
+    let policy = args.force.policy([Path::new(&args.model)]);
+    let staged = Staged::new(&args.out, &policy).map_err(invalid)?;
     let bar = progress_bar();
     let options = StudyOptions {
         comparison: &qov::models::PAPER_REDUCTIONS,

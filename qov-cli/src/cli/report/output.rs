@@ -1,76 +1,67 @@
-//! Writing the report: the folder is built in a sibling temporary folder and moved into place at the end,
-//! so a failed run leaves the previous report (or nothing), never a half-written one; and the CSV text of
-//! the study's figures and tables.
+//! Writing the report: the folder is built beside its target and swapped in whole when complete
+//! ([`qov::core::output::FolderOutput`]), so a failed or killed run leaves the previous report (or
+//! nothing), never a half-written one; and the CSV text of the study's figures and tables.
 
+use qov::core::output::{FolderKind, FolderOutput, Ownership, Policy};
 use qov::core::study::report::Columns;
+use std::cell::RefCell;
 use std::fmt::Write as _;
-use std::fs;
 use std::path::{Path, PathBuf};
 
-/// A report being written: files go into `staging`, which replaces `target` on [`Staged::commit`].
+/// The report folder: qov's marker file in it lists the files it wrote, so that a later report
+/// replaces it and a folder holding anything else is refused.
+pub const REPORT_FOLDER: FolderKind = FolderKind {
+    what: "part of a report",
+    ownership: Ownership::Marker(".qov-report"),
+};
+
+/// A report being written: files go into the partial folder, which replaces the target on
+/// [`Staged::commit`].
 pub struct Staged {
-    target: PathBuf,
-    staging: PathBuf,
+    dir: PathBuf,
+    folder: RefCell<FolderOutput>,
 }
 
 impl Staged {
-    /// Creates the staging folder beside `target`; fails early if the parent cannot be written.
-    pub fn new(target: &Path) -> Result<Self, String> {
-        let parent = match target.parent() {
-            Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
-            _ => PathBuf::from("."),
-        };
-        if target.exists() && !target.is_dir() {
-            return Err(format!(
-                "`{}` exists and is not a folder; choose another --out",
-                target.display()
-            ));
-        }
-        fs::create_dir_all(&parent)
-            .map_err(|e| format!("cannot create `{}`: {e}", parent.display()))?;
-        let name = target
-            .file_name()
-            .map(|n| n.to_string_lossy().into_owned())
-            .unwrap_or_else(|| "report".into());
-        let staging = parent.join(format!(".{name}.partial-{}", std::process::id()));
-        let _ = fs::remove_dir_all(&staging);
-        fs::create_dir(&staging)
-            .map_err(|e| format!("cannot write in `{}`: {e}", parent.display()))?;
+    /// Checks the target and creates the partial folder beside it; fails early if it cannot be written.
+    pub fn new(target: &Path, policy: &Policy) -> Result<Self, String> {
+        let mut folder =
+            FolderOutput::open(target, &REPORT_FOLDER, policy).map_err(|e| e.to_string())?;
+        crate::cli::args::print_notes(folder.take_notes());
         Ok(Staged {
-            target: target.to_path_buf(),
-            staging,
+            dir: folder.dir().to_path_buf(),
+            folder: RefCell::new(folder),
         })
     }
 
     /// The folder to write into.
     pub fn dir(&self) -> &Path {
-        &self.staging
+        &self.dir
     }
 
-    /// Writes one file into the staging folder.
+    /// Writes one file into the partial folder.
     pub fn write(&self, name: &str, contents: impl AsRef<[u8]>) -> Result<(), String> {
-        let path = self.staging.join(name);
-        fs::write(&path, contents).map_err(|e| format!("cannot write `{}`: {e}", path.display()))
+        self.folder
+            .borrow_mut()
+            .write(name, contents)
+            .map_err(|e| e.to_string())
     }
 
     /// Replaces the target folder with the finished report.
     pub fn commit(self) -> Result<PathBuf, String> {
-        let old = self.staging.with_extension("old");
-        if self.target.exists() {
-            fs::rename(&self.target, &old)
-                .map_err(|e| format!("cannot replace `{}`: {e}", self.target.display()))?;
+        let mut folder = self.folder.into_inner();
+        // The figures' pictures are written into the folder by the plotting code: list them all.
+        let entries = std::fs::read_dir(&self.dir)
+            .map_err(|e| format!("cannot read `{}`: {e}", self.dir.display()))?;
+        for entry in entries.flatten() {
+            let name = entry.file_name().to_string_lossy().into_owned();
+            if !name.starts_with('.') {
+                folder.record(&name);
+            }
         }
-        fs::rename(&self.staging, &self.target)
-            .map_err(|e| format!("cannot move the report to `{}`: {e}", self.target.display()))?;
-        let _ = fs::remove_dir_all(&old);
-        Ok(self.target.clone())
-    }
-}
-
-impl Drop for Staged {
-    fn drop(&mut self) {
-        // Reached with the staging folder still present only when the report failed part-way.
-        let _ = fs::remove_dir_all(&self.staging);
+        let shown = folder.path().to_path_buf();
+        folder.commit().map_err(|e| e.to_string())?;
+        Ok(shown)
     }
 }
 

@@ -114,9 +114,13 @@ pub struct SimArgs {
     pub run: crate::cli::args::RunArgs,
     #[command(flatten)]
     pub parameters: crate::cli::args::ParameterArgs,
-    /// Write `timeseries.csv` and `metrics.json` into this folder (created if missing).
+    /// Write `timeseries.csv` and `metrics.json` into this folder (created if missing). The folder is
+    /// built beside DIR and swapped in whole, so the two files are always of one run; an existing DIR is
+    /// replaced only if it holds nothing but these files from an earlier run (or with --force). Not `-`.
     #[arg(long, value_name = "DIR")]
     pub out: Option<PathBuf>,
+    #[command(flatten)]
+    pub force: crate::cli::args::ForceArg,
     /// Write every Nth step to the CSV (metrics always use every step).
     #[arg(long, value_name = "N", default_value_t = 1)]
     pub csv_every: usize,

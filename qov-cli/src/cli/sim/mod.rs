@@ -18,7 +18,6 @@ mod out;
 mod render;
 
 pub use args::*;
-use out::OutFiles;
 pub(crate) use qov::core::time::control::describe;
 use render::{describe_json, text_report, write_csv};
 
@@ -173,7 +172,7 @@ pub fn run(args: SimArgs) -> Result<String, CliError> {
         }
     }
     // An unwritable folder is an error before the run.
-    let out = args.out.as_deref().map(OutFiles::open).transpose()?;
+    let out = out::open(&args)?;
     let values = params.values().to_vec();
     let road = road_spec(&args)?.input(model, &values, args.run.duration)?;
     let (law, limits, controller_json) =

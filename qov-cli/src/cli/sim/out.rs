@@ -1,72 +1,86 @@
-//! The `--out DIR` files of `qov sim`, written whole or not at all.
+//! The `--out DIR` files of `qov sim`: the folder is written beside DIR and swapped in whole, so the
+//! time series and the metrics are always of the same run.
 
+use super::SimArgs;
+use crate::cli::args::{json_with_keys, output_error, print_notes, refuse_stdout};
 use crate::cli::error::CliError;
+use qov::core::output::{FolderKind, FolderOutput, Ownership};
 use std::io::Write as _;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 /// The time series `--out DIR` writes.
 const TIMESERIES_FILE: &str = "timeseries.csv";
 /// The metrics `--out DIR` writes.
 const METRICS_FILE: &str = "metrics.json";
 
-/// The output folder's two files, opened as temporary files in it before the run (so that an unwritable
-/// folder fails first) and renamed into place when complete.
+/// Whether a file starts as `timeseries.csv` does.
+fn is_timeseries(head: &[u8]) -> bool {
+    head.starts_with(b"time,")
+}
+
+/// Whether a file is a `metrics.json` of `qov sim`.
+fn is_metrics(head: &[u8]) -> bool {
+    json_with_keys(head, &["model", "engine", "integrator", "steps"])
+}
+
+/// The folder of `qov sim --out`: it holds only the two files, which a later run replaces.
+const SIM_FOLDER: FolderKind = FolderKind {
+    what: "an output of `qov sim`",
+    ownership: Ownership::Files(&[(TIMESERIES_FILE, is_timeseries), (METRICS_FILE, is_metrics)]),
+};
+
+/// The output folder being written, opened before the run (so that an unwritable or refused folder
+/// fails first) and swapped into place when complete.
 pub(super) struct OutFiles {
-    dir: PathBuf,
-    csv: tempfile::NamedTempFile,
-    json: tempfile::NamedTempFile,
+    folder: FolderOutput,
+}
+
+/// Opens `--out`'s folder, if given.
+pub(super) fn open(args: &SimArgs) -> Result<Option<OutFiles>, CliError> {
+    let Some(dir) = args.out.as_deref() else {
+        return Ok(None);
+    };
+    refuse_stdout(
+        dir,
+        "qov sim --out writes two files (timeseries.csv, metrics.json) into a folder; `--format json` \
+         prints the metrics on stdout",
+    )?;
+    let road_file = args
+        .road
+        .strip_prefix("csv:")
+        .map(|r| Path::new(r.split(',').next().unwrap_or(r)));
+    let inputs = [
+        Some(Path::new(&args.model)),
+        args.parameters.params.as_deref(),
+        road_file,
+    ];
+    let policy = args.force.policy(inputs.into_iter().flatten());
+    let mut folder = FolderOutput::open(dir, &SIM_FOLDER, &policy).map_err(output_error)?;
+    print_notes(folder.take_notes());
+    Ok(Some(OutFiles { folder }))
 }
 
 impl OutFiles {
-    pub(super) fn open(dir: &Path) -> Result<Self, CliError> {
-        let fail = |source| CliError::Write {
-            path: dir.display().to_string(),
-            source,
-        };
-        // The files are renamed into place: one that is a device, FIFO or socket would be replaced.
-        for name in [TIMESERIES_FILE, METRICS_FILE] {
-            crate::cli::check_replaceable(&dir.join(name), "--out")?;
-        }
-        std::fs::create_dir_all(dir).map_err(fail)?;
-        let temp = || {
-            tempfile::Builder::new()
-                .prefix(".qov-sim-")
-                .suffix(".tmp")
-                .tempfile_in(dir)
-                .map_err(fail)
-        };
-        Ok(OutFiles {
-            dir: dir.to_path_buf(),
-            csv: temp()?,
-            json: temp()?,
-        })
-    }
-
+    /// Writes both files and swaps the folder in.
     pub(super) fn finish(
         mut self,
         csv: impl FnOnce(&mut dyn std::io::Write) -> std::io::Result<()>,
         json: &str,
     ) -> Result<(), CliError> {
-        let (csv_path, json_path) = (self.dir.join(TIMESERIES_FILE), self.dir.join(METRICS_FILE));
-        let fail = |path: &Path| {
-            let path = path.display().to_string();
-            move |source| CliError::Write { path, source }
+        let shown = self.folder.path().join(TIMESERIES_FILE);
+        let fail = |source| CliError::Write {
+            path: shown.display().to_string(),
+            source,
         };
-        {
-            let mut w = std::io::BufWriter::new(self.csv.as_file_mut());
-            csv(&mut w).map_err(fail(&csv_path))?;
-            w.flush().map_err(fail(&csv_path))?;
-        }
-        self.json
-            .as_file_mut()
-            .write_all(json.as_bytes())
-            .map_err(fail(&json_path))?;
-        self.csv
-            .persist(&csv_path)
-            .map_err(|e| fail(&csv_path)(e.error))?;
-        self.json
-            .persist(&json_path)
-            .map_err(|e| fail(&json_path)(e.error))?;
+        let file = self.folder.create(TIMESERIES_FILE).map_err(output_error)?;
+        let mut w = std::io::BufWriter::new(file);
+        csv(&mut w).map_err(fail)?;
+        w.flush().map_err(fail)?;
+        drop(w);
+        self.folder
+            .write(METRICS_FILE, json)
+            .map_err(output_error)?;
+        self.folder.commit().map_err(output_error)?;
         Ok(())
     }
 }

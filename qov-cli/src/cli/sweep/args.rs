@@ -92,9 +92,13 @@ pub struct SweepArgs {
     /// The DOF whose acceleration ISO 2631-1 weighs (default: the seat, else the sprung mass).
     #[arg(long, value_name = "DOF")]
     pub comfort_at: Option<String>,
-    /// Write the CSV here (whole or not at all) instead of to stdout (`-` is stdout too).
+    /// Write the CSV here (whole or not at all) instead of to stdout (`-` is stdout too). An existing
+    /// file is replaced only if it is a sweep CSV (its first line `# qov sweep`), empty, or with --force;
+    /// never an input (the model, --params, a --merge shard).
     #[arg(long, value_name = "FILE.csv")]
     pub out: Option<PathBuf>,
+    #[command(flatten)]
+    pub force: crate::cli::args::ForceArg,
     /// Run only the K-th of N contiguous slices of the runs (1 <= K <= N).
     #[arg(long, value_name = "K/N")]
     pub shard: Option<String>,

@@ -1,120 +1,103 @@
-//! The output of `qov sweep` (a temporary file renamed into place when whole, or stdout), and
-//! `qov sweep --merge`, which joins the CSVs of a study's shards.
+//! The output of `qov sweep` (a file written beside its target and renamed into place when whole, or
+//! stdout, streamed), and `qov sweep --merge`, which joins the CSVs of a study's shards.
 
+use crate::cli::args::{ForceArg, output_error, print_notes};
 use crate::cli::error::CliError;
+use qov::core::output::{FileKind, FileOutput, Policy};
 use qov::core::study;
 use std::io::Write as _;
 use std::path::{Path, PathBuf};
 
-/// The output file: a temporary file beside it, opened before any work and renamed into place when
-/// complete.
-pub struct OutFile {
-    path: PathBuf,
-    temp: tempfile::NamedTempFile,
+/// Whether a file's first bytes are a study's CSV.
+fn is_study_csv(head: &[u8]) -> bool {
+    head.starts_with(study::CSV_MAGIC.as_bytes())
 }
 
-impl OutFile {
-    /// Checks `path` and opens a temporary file beside it.
-    pub fn open(path: &Path) -> Result<Self, CliError> {
-        crate::cli::check_replaceable(path, "--out")?;
-        if path.is_dir() {
-            return Err(CliError::Invalid(format!(
-                "--out `{}` is a folder; give a file name, e.g. `{}`",
-                path.display(),
-                path.join("sweep.csv").display()
-            )));
-        }
-        let dir = path
-            .parent()
-            .filter(|p| !p.as_os_str().is_empty())
-            .unwrap_or(Path::new("."));
-        if dir.exists() && !dir.is_dir() {
-            return Err(CliError::Invalid(format!(
-                "cannot write --out `{}`: `{}` is a file, not a folder",
-                path.display(),
-                dir.display()
-            )));
-        }
-        let fail = |source| CliError::Write {
-            path: path.display().to_string(),
-            source,
-        };
-        std::fs::create_dir_all(dir).map_err(fail)?;
-        let temp = tempfile::Builder::new()
-            .prefix(".qov-sweep-")
-            .suffix(".tmp")
-            .tempfile_in(dir)
-            .map_err(fail)?;
-        Ok(OutFile {
-            path: path.to_path_buf(),
-            temp,
-        })
-    }
+/// The study's CSV as an output file: a file starting with `# qov sweep` is a previous one, which
+/// `--out` replaces.
+const STUDY_CSV: FileKind = FileKind {
+    what: "a sweep CSV",
+    recognise: is_study_csv,
+    example: "sweep.csv",
+};
 
-    /// Renames the temporary file into place.
-    fn persist(self) -> Result<(), CliError> {
-        let path = self.path.display().to_string();
-        self.temp.persist(&self.path).map_err(|e| CliError::Write {
-            path,
-            source: e.error,
-        })?;
-        Ok(())
-    }
+/// Opens `--out`'s file (a temporary file beside it) before any work, with `inputs` protected.
+pub fn open_out<'a>(
+    path: &Path,
+    force: ForceArg,
+    inputs: impl IntoIterator<Item = &'a Path>,
+) -> Result<FileOutput, CliError> {
+    let policy: Policy = force.policy(inputs);
+    let mut file = FileOutput::open(path, &STUDY_CSV, &policy).map_err(output_error)?;
+    print_notes(file.take_notes());
+    Ok(file)
 }
 
-/// Where the CSV goes: the temporary file, or a string for stdout.
+/// Where the CSV goes: the output file, or stdout as the rows come (none is held in memory).
 pub enum Sink {
-    File(std::io::BufWriter<OutFile>),
-    Stdout(String),
-}
-
-impl std::io::Write for OutFile {
-    fn write(&mut self, buf: &[u8]) -> std::io::Result<usize> {
-        self.temp.as_file_mut().write(buf)
-    }
-
-    fn flush(&mut self) -> std::io::Result<()> {
-        self.temp.as_file_mut().flush()
-    }
+    /// `--out FILE`.
+    File(FileOutput),
+    /// Stdout; `closed` once the reader has gone (`| head`).
+    Stdout {
+        out: std::io::BufWriter<std::io::StdoutLock<'static>>,
+        closed: bool,
+    },
 }
 
 impl Sink {
+    /// Stdout, buffered.
+    pub fn stdout() -> Sink {
+        Sink::Stdout {
+            out: std::io::BufWriter::with_capacity(1 << 16, std::io::stdout().lock()),
+            closed: false,
+        }
+    }
+
+    /// Whether stdout's reader has gone: the rest of the study would be lost, so it stops.
+    pub fn closed(&self) -> bool {
+        matches!(self, Sink::Stdout { closed: true, .. })
+    }
+
     /// Appends `text` to the CSV.
     pub fn write(&mut self, text: &str) -> Result<(), CliError> {
         match self {
-            Sink::Stdout(s) => {
-                s.push_str(text);
-                Ok(())
-            }
-            Sink::File(w) => w
+            Sink::Stdout { out, closed } => match out.write_all(text.as_bytes()) {
+                Ok(()) => Ok(()),
+                Err(e) if e.kind() == std::io::ErrorKind::BrokenPipe => {
+                    *closed = true;
+                    Ok(())
+                }
+                Err(e) => Err(CliError::Invalid(format!("cannot write the output: {e}"))),
+            },
+            Sink::File(f) => f
                 .write_all(text.as_bytes())
                 .map_err(|source| CliError::Write {
-                    path: w.get_ref().path.display().to_string(),
+                    path: f.path().display().to_string(),
                     source,
                 }),
         }
     }
 
-    /// Renames the file into place (returns `None`), or gives the CSV for stdout.
-    pub fn finish(self) -> Result<Option<String>, CliError> {
+    /// Renames the file into place, or flushes stdout.
+    pub fn finish(self) -> Result<(), CliError> {
         match self {
-            Sink::Stdout(s) => Ok(Some(s)),
-            Sink::File(w) => {
-                let path = w.get_ref().path.display().to_string();
-                let file = w.into_inner().map_err(|e| CliError::Write {
-                    path,
-                    source: e.into_error(),
-                })?;
-                file.persist()?;
-                Ok(None)
-            }
+            Sink::Stdout { mut out, .. } => match out.flush() {
+                Err(e) if e.kind() != std::io::ErrorKind::BrokenPipe => {
+                    Err(CliError::Invalid(format!("cannot write the output: {e}")))
+                }
+                _ => Ok(()),
+            },
+            Sink::File(f) => f.commit().map_err(output_error),
         }
     }
 }
 
 /// Joins the shard CSVs `files` into the study's CSV: to `out` (giving a summary), else returned.
-pub fn merge(files: &[PathBuf], out: Option<&Path>) -> Result<String, CliError> {
-    let out = out.map(OutFile::open).transpose()?;
+pub fn merge(files: &[PathBuf], out: Option<&Path>, force: ForceArg) -> Result<String, CliError> {
+    // The shards are inputs: `--out` naming one of them is refused.
+    let out = out
+        .map(|p| open_out(p, force, files.iter().map(PathBuf::as_path)))
+        .transpose()?;
     let texts = files
         .iter()
         .map(|p| {
@@ -129,8 +112,8 @@ pub fn merge(files: &[PathBuf], out: Option<&Path>) -> Result<String, CliError> 
     let merged =
         study::merge_csv(&texts).map_err(|e| CliError::Invalid(format!("--merge: {e}")))?;
     let Some(out) = out else { return Ok(merged) };
-    let path = out.path.display().to_string();
-    let mut sink = Sink::File(std::io::BufWriter::new(out));
+    let path = out.path().display().to_string();
+    let mut sink = Sink::File(out);
     sink.write(&merged)?;
     sink.finish()?;
     let rows = merged.lines().filter(|l| !l.starts_with('#')).count() - 1;

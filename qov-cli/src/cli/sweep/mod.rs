@@ -8,7 +8,7 @@
 //! built-in model's generated type, else the run-time evaluator), so a run gives the numbers `qov sim`
 //! gives for the same settings. This file parses the flags, opens `--out` (a temporary file beside it,
 //! renamed into place when the last run is done: whole or not at all) before any work, words the
-//! library's errors in terms of the flags, and writes the CSV.
+//! library's errors in terms of the flags, and writes the CSV (to stdout row by row without `--out`).
 
 mod args;
 mod merge;
@@ -19,7 +19,7 @@ use super::error::CliError;
 use super::load::{self, Loaded};
 use super::sim;
 use args::PrecisionArg;
-use merge::{OutFile, Sink};
+use merge::Sink;
 use qov::core::study::Shard;
 use qov::core::study::sweep::{self as library, RunError, SweepStudy, SweepStudyError};
 use std::io::IsTerminal;
@@ -206,7 +206,7 @@ fn list_metrics(args: &SweepArgs, loaded: &Loaded) -> Result<String, CliError> {
 /// Runs `qov sweep`.
 pub fn run(args: SweepArgs) -> Result<String, CliError> {
     if !args.merge.is_empty() {
-        return merge::merge(&args.merge, out_path(&args));
+        return merge::merge(&args.merge, out_path(&args), args.force);
     }
     let Some(model_arg) = args.model.as_deref() else {
         return Err(CliError::Invalid(
@@ -234,14 +234,21 @@ pub fn run(args: SweepArgs) -> Result<String, CliError> {
     // The kernel, before the output is opened: a precision the kernel cannot give is an error.
     sweep.choose_kernel().map_err(failure)?;
     let kernel = sweep.kernel_name();
-    let out = out_path(&args).map(OutFile::open).transpose()?;
+    let inputs = [
+        Some(Path::new(model_arg)),
+        args.parameters.params.as_deref(),
+    ];
+    let out = out_path(&args)
+        .map(|p| merge::open_out(p, args.force, inputs.into_iter().flatten()))
+        .transpose()?;
     let engine = sweep.check_corners().map_err(failure)?;
 
     let total = sweep.runs().len();
     let slice = shard.runs(total);
+    // Stdout gets each row as it comes, in run order: nothing proportional to the runs is held.
     let mut sink = match out {
-        Some(f) => Sink::File(std::io::BufWriter::new(f)),
-        None => Sink::Stdout(String::new()),
+        Some(f) => Sink::File(f),
+        None => Sink::stdout(),
     };
     sink.write(&sweep.header(engine))?;
     let bar = std::io::stderr().is_terminal().then(|| {
@@ -266,11 +273,18 @@ pub fn run(args: SweepArgs) -> Result<String, CliError> {
             let t = Instant::now();
             let r = sink.write(&row).map_err(Stop);
             writing += t.elapsed();
+            if sink.closed() {
+                // The reader has gone (`| head`): stop quietly.
+                return Err(Stop(CliError::Invalid(String::new())));
+            }
             r
         },
     );
     if let Some(b) = &bar {
         b.finish_and_clear();
+    }
+    if sink.closed() {
+        return Ok(String::new());
     }
     result.map_err(|Stop(e)| e)?;
     let seconds = (started.elapsed() - writing).as_secs_f64();
@@ -291,8 +305,10 @@ pub fn run(args: SweepArgs) -> Result<String, CliError> {
             })
         );
     }
-    if let Some(csv) = sink.finish()? {
-        return Ok(csv);
+    let to_stdout = matches!(sink, Sink::Stdout { .. });
+    sink.finish()?;
+    if to_stdout {
+        return Ok(String::new());
     }
     Ok(format!(
         "{}: {} runs{} of {} steps in {:.3} s on {} threads, {kernel} kernel{} ({:.3e} run-steps/s); wrote {}\n",
