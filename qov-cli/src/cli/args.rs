@@ -41,16 +41,20 @@ pub fn refuse_stdout(out: &Path, why: &str) -> Result<(), CliError> {
     Ok(())
 }
 
-/// Whether a file's first bytes are a JSON object with every one of `keys` (how qov recognises the
-/// JSON files it wrote).
-pub fn json_with_keys(head: &[u8], keys: &[&str]) -> bool {
-    serde_json::from_slice::<serde_json::Value>(head)
-        .ok()
-        .and_then(|v| {
-            v.as_object()
-                .map(|o| keys.iter().all(|k| o.contains_key(*k)))
-        })
-        .unwrap_or(false)
+/// Whether a file's first bytes are JSON as qov writes it (pretty, keys sorted) whose first top-level
+/// keys are `keys`, in order (how qov recognises the JSON files it wrote; the head may be cut short).
+pub fn json_begins_with(head: &[u8], keys: &[&str]) -> bool {
+    let text = String::from_utf8_lossy(head);
+    if !text.starts_with("{\n") {
+        return false;
+    }
+    let seen: Vec<&str> = text
+        .lines()
+        .skip(1)
+        .filter_map(|l| l.strip_prefix("  \"")?.split_once("\": ").map(|(k, _)| k))
+        .take(keys.len())
+        .collect();
+    seen == keys
 }
 
 /// The library's output error worded for the command line.

@@ -2,7 +2,7 @@
 //! swapped in whole.
 
 use super::FreqArgs;
-use crate::cli::args::{json_with_keys, output_error, print_notes, refuse_stdout};
+use crate::cli::args::{json_begins_with, output_error, print_notes, refuse_stdout};
 use crate::cli::error::CliError;
 use qov::core::output::{FolderKind, FolderOutput, Ownership};
 use std::path::Path;
@@ -32,12 +32,12 @@ fn is_csv(head: &[u8]) -> bool {
 
 /// Whether a file is `frequency_response.json`.
 fn is_response_json(head: &[u8]) -> bool {
-    json_with_keys(head, &["model", "frequency_hz", "transmissibility"])
+    json_begins_with(head, &["amplitude_m", "controller"])
 }
 
 /// Whether a file is `rms.json`.
 fn is_rms_json(head: &[u8]) -> bool {
-    json_with_keys(head, &["model", "rms", "road"])
+    json_begins_with(head, &["band_hz", "channels"])
 }
 
 /// The folder of `qov freq --out`: it holds only these files, which later runs replace (a run writes

@@ -2,7 +2,7 @@
 //! time series and the metrics are always of the same run.
 
 use super::SimArgs;
-use crate::cli::args::{json_with_keys, output_error, print_notes, refuse_stdout};
+use crate::cli::args::{json_begins_with, output_error, print_notes, refuse_stdout};
 use crate::cli::error::CliError;
 use qov::core::output::{FolderKind, FolderOutput, Ownership};
 use std::io::Write as _;
@@ -20,7 +20,7 @@ fn is_timeseries(head: &[u8]) -> bool {
 
 /// Whether a file is a `metrics.json` of `qov sim`.
 fn is_metrics(head: &[u8]) -> bool {
-    json_with_keys(head, &["model", "engine", "integrator", "steps"])
+    json_begins_with(head, &["controller", "dt", "duration", "engine"])
 }
 
 /// The folder of `qov sim --out`: it holds only the two files, which a later run replaces.
