@@ -48,7 +48,7 @@ impl Sink {
     /// Stdout, buffered.
     pub fn stdout() -> Sink {
         Sink::Stdout {
-            out: std::io::BufWriter::with_capacity(1 << 16, std::io::stdout().lock()),
+            out: std::io::BufWriter::new(std::io::stdout().lock()),
             closed: false,
         }
     }
