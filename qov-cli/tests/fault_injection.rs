@@ -3,8 +3,8 @@
 //! outputs byte for byte), a file of the user's beside it is untouched, and the next run succeeds and
 //! leaves nothing but its output.
 //!
-//! `QOV_FAULT_INSTANTS=N` sets the instants per command (default 8; the report, whose every run takes
-//! seconds in a debug build, gets a quarter of them, at least 2); `QOV_FAULT_SEED` the seed. Half the
+//! `QOV_FAULT_INSTANTS=N` sets the instants per command (default 8, and 2 for the report, whose every
+//! run takes seconds in a debug build); `QOV_FAULT_SEED` the seed. Half the
 //! instants are uniform over a whole run, half fall in its writing phase (after the first output bytes
 //! appear beside the target), where the swap happens.
 
@@ -143,6 +143,9 @@ struct Case {
     old: Option<Vec<String>>,
     /// How many instants.
     instants: u64,
+    /// Whether the next run after each instant runs to the end (else the next instant's run, which
+    /// recovers first, follows, and one whole run ends the series: for the report, whose runs are long).
+    next_run_each: bool,
 }
 
 fn words(s: &str) -> Vec<String> {
@@ -171,6 +174,16 @@ fn aged_report(new: &Snapshot) -> Snapshot {
     let marker = files.get_mut(".qov-report").expect("the report's marker");
     marker.extend_from_slice(b"only_in_the_old.csv\n");
     Some(files)
+}
+
+/// The entries of `dir`, sorted.
+fn names(dir: &Path) -> Vec<String> {
+    let mut names: Vec<String> = fs::read_dir(dir)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    names.sort();
+    names
 }
 
 fn inject(case: &Case, seed: u64) -> Counts {
@@ -202,6 +215,7 @@ fn inject(case: &Case, seed: u64) -> Counts {
     );
     let mut rng = Rng(seed);
     let mut counts = Counts::default();
+    let mut killed_pids = Vec::new();
     for i in 0..case.instants {
         // Every third instant starts with no previous output.
         let before = if i % 3 == 2 { None } else { old.clone() };
@@ -213,6 +227,7 @@ fn inject(case: &Case, seed: u64) -> Counts {
             rng.unit() * total * 1.1
         });
         let mut child = command(&case.new, dir).spawn().unwrap();
+        let pid = child.id();
         if targeted {
             let limit = Instant::now() + Duration::from_secs_f64(total * 3.0 + 5.0);
             while !writing(dir, case.target)
@@ -246,22 +261,36 @@ fn inject(case: &Case, seed: u64) -> Counts {
             );
         }
         assert_eq!(fs::read_to_string(&keep).unwrap(), "the user's\n");
-        // The next run succeeds and leaves only its output (and the user's file).
-        run(&case.new, dir);
-        assert_eq!(
-            snapshot(&target),
-            new,
-            "{}: instant {i}: the next run",
-            case.label
-        );
-        let mut names: Vec<String> = fs::read_dir(dir)
-            .unwrap()
-            .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
-            .collect();
-        names.sort();
-        let mut expected = vec![case.target.to_string(), "keep.txt".to_string()];
-        expected.sort();
-        assert_eq!(names, expected, "{}: instant {i}: leftovers", case.label);
+        killed_pids.push(pid);
+        // Anything else beside the target is a leftover of one of the killed runs.
+        for name in names(dir) {
+            let known = name == case.target
+                || name == "keep.txt"
+                || killed_pids.iter().any(|p| name.contains(&p.to_string()));
+            assert!(
+                known,
+                "{}: instant {i}: `{name}` beside the target",
+                case.label
+            );
+        }
+        if case.next_run_each || i + 1 == case.instants {
+            // The next run succeeds and leaves only its output (and the user's file).
+            run(&case.new, dir);
+            assert_eq!(
+                snapshot(&target),
+                new,
+                "{}: instant {i}: the next run",
+                case.label
+            );
+            let mut expected = vec![case.target.to_string(), "keep.txt".to_string()];
+            expected.sort();
+            assert_eq!(
+                names(dir),
+                expected,
+                "{}: instant {i}: leftovers",
+                case.label
+            );
+        }
     }
     println!(
         "{}: {} instants tried ({} killed in the writing phase): {} old whole, {} new whole, {} other",
@@ -294,6 +323,7 @@ fn a_killed_sim_leaves_the_old_or_the_new_folder_whole() {
         new: words("sim quarter-2dof --duration 0.4 --out run"),
         old: Some(words("sim quarter-2dof --duration 0.2 --out run")),
         instants: instants(),
+        next_run_each: true,
     });
 }
 
@@ -305,6 +335,7 @@ fn a_killed_freq_leaves_the_old_or_the_new_folder_whole() {
         new: words("freq quarter-2dof --points 400 --out response"),
         old: Some(words("freq quarter-2dof --points 20 --out response")),
         instants: instants(),
+        next_run_each: true,
     });
 }
 
@@ -318,6 +349,7 @@ fn a_killed_sweep_leaves_the_old_or_the_new_file_whole() {
             "sweep quarter-2dof --vary ksp=15000:30000:3 --duration 0.5 --out study.csv",
         )),
         instants: instants(),
+        next_run_each: true,
     });
 }
 
@@ -329,6 +361,7 @@ fn a_killed_export_leaves_the_old_or_the_new_file_whole() {
         new: words("export quarter-2dof --to octave --set ksp=25000 --out model.m"),
         old: Some(words("export quarter-2dof --to octave --out model.m")),
         instants: instants(),
+        next_run_each: true,
     });
 }
 
@@ -339,6 +372,7 @@ fn a_killed_report_leaves_the_old_or_the_new_folder_whole() {
         target: "report",
         new: words("report quarter-2dof --out report"),
         old: None,
-        instants: (instants() / 4).max(2),
+        instants: env_number("QOV_FAULT_INSTANTS", 2).max(1),
+        next_run_each: false,
     });
 }

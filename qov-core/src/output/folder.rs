@@ -208,7 +208,7 @@ impl FolderOutput {
         super::sync_folder(&self.partial);
         let parent = super::parent_of(&self.target);
         if fs::symlink_metadata(&self.target).is_ok() {
-            if exchange(&self.partial, &self.target).is_ok() {
+            if !two_renames() && exchange(&self.partial, &self.target).is_ok() {
                 // The partial folder now holds the previous output.
                 self.done = true;
                 super::sync_folder(&parent);
@@ -247,6 +247,16 @@ impl Drop for FolderOutput {
             let _ = fs::remove_dir_all(&self.partial);
         }
     }
+}
+
+/// Set to take the two-rename path of platforms without an atomic exchange even where one exists
+/// (for the tests of that path).
+pub(super) static TWO_RENAMES: std::sync::atomic::AtomicBool =
+    std::sync::atomic::AtomicBool::new(false);
+
+/// Whether to replace a folder by two renames even where an atomic exchange exists.
+fn two_renames() -> bool {
+    TWO_RENAMES.load(std::sync::atomic::Ordering::Relaxed)
 }
 
 /// Swaps two folders atomically (Linux's `renameat2` with `RENAME_EXCHANGE`).

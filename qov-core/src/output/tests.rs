@@ -299,3 +299,18 @@ fn leftovers_of_an_interrupted_swap_are_restored_or_removed() {
     assert_eq!(recover(&dir).unwrap().len(), 1);
     assert!(!live.exists());
 }
+
+#[test]
+fn without_an_atomic_exchange_the_old_folder_is_renamed_aside_and_removed() {
+    let s = Scratch::new("two-renames");
+    let dir = s.join("out");
+    folder::TWO_RENAMES.store(true, std::sync::atomic::Ordering::Relaxed);
+    for text in ["time,1\n", "time,2\n"] {
+        let mut f = FolderOutput::open(&dir, &FILES, &Policy::default()).unwrap();
+        f.write("a.csv", text).unwrap();
+        f.commit().unwrap();
+        assert_eq!(fs::read_to_string(dir.join("a.csv")).unwrap(), text);
+    }
+    folder::TWO_RENAMES.store(false, std::sync::atomic::Ordering::Relaxed);
+    assert_eq!(s.names(), ["out"]);
+}
