@@ -24,6 +24,12 @@ impl ForceArg {
     }
 }
 
+/// The profile file of a `--road csv:FILE,...` spec (an input, which `--out` may not replace).
+pub fn road_file(road: &str) -> Option<&Path> {
+    let rest = road.strip_prefix("csv:")?;
+    Some(Path::new(rest.split(',').next().unwrap_or(rest)))
+}
+
 /// Prints what the output step did by itself (leftovers of interrupted runs removed or restored).
 pub fn print_notes(notes: Vec<Note>) {
     for note in notes {

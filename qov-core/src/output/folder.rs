@@ -6,6 +6,9 @@ use std::fs;
 use std::io::{self, Write as _};
 use std::path::{Path, PathBuf};
 
+/// A file of an output folder: its name, and whether an existing file's first bytes are qov's.
+pub type OwnFile = (&'static str, fn(&[u8]) -> bool);
+
 /// How qov knows a folder is its own previous output.
 #[derive(Debug, Clone, Copy)]
 pub enum Ownership {
@@ -13,7 +16,7 @@ pub enum Ownership {
     /// holding a file the marker does not list is not replaced.
     Marker(&'static str),
     /// The folder holds only these files, each recognised by its first bytes (`sim`, `freq`).
-    Files(&'static [(&'static str, fn(&[u8]) -> bool)]),
+    Files(&'static [OwnFile]),
 }
 
 /// A kind of output folder: its name in messages and how qov recognises its previous output.

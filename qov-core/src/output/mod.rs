@@ -23,7 +23,7 @@ mod folder;
 mod leftover;
 
 pub use file::{FileKind, FileOutput};
-pub use folder::{FolderKind, FolderOutput, Ownership, recover};
+pub use folder::{FolderKind, FolderOutput, OwnFile, Ownership, recover};
 
 use std::fs;
 use std::io;

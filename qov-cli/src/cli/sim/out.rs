@@ -2,7 +2,7 @@
 //! time series and the metrics are always of the same run.
 
 use super::SimArgs;
-use crate::cli::args::{json_begins_with, output_error, print_notes, refuse_stdout};
+use crate::cli::args::{json_begins_with, output_error, print_notes, refuse_stdout, road_file};
 use crate::cli::error::CliError;
 use qov::core::output::{FolderKind, FolderOutput, Ownership};
 use std::io::Write as _;
@@ -45,14 +45,10 @@ pub(super) fn open(args: &SimArgs) -> Result<Option<OutFiles>, CliError> {
         "qov sim --out writes two files (timeseries.csv, metrics.json) into a folder; `--format json` \
          prints the metrics on stdout",
     )?;
-    let road_file = args
-        .road
-        .strip_prefix("csv:")
-        .map(|r| Path::new(r.split(',').next().unwrap_or(r)));
     let inputs = [
         Some(Path::new(&args.model)),
         args.parameters.params.as_deref(),
-        road_file,
+        road_file(&args.road),
     ];
     let policy = args.force.policy(inputs.into_iter().flatten());
     let mut folder = FolderOutput::open(dir, &SIM_FOLDER, &policy).map_err(output_error)?;

@@ -237,6 +237,7 @@ pub fn run(args: SweepArgs) -> Result<String, CliError> {
     let inputs = [
         Some(Path::new(model_arg)),
         args.parameters.params.as_deref(),
+        crate::cli::args::road_file(&args.road),
     ];
     let out = out_path(&args)
         .map(|p| merge::open_out(p, args.force, inputs.into_iter().flatten()))
