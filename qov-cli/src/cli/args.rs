@@ -37,11 +37,13 @@ pub fn print_notes(notes: Vec<Note>) {
     }
 }
 
-/// Refuses `--out -` for an output that is not a single stream (`why` says what it is).
-pub fn refuse_stdout(out: &Path, why: &str) -> Result<(), CliError> {
+/// Refuses `--out -` for an output that is a folder: `what` is the folder (`qov sim --out` writes ...),
+/// `hint` what prints on stdout instead.
+pub fn refuse_stdout(out: &Path, what: &str, hint: Option<&str>) -> Result<(), CliError> {
     if out == Path::new("-") {
         return Err(CliError::Invalid(format!(
-            "--out -: {why}, which cannot go to stdout; give a folder, e.g. `--out ./out`"
+            "--out -: {what}, which cannot go to stdout; give a folder, e.g. `--out ./out`{}",
+            hint.map(|h| format!("\n  hint: {h}")).unwrap_or_default()
         )));
     }
     Ok(())

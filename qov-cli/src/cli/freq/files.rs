@@ -59,8 +59,8 @@ pub(super) fn prepare_out(args: &FreqArgs) -> Result<Option<FolderOutput>, CliEr
     };
     refuse_stdout(
         dir,
-        "qov freq --out writes two files (a CSV and a JSON) into a folder; `--format csv` or `--format \
-         json` prints one of them on stdout",
+        "`qov freq --out` writes a folder (a CSV and a JSON)",
+        Some("`--format csv` or `--format json` prints one of them on stdout"),
     )?;
     let inputs = [
         Some(Path::new(&args.model)),

@@ -142,7 +142,11 @@ fn summary(title: &str, study: &Study, target: &std::path::Path, seconds: f64) -
 /// Runs `qov report`.
 pub fn run(args: ReportArgs) -> Result<String, CliError> {
     let start = std::time::Instant::now();
-    crate::cli::args::refuse_stdout(&args.out, "qov report writes a folder of files")?;
+    crate::cli::args::refuse_stdout(
+        &args.out,
+        "`qov report` writes a folder (figures, tables, index.html)",
+        None,
+    )?;
     let loaded = load::load(&args.model)?;
     // An unwritable output folder fails here, before any work.
     let policy = args.force.policy([Path::new(&args.model)]);

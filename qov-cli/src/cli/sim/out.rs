@@ -42,8 +42,8 @@ pub(super) fn open(args: &SimArgs) -> Result<Option<OutFiles>, CliError> {
     };
     refuse_stdout(
         dir,
-        "qov sim --out writes two files (timeseries.csv, metrics.json) into a folder; `--format json` \
-         prints the metrics on stdout",
+        "`qov sim --out` writes a folder (timeseries.csv, metrics.json)",
+        Some("`--format json` prints the metrics on stdout"),
     )?;
     let inputs = [
         Some(Path::new(&args.model)),
