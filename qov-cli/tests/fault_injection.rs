@@ -4,9 +4,9 @@
 //! leaves nothing but its output.
 //!
 //! `QOV_FAULT_INSTANTS=N` sets the instants per command (default 8, and 2 for the report, whose every
-//! run takes seconds in a debug build); `QOV_FAULT_SEED` the seed. Half the
-//! instants are uniform over a whole run, half fall in its writing phase (after the first output bytes
-//! appear beside the target), where the swap happens.
+//! run takes seconds in a debug build); `QOV_FAULT_SEED` the seed. A quarter of the instants are
+//! uniform over a whole run, half fall in its writing phase (after the first output bytes appear beside
+//! the target), a quarter at the swap itself.
 
 use std::collections::BTreeMap;
 use std::fs;
@@ -111,6 +111,35 @@ fn writing(dir: &Path, name: &str) -> bool {
     })
 }
 
+/// Whether a run is at its swap: beside the target `name` in `dir`, a partial folder whose lock file
+/// is gone (removed just before the swap), or a temporary file being written (renamed whole).
+fn swapping(dir: &Path, name: &str) -> bool {
+    let Ok(entries) = fs::read_dir(dir) else {
+        return false;
+    };
+    entries.flatten().any(|e| {
+        let entry = e.file_name().to_string_lossy().into_owned();
+        if entry.starts_with(&format!(".{name}.partial-")) {
+            !e.path().join(".qov-partial").exists()
+        } else {
+            entry.starts_with(&format!(".qov-{name}."))
+                && entry.ends_with(".tmp")
+                && e.metadata().is_ok_and(|m| m.len() > 0)
+        }
+    })
+}
+
+/// Where in a run an instant falls.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Phase {
+    /// Anywhere.
+    Any,
+    /// After the first output bytes appear.
+    Writing,
+    /// At the swap.
+    Swap,
+}
+
 /// Runs `args` to the end, timing the whole run and its writing phase (seconds).
 fn timed(args: &[String], dir: &Path, name: &str) -> (f64, f64) {
     let start = Instant::now();
@@ -160,6 +189,7 @@ struct Counts {
     new_whole: u64,
     other: u64,
     in_writing_phase: u64,
+    at_swap: u64,
 }
 
 /// A previous report made from the new one: another index and a file the new one does not have, both
@@ -220,21 +250,29 @@ fn inject(case: &Case, seed: u64) -> Counts {
         // Every third instant starts with no previous output.
         let before = if i % 3 == 2 { None } else { old.clone() };
         restore(&target, &before);
-        let targeted = i % 2 == 1;
-        let delay = Duration::from_secs_f64(if targeted {
-            rng.unit() * write * 1.2
-        } else {
-            rng.unit() * total * 1.1
+        // Instants 4k: uniform over a run; 4k+1 and 4k+2: in the writing phase; 4k+3: at the swap
+        // (a partial folder whose lock is gone: only the swap is left), within a few milliseconds.
+        let phase = match i % 4 {
+            0 => Phase::Any,
+            3 => Phase::Swap,
+            _ => Phase::Writing,
+        };
+        let delay = Duration::from_secs_f64(match phase {
+            Phase::Any => rng.unit() * total * 1.1,
+            Phase::Writing => rng.unit() * write * 1.2,
+            Phase::Swap => rng.unit() * 2e-3,
         });
         let mut child = command(&case.new, dir).spawn().unwrap();
         let pid = child.id();
+        let targeted = phase != Phase::Any;
         if targeted {
             let limit = Instant::now() + Duration::from_secs_f64(total * 3.0 + 5.0);
-            while !writing(dir, case.target)
-                && child.try_wait().unwrap().is_none()
-                && Instant::now() < limit
-            {
-                std::thread::sleep(Duration::from_micros(200));
+            let reached = |dir: &Path| match phase {
+                Phase::Swap => swapping(dir, case.target),
+                _ => writing(dir, case.target),
+            };
+            while !reached(dir) && child.try_wait().unwrap().is_none() && Instant::now() < limit {
+                std::thread::sleep(Duration::from_micros(100));
             }
         }
         std::thread::sleep(delay);
@@ -243,6 +281,9 @@ fn inject(case: &Case, seed: u64) -> Counts {
         let _ = child.wait();
         if killed && targeted {
             counts.in_writing_phase += 1;
+        }
+        if killed && phase == Phase::Swap {
+            counts.at_swap += 1;
         }
         let state = snapshot(&target);
         counts.tried += 1;
@@ -293,10 +334,12 @@ fn inject(case: &Case, seed: u64) -> Counts {
         }
     }
     println!(
-        "{}: {} instants tried ({} killed in the writing phase): {} old whole, {} new whole, {} other",
+        "{}: {} instants tried ({} killed in the writing phase, {} of them at the swap): {} old whole, \
+         {} new whole, {} other",
         case.label,
         counts.tried,
         counts.in_writing_phase,
+        counts.at_swap,
         counts.old_whole,
         counts.new_whole,
         counts.other
