@@ -278,14 +278,9 @@ fn a_users_file_is_not_overwritten_without_force() {
         &s(&script),
         "--force",
     ]);
-    ok(&[
-        "export",
-        "quarter-3dof",
-        "--to",
-        "octave",
-        "--out",
-        &s(&script),
-    ]);
+    for to in ["python", "json", "latex", "modelica", "octave"] {
+        ok(&["export", "quarter-3dof", "--to", to, "--out", &s(&script)]);
+    }
 }
 
 #[test]

@@ -118,3 +118,30 @@ impl RunArgs {
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn qovs_json_is_recognised_by_its_first_keys() {
+        let text =
+            b"{\n  \"band_hz\": [0.2, 56.6],\n  \"channels\": [\n    {\n      \"name\": \"zr\"\n";
+        assert!(json_begins_with(text, &["band_hz", "channels"]));
+        // Cut short after the first key: not enough to tell.
+        assert!(!json_begins_with(&text[..30], &["band_hz", "channels"]));
+        assert!(!json_begins_with(text, &["channels", "band_hz"]));
+        assert!(!json_begins_with(
+            b"{\"band_hz\": 1, \"channels\": 2}",
+            &["band_hz"]
+        ));
+        assert!(!json_begins_with(b"band_hz,channels\n", &["band_hz"]));
+    }
+
+    #[test]
+    fn a_csv_road_names_its_file() {
+        assert_eq!(road_file("csv:p.csv,speed=20"), Some(Path::new("p.csv")));
+        assert_eq!(road_file("csv:dir/p.csv"), Some(Path::new("dir/p.csv")));
+        assert_eq!(road_file("bump"), None);
+    }
+}
