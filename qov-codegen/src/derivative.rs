@@ -148,13 +148,41 @@ pub(crate) fn input_allowances(sys: &SymbolicSystem) -> [TokenStream; 3] {
     ]
 }
 
-/// The system's `derivative_into` (the straight-line rows) and `derivative`.
+/// The system's `derivative_into` (the straight-line rows) and `derivative` (which takes the road
+/// velocities where they enter).
 pub(crate) fn derivative_fns(names: &Names, sys: &SymbolicSystem, rows: &Rows) -> TokenStream {
     let Names {
         ns_l, nc_l, nr_l, ..
     } = names;
     let [allow_u, allow_w, allow_wr] = input_allowances(sys);
     let derivative_statements = &rows.statements;
+    let derivative_fn = if names.rates {
+        quote! {
+            /// x' for the given state, inputs and road velocities (a damper ends on a road, so they enter).
+            #[inline]
+            pub fn derivative(
+                &self,
+                x: &[f64; #ns_l],
+                u: &[f64; #nc_l],
+                w: &[f64; #nr_l],
+                w_rate: &[f64; #nr_l],
+            ) -> [f64; #ns_l] {
+                let mut dx = [0.0; #ns_l];
+                self.derivative_into(x, u, w, w_rate, &mut dx);
+                dx
+            }
+        }
+    } else {
+        quote! {
+            /// x' for the given state and inputs (no road velocity enters this model's derivative).
+            #[inline]
+            pub fn derivative(&self, x: &[f64; #ns_l], u: &[f64; #nc_l], w: &[f64; #nr_l]) -> [f64; #ns_l] {
+                let mut dx = [0.0; #ns_l];
+                self.derivative_into(x, u, w, &[0.0; #nr_l], &mut dx);
+                dx
+            }
+        }
+    };
     quote! {
         /// x' = A x + Bu u + Bw w + Bw_rate w', nonzero terms only.
         #[inline]
@@ -169,12 +197,6 @@ pub(crate) fn derivative_fns(names: &Names, sys: &SymbolicSystem, rows: &Rows) -
             #(#derivative_statements)*
         }
 
-        /// x' for the given state and inputs (road velocities zero).
-        #[inline]
-        pub fn derivative(&self, x: &[f64; #ns_l], u: &[f64; #nc_l], w: &[f64; #nr_l]) -> [f64; #ns_l] {
-            let mut dx = [0.0; #ns_l];
-            self.derivative_into(x, u, w, &[0.0; #nr_l], &mut dx);
-            dx
-        }
+        #derivative_fn
     }
 }

@@ -70,6 +70,9 @@ pub(crate) struct Names {
     pub nr_l: Literal,
     /// The number of outputs as a literal.
     pub no_l: Literal,
+    /// Whether road velocities enter the derivative (a nonzero Bw_rate: a damper ends on a road), so
+    /// that the RK4 steps and `derivative` take them.
+    pub rates: bool,
 }
 
 impl Names {
@@ -109,6 +112,7 @@ impl Names {
             nc_l: Literal::usize_unsuffixed(nc),
             nr_l: Literal::usize_unsuffixed(nr),
             no_l: Literal::usize_unsuffixed(no),
+            rates: sys.bw_rate.nonzero_count() > 0,
         })
     }
 }

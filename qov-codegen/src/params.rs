@@ -82,6 +82,7 @@ pub(crate) fn constants(
         ..
     } = names;
     let n_params = Literal::usize_unsuffixed(fields.len());
+    let rates = names.rates;
     let dofs = Literal::usize_unsuffixed(model.dof_count());
     let param_names = model.parameters.iter().map(|p| &p.name);
     let state_names = name_array(&sys.states);
@@ -109,6 +110,9 @@ pub(crate) fn constants(
         pub const OUTPUTS: usize = #no_l;
         /// Number of parameters.
         pub const PARAMETERS: usize = #n_params;
+        /// Whether road velocities enter the derivative (a damper ends on a road): then the RK4 steps
+        /// (`rk4_step`, `...Rk4::step`) and `derivative` take them, and `rk4_affine` is not generated.
+        pub const ROAD_RATES: bool = #rates;
         /// State names in order.
         pub const STATE_NAMES: [&'static str; #ns_l] = #state_names;
         /// Control input names in order.

@@ -1,4 +1,4 @@
-//! The rows of one RK4 stage, `out[r] = base[r] + h (A s + Bu u + Bw w)[r]`, as expression trees: the
+//! The rows of one RK4 stage, `out[r] = base[r] + h (A s + Bu u + Bw w + Bw_rate w')[r]`, as expression trees: the
 //! `...Rk4` type's code is written from them, and [`crate::rk4_work`] and [`crate::rk4_latency`] count them.
 
 use crate::derivative::{Coefficient, coefficient};
@@ -113,7 +113,7 @@ fn tree(mut nodes: Vec<Node>) -> Node {
     }
 }
 
-/// The rows of one RK4 stage, `out[r] = base[r] + h (A s + Bu u + Bw w)[r]`, to be computed by a system
+/// The rows of one RK4 stage, `out[r] = base[r] + h (A s + Bu u + Bw w + Bw_rate w')[r]`, to be computed by a system
 /// whose coefficients are already multiplied by `h` (constant entries are multiplied by `h` in the row).
 pub(crate) fn stage_rows(sys: &SymbolicSystem) -> Vec<Expr> {
     let coefficient_tokens =
@@ -130,7 +130,11 @@ pub(crate) fn stage_rows(sys: &SymbolicSystem) -> Vec<Expr> {
     for r in 0..sys.states.len() {
         // The inputs do not depend on the stage: they go first, onto the base.
         let mut base = Expr::Value(Value::Base(r));
-        for (prefix, m, vector) in [("bu", &sys.bu, quote!(u)), ("bw", &sys.bw, quote!(w))] {
+        for (prefix, m, vector) in [
+            ("bu", &sys.bu, quote!(u)),
+            ("bw", &sys.bw, quote!(w)),
+            ("bw_rate", &sys.bw_rate, quote!(w_rate)),
+        ] {
             for c in 0..m.cols() {
                 let e = m.get(r, c);
                 if !e.is_zero() {

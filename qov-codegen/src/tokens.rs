@@ -45,3 +45,10 @@ pub(crate) fn allow_unused(used: bool) -> TokenStream {
         quote!(#[allow(unused_variables)])
     }
 }
+
+/// `#[doc = "..."]` attributes, one a line of `text` (each line starting with its space), so that the
+/// generated code shows `///` comments.
+pub(crate) fn doc_lines(text: &str) -> TokenStream {
+    let lines = text.lines();
+    quote!(#(#[doc = #lines])*)
+}
