@@ -175,7 +175,8 @@ macro_rules! check_generated {
         ] {
             assert_eq!(a.shape(), b.shape(), "{what}");
             for (p, q) in a.iter().zip(b.iter()) {
-                assert!((p - q).abs() <= 1e-14 * q.abs(), "{what}: {p} vs {q}");
+                // The same expressions evaluated in another order: rounding only.
+                assert!((p - q).abs() <= 1e-12 * q.abs(), "{what}: {p} vs {q}");
             }
         }
         let symbolic = reference.plant.symbolic();
@@ -373,5 +374,103 @@ mod seat_on_floor {
     #[test]
     fn a_damper_to_the_floor_through_derive_agrees_with_the_runtime_path() {
         check_generated!(SeatDerived, &reference(), rates);
+    }
+}
+
+mod body_on_roads {
+    use super::*;
+
+    qov::model!("tests/generated/body-on-roads.qov");
+
+    #[test]
+    fn a_pitching_rolling_body_tied_to_roads_at_lever_arms_agrees_with_the_runtime_path() {
+        let reference = Reference::new(
+            "body-on-roads.qov",
+            BodyOnRoads::SOURCE,
+            Controller::skyhook(1500.0),
+        );
+        // The terms this model is for are there: road velocities through lever arms, inerters (a full
+        // mass matrix), actuators to the ground, and outputs of road velocities.
+        let symbolic = reference.plant.symbolic();
+        assert!(
+            symbolic.bw_rate.nonzero_count() >= 6,
+            "rates on pitch, roll and heave"
+        );
+        assert!(symbolic.dw_rate.nonzero_count() > 0);
+        let controls = &reference.rk4.controls;
+        for j in 0..BodyOnRoads::CONTROLS {
+            assert!(
+                peak(controls, BodyOnRoads::CONTROLS, j) > 1.0,
+                "actuator {j} pushes"
+            );
+        }
+        check_generated!(BodyOnRoads, &reference, rates);
+    }
+}
+
+mod keywords {
+    use super::*;
+
+    qov::model!("tests/generated/keywords.qov");
+
+    /// Part of the same network by attributes, its fields raw identifiers.
+    #[derive(Debug, Clone, Copy, PartialEq, qov::Model)]
+    #[qov(mass body  dof = z mass = r#fn)]
+    #[qov(road r#in)]
+    #[qov(spring r#gen body -- r#in)]
+    #[qov(damper r#type body -- r#in)]
+    #[qov(output r#if = acceleration(body))]
+    struct Derived {
+        #[qov(40 kg)]
+        r#fn: f64,
+        #[qov(20000 N/m)]
+        r#gen: f64,
+        #[qov(1500 N*s/m)]
+        r#type: f64,
+    }
+
+    #[test]
+    fn parameters_named_after_rust_keywords_compile_and_give_the_runtime_numbers() {
+        let reference = Reference::new(
+            "keywords.qov",
+            Keywords::SOURCE,
+            Controller::skyhook(3000.0),
+        );
+        check_generated!(Keywords, &reference, rates);
+        // The fields: raw where Rust has a raw form, `NAME_` where it has none; the names are the
+        // parameters' own everywhere else.
+        let mut p = Keywords::default();
+        assert_eq!(
+            (p.self_, p.r#gen, p.r#type, p.Self_, p.crate_, p.super_),
+            (400.0, 20000.0, 1500.0, 180000.0, 200.0, 5000.0)
+        );
+        assert_eq!((p.__, p.r#move, p.r#union), (1.0, 1.0, 1.0));
+        p.set("self", 450.0).expect("a mass");
+        p.set("gen", 21000.0).expect("a stiffness");
+        assert!(
+            p.set("type", -1.0).is_err(),
+            "a damping coefficient is not negative"
+        );
+        assert_eq!((p.self_, p.r#gen), (450.0, 21000.0));
+        let json = serde_json::to_string(&p).expect("serialises");
+        assert!(
+            json.contains("\"self\":450.0") && json.contains("\"gen\":21000.0"),
+            "{json}"
+        );
+        assert!(
+            json.contains("\"Self\":") && json.contains("\"_\":") && !json.contains("self_"),
+            "{json}"
+        );
+        assert_eq!(Keywords::PARAMETER_NAMES[..3], ["self", "gen", "type"]);
+        assert_eq!(Keywords::STATE_NAMES, ["let", "let_dot", "for", "for_dot"]);
+
+        let text = "model derived\nparam fn = 40 kg\nparam gen = 20000 N/m\nparam type = 1500 N*s/m\n\
+                    mass body dof = z mass = fn\nroad in\nspring gen body -- in\ndamper type body -- in\n\
+                    output if = acceleration(body)\n";
+        check_generated!(
+            Derived,
+            &Reference::new("derived.qov", text, Controller::passive()),
+            rates
+        );
     }
 }

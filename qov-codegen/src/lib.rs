@@ -65,6 +65,18 @@ pub enum CodegenError {
         /// The name.
         name: String,
     },
+    /// A parameter that cannot be a field (`self`) is written `NAME_`, and another parameter has that name.
+    #[error(
+        "the parameter `{name}` is the Rust field `{field}` (`{name}` cannot be a field name), and another parameter is called `{other}`; rename one of them"
+    )]
+    RenamedFieldTaken {
+        /// The parameter's name.
+        name: String,
+        /// Its field's name.
+        field: String,
+        /// The other parameter.
+        other: String,
+    },
     /// The type name is not a Rust identifier.
     #[error("`{name}` is not a valid Rust type name")]
     BadTypeName {

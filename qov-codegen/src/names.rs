@@ -28,22 +28,69 @@ pub fn type_name(model_name: &str) -> String {
     if out.chars().next().is_none_or(|c| c.is_ascii_digit()) {
         out.insert_str(0, "Model");
     }
+    // `self` would give `Self`, which no type can be called.
+    if out == "Self" {
+        out.push_str("Model");
+    }
     out
 }
 
-/// A field identifier for a parameter, raw (`r#type`) when the name is a Rust keyword.
+/// The keywords of every Rust edition up to 2024 that a raw identifier can stand for (`r#type`,
+/// `r#gen`): the strict keywords, and the reserved ones of 2015, 2018 and 2024.
+const RAW_KEYWORDS: &[&str] = &[
+    "as", "async", "await", "break", "const", "continue", "dyn", "else", "enum", "extern", "false",
+    "fn", "for", "if", "impl", "in", "let", "loop", "match", "mod", "move", "mut", "pub", "ref",
+    "return", "static", "struct", "trait", "true", "type", "unsafe", "use", "where", "while",
+    "abstract", "become", "box", "do", "final", "gen", "macro", "override", "priv", "try",
+    "typeof", "unsized", "virtual", "yield",
+];
+
+/// The names no identifier can be, even raw; a parameter of such a name is the field `NAME_`.
+const UNRAW_KEYWORDS: &[&str] = &["self", "Self", "super", "crate", "_"];
+
+/// The Rust field name of a parameter: the name itself, raw (`r#gen`) when it is a keyword of any
+/// edition, `NAME_` for `self`, `Self`, `super`, `crate` and `_`, which cannot be raw.
 pub(crate) fn field(name: &str) -> Result<Ident, CodegenError> {
+    if UNRAW_KEYWORDS.contains(&name) {
+        return Ok(Ident::new(&format!("{name}_"), Span::call_site()));
+    }
+    if RAW_KEYWORDS.contains(&name) {
+        return Ok(Ident::new_raw(name, Span::call_site()));
+    }
     if syn::parse_str::<Ident>(name).is_ok() {
         return Ok(Ident::new(name, Span::call_site()));
     }
-    if matches!(name, "self" | "Self" | "super" | "crate" | "_")
-        || !name.chars().all(|c| c.is_alphanumeric() || c == '_')
-    {
-        return Err(CodegenError::BadIdentifier {
-            name: name.to_string(),
-        });
+    Err(CodegenError::BadIdentifier {
+        name: name.to_string(),
+    })
+}
+
+/// Whether a parameter's field is not its own name (`self` is the field `self_`), so that serde must
+/// be told the name.
+pub(crate) fn renamed(name: &str) -> bool {
+    UNRAW_KEYWORDS.contains(&name)
+}
+
+/// The fields of the parameters, in order; an error when a renamed one (`self` -> `self_`) meets a
+/// parameter of that name.
+fn fields(model: &Model) -> Result<Vec<Ident>, CodegenError> {
+    let fields: Vec<Ident> = model
+        .parameters
+        .iter()
+        .map(|p| field(&p.name))
+        .collect::<Result<_, _>>()?;
+    for (p, f) in model.parameters.iter().zip(&fields) {
+        if renamed(&p.name)
+            && let Some(other) = model.parameters.iter().find(|q| q.name == f.to_string())
+        {
+            return Err(CodegenError::RenamedFieldTaken {
+                name: p.name.clone(),
+                field: f.to_string(),
+                other: other.name.clone(),
+            });
+        }
     }
-    Ok(Ident::new_raw(name, Span::call_site()))
+    Ok(fields)
 }
 
 /// The names and sizes shared by every generated item of one model.
@@ -89,11 +136,7 @@ impl Names {
         if syn::parse_str::<Ident>(&type_text).is_err() {
             return Err(CodegenError::BadTypeName { name: type_text });
         }
-        let fields = model
-            .parameters
-            .iter()
-            .map(|p| field(&p.name))
-            .collect::<Result<_, _>>()?;
+        let fields = fields(model)?;
         let (ns, nc, nr, no) = (
             sys.states.len(),
             sys.controls.len(),
@@ -135,9 +178,38 @@ mod tests {
     }
 
     #[test]
-    fn keyword_parameters_become_raw_fields() {
-        assert_eq!(field("type").unwrap().to_string(), "r#type");
-        assert!(field("self").is_err());
-        assert_eq!(field("k1").unwrap().to_string(), "k1");
+    fn keyword_parameters_become_raw_or_renamed_fields() {
+        for (name, expected) in [
+            ("type", "r#type"),
+            ("gen", "r#gen"),
+            ("move", "r#move"),
+            ("fn", "r#fn"),
+            ("async", "r#async"),
+            ("try", "r#try"),
+            ("self", "self_"),
+            ("Self", "Self_"),
+            ("crate", "crate_"),
+            ("super", "super_"),
+            ("_", "__"),
+            ("k1", "k1"),
+            ("union", "union"),
+        ] {
+            assert_eq!(field(name).unwrap().to_string(), expected, "{name}");
+        }
+        assert!(field("k-1").is_err());
+        assert_eq!(type_name("self"), "SelfModel");
+        assert_eq!(type_name("type"), "Type");
+    }
+
+    #[test]
+    fn a_renamed_field_taken_by_another_parameter_is_an_error() {
+        let text = "model m\nparam self = 10 kg\nparam self_ = 1000 N/m\nmass a dof = z mass = self\n\
+                    spring self_ a -- ground\n";
+        let model = qov_core::load("m", text).unwrap_or_else(|d| panic!("{}", d.render()));
+        let e = fields(&model).unwrap_err();
+        assert_eq!(
+            e.to_string(),
+            "the parameter `self` is the Rust field `self_` (`self` cannot be a field name), and another parameter is called `self_`; rename one of them"
+        );
     }
 }

@@ -1,7 +1,7 @@
 //! The parameter struct: its definition, defaults, constants, and setting and checking values by name.
 
 use crate::Options;
-use crate::names::{Names, name_array};
+use crate::names::{Names, name_array, renamed};
 use crate::tokens::f64_lit;
 use proc_macro2::{Literal, TokenStream};
 use qov_core::assembly::SymbolicSystem;
@@ -31,7 +31,10 @@ pub(crate) fn struct_item(model: &Model, names: &Names, options: &Options) -> To
             p.description.clone().unwrap_or_else(|| p.name.clone()),
             p.unit_text
         );
-        quote!(#[doc = #d])
+        // A renamed field (`self` as `self_`) keeps the parameter's name in serialised parameters.
+        let name = &p.name;
+        let rename = renamed(name).then(|| quote!(#[serde(rename = #name)]));
+        quote!(#[doc = #d] #rename)
     });
     let serde_crate = format!("{}::serde", core.to_string().replace(' ', ""));
     let doc = format!(" {description}");

@@ -24,8 +24,15 @@ pub(crate) fn rust_expr(e: &SymExpr, base: &TokenStream) -> TokenStream {
             .unwrap_or_else(|_| s.to_string());
         format!("{base}.{f}")
     });
-    // The printer emits only numbers, `+ - * /`, parentheses and field paths, all valid Rust.
-    text.parse().unwrap_or_else(|_| quote!(::core::f64::NAN))
+    // The printer emits only numbers, `+ - * /`, parentheses and field paths, all valid Rust; were it
+    // not so, the generated code fails to compile here rather than compute something else.
+    text.parse().unwrap_or_else(|_| {
+        let message = format!(
+            "qov could not write the coefficient `{}` as Rust",
+            e.to_text()
+        );
+        quote!(::core::compile_error!(#message))
+    })
 }
 
 /// Whether `tokens` contain the identifier `name`, at any depth.
