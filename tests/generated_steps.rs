@@ -74,7 +74,7 @@ impl Reference {
                 integrator,
             };
             let run = plant
-                .simulate(Road::bump(), controller.clone(), options)
+                .simulate(Road::bump(), controller, options)
                 .expect("the run-time run");
             assert_eq!(
                 run.engine(),
@@ -472,5 +472,29 @@ mod keywords {
             &Reference::new("derived.qov", text, Controller::passive()),
             rates
         );
+    }
+}
+
+mod body_on_springs {
+    use super::*;
+
+    qov::model!("tests/generated/body-on-springs.qov");
+
+    #[test]
+    fn a_pitching_rolling_body_on_springs_to_roads_at_lever_arms_agrees_with_the_runtime_path() {
+        let reference = Reference::new(
+            "body-on-springs.qov",
+            BodyOnSprings::SOURCE,
+            Controller::skyhook(1500.0),
+        );
+        // Springs reach the roads through lever arms; road velocities enter an output only.
+        let symbolic = reference.plant.symbolic();
+        assert_eq!(symbolic.bw_rate.nonzero_count(), 0);
+        assert!(
+            symbolic.bw.nonzero_count() >= 6,
+            "roads on pitch, roll and heave"
+        );
+        assert!(symbolic.dw_rate.nonzero_count() > 0);
+        check_generated!(BodyOnSprings, &reference, no_rates);
     }
 }

@@ -81,7 +81,7 @@ fn fields(model: &Model) -> Result<Vec<Ident>, CodegenError> {
         .collect::<Result<_, _>>()?;
     for (p, f) in model.parameters.iter().zip(&fields) {
         if renamed(&p.name)
-            && let Some(other) = model.parameters.iter().find(|q| q.name == f.to_string())
+            && let Some(other) = model.parameters.iter().find(|q| *f == q.name)
         {
             return Err(CodegenError::RenamedFieldTaken {
                 name: p.name.clone(),
