@@ -17,6 +17,12 @@ use proc_macro::TokenStream;
 /// `Default` from the file), its constants and matrices, and `Quarter2DofSystem` with a
 /// straight-line, allocation-free derivative. `qov::model!("file.qov", name = MyCar)` names the type.
 /// Errors in the file become compile errors quoting the file's line and column.
+///
+/// A parameter named after a Rust keyword of any edition is a raw field (`r#type`, `r#gen`); `self`,
+/// `Self`, `super`, `crate` and `_`, which have no raw form, are the fields `self_`, `Self_`, ... (their
+/// names stay the parameters' own in `set`, `PARAMETER_NAMES` and serialised values). Where road
+/// velocities enter the derivative (a damper ends on a road; `ROAD_RATES`), `derivative`, `rk4_step`
+/// and `...Rk4::step` take them as an argument and `rk4_affine` is not generated.
 #[proc_macro]
 pub fn model(input: TokenStream) -> TokenStream {
     let input = syn::parse_macro_input!(input as file::ModelInput);
