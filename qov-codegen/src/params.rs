@@ -1,7 +1,7 @@
 //! The parameter struct: its definition, defaults, constants, and setting and checking values by name.
 
 use crate::Options;
-use crate::names::{Names, name_array};
+use crate::names::{Names, name_array, renamed};
 use crate::tokens::f64_lit;
 use proc_macro2::{Literal, TokenStream};
 use qov_core::assembly::SymbolicSystem;
@@ -31,7 +31,10 @@ pub(crate) fn struct_item(model: &Model, names: &Names, options: &Options) -> To
             p.description.clone().unwrap_or_else(|| p.name.clone()),
             p.unit_text
         );
-        quote!(#[doc = #d])
+        // A renamed field (`self` as `self_`) keeps the parameter's name in serialised parameters.
+        let name = &p.name;
+        let rename = renamed(name).then(|| quote!(#[serde(rename = #name)]));
+        quote!(#[doc = #d] #rename)
     });
     let serde_crate = format!("{}::serde", core.to_string().replace(' ', ""));
     let doc = format!(" {description}");
@@ -82,6 +85,7 @@ pub(crate) fn constants(
         ..
     } = names;
     let n_params = Literal::usize_unsuffixed(fields.len());
+    let rates = names.rates;
     let dofs = Literal::usize_unsuffixed(model.dof_count());
     let param_names = model.parameters.iter().map(|p| &p.name);
     let state_names = name_array(&sys.states);
@@ -109,6 +113,9 @@ pub(crate) fn constants(
         pub const OUTPUTS: usize = #no_l;
         /// Number of parameters.
         pub const PARAMETERS: usize = #n_params;
+        /// Whether road velocities enter the derivative (a damper ends on a road): then the RK4 steps
+        /// (`rk4_step`, `...Rk4::step`) and `derivative` take them, and `rk4_affine` is not generated.
+        pub const ROAD_RATES: bool = #rates;
         /// State names in order.
         pub const STATE_NAMES: [&'static str; #ns_l] = #state_names;
         /// Control input names in order.
