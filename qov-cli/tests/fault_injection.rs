@@ -363,8 +363,8 @@ fn a_killed_sim_leaves_the_old_or_the_new_folder_whole() {
     check(Case {
         label: "sim --out",
         target: "run",
-        new: words("sim quarter-2dof --duration 0.4 --out run"),
-        old: Some(words("sim quarter-2dof --duration 0.2 --out run")),
+        new: words("sim quarter-2dof --duration 0.8 --out run"),
+        old: Some(words("sim quarter-2dof --duration 0.6 --out run")),
         instants: instants(),
         next_run_each: true,
     });
@@ -387,9 +387,9 @@ fn a_killed_sweep_leaves_the_old_or_the_new_file_whole() {
     check(Case {
         label: "sweep --out",
         target: "study.csv",
-        new: words("sweep quarter-2dof --vary ksp=15000:30000:24 --duration 0.5 --out study.csv"),
+        new: words("sweep quarter-2dof --vary ksp=15000:30000:24 --duration 0.8 --out study.csv"),
         old: Some(words(
-            "sweep quarter-2dof --vary ksp=15000:30000:3 --duration 0.5 --out study.csv",
+            "sweep quarter-2dof --vary ksp=15000:30000:3 --duration 0.8 --out study.csv",
         )),
         instants: instants(),
         next_run_each: true,

@@ -56,7 +56,7 @@ const SWEEP: [&str; 4] = ["sweep", "quarter-2dof", "--vary", "ksp=15000:30000:2"
 
 fn sweep_to(out: &Path, extra: &[&str]) -> Vec<String> {
     let mut v: Vec<String> = SWEEP.iter().map(|a| a.to_string()).collect();
-    v.extend(["--duration".into(), "0.2".into(), "--out".into(), s(out)]);
+    v.extend(["--duration".into(), "0.6".into(), "--out".into(), s(out)]);
     v.extend(extra.iter().map(|a| a.to_string()));
     v
 }
@@ -96,7 +96,7 @@ fn a_report_into_a_users_folder_deletes_nothing() {
 #[test]
 fn a_user_file_in_a_sim_or_freq_folder_survives() {
     let dir = tempfile::tempdir().unwrap();
-    for (command, extra) in [("sim", "--duration=0.1"), ("freq", "--points=5")] {
+    for (command, extra) in [("sim", "--duration=0.6"), ("freq", "--points=5")] {
         let out = dir.path().join(command);
         fs::create_dir(&out).unwrap();
         fs::write(out.join("notes.txt"), "mine").unwrap();
@@ -155,8 +155,8 @@ fn sim_and_freq_never_leave_a_new_csv_beside_an_old_json() {
             "sim",
             "timeseries.csv",
             "metrics.json",
-            "--duration=0.1",
-            "--duration=0.2",
+            "--duration=0.6",
+            "--duration=0.7",
         ),
         (
             "freq",
@@ -225,7 +225,7 @@ fn an_input_is_never_written_over() {
         let e = fails(&[
             "sim",
             &s(&model),
-            "--duration=0.1",
+            "--duration=0.6",
             "--out",
             &s(dir.path()),
             "--force",
@@ -328,7 +328,7 @@ fn a_symbolic_link_at_out_is_followed_and_kept() {
     ok(&[
         "sim",
         "quarter-2dof",
-        "--duration=0.1",
+        "--duration=0.6",
         "--out",
         &s(&real_dir),
     ]);
@@ -336,7 +336,7 @@ fn a_symbolic_link_at_out_is_followed_and_kept() {
     ok(&[
         "sim",
         "quarter-2dof",
-        "--duration=0.2",
+        "--duration=0.7",
         "--out",
         &s(&link_dir),
     ]);
@@ -367,7 +367,7 @@ fn files_get_the_umasks_permissions_and_a_replaced_file_keeps_its_mode() {
     ok(&refs(&sweep_to(&b, &["--shard", "2/2"])));
     ok(&["sweep", "--merge", &s(&a), &s(&b), "--out", &s(&merged)]);
     let out = dir.path().join("run");
-    ok(&["sim", "quarter-2dof", "--duration=0.1", "--out", &s(&out)]);
+    ok(&["sim", "quarter-2dof", "--duration=0.6", "--out", &s(&out)]);
     let m = dir.path().join("model.m");
     ok(&["export", "quarter-2dof", "--to", "octave", "--out", &s(&m)]);
     for p in [
@@ -396,7 +396,7 @@ fn files_get_the_umasks_permissions_and_a_replaced_file_keeps_its_mode() {
 fn a_dash_is_stdout_for_a_single_stream_and_refused_for_a_folder() {
     let dir = tempfile::tempdir().unwrap();
     for args in [
-        &["sim", "quarter-2dof", "--duration=0.1", "--out", "-"][..],
+        &["sim", "quarter-2dof", "--duration=0.6", "--out", "-"][..],
         &["freq", "quarter-2dof", "--points=5", "--out", "-"],
         &[
             "freq",
@@ -458,9 +458,9 @@ fn temporary_files_of_killed_runs_are_removed_by_the_next_run() {
     assert_eq!(names(dir.path()), ["study.csv"]);
     // In a sim folder: the earlier version's temporary files go with the previous output.
     let out = dir.path().join("run");
-    ok(&["sim", "quarter-2dof", "--duration=0.1", "--out", &s(&out)]);
+    ok(&["sim", "quarter-2dof", "--duration=0.6", "--out", &s(&out)]);
     fs::write(out.join(".qov-sim-Xy12.tmp"), "half").unwrap();
-    let o = qov(&["sim", "quarter-2dof", "--duration=0.1", "--out", &s(&out)]);
+    let o = qov(&["sim", "quarter-2dof", "--duration=0.6", "--out", &s(&out)]);
     assert!(o.status.success());
     assert!(String::from_utf8_lossy(&o.stderr).contains(".qov-sim-Xy12.tmp"));
     assert_eq!(names(&out), ["metrics.json", "timeseries.csv"]);
@@ -474,9 +474,9 @@ fn a_sweep_without_out_streams_its_rows() {
             "sweep",
             "quarter-2dof",
             "--vary",
-            "ksp=15000:30000:200000",
+            "ksp=15000:30000:n=200000",
             "--duration",
-            "0.05",
+            "0.6",
         ])
         .stdin(Stdio::null())
         .stdout(Stdio::piped())
