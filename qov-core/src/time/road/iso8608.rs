@@ -70,6 +70,8 @@ impl RoadClass {
 pub const ISO8608_N0: f64 = 0.1;
 /// The waviness of ISO 8608's fitted PSD.
 pub const ISO8608_WAVINESS: f64 = 2.0;
+/// The most samples (length / spacing) a sampled ISO 8608 profile may have.
+pub const ISO8608_MAX_SAMPLES: f64 = 5e7;
 
 /// SplitMix64 (Steele, Lea and Flood 2014): a tiny, fully specified generator, so a seed gives the same
 /// road on every platform and every version of qov (a library generator's stream may change between
@@ -202,12 +204,14 @@ impl Iso8608 {
             self.taper >= 0.0,
             "at least 0 (m)",
         )?;
-        if (self.length / self.spacing) > 5e7 {
-            return Err(RoadError::InvalidParameter {
+        let samples = self.length / self.spacing;
+        if samples > ISO8608_MAX_SAMPLES {
+            return Err(RoadError::TooManySamples {
                 road: "iso8608",
-                name: "length",
-                value: self.length,
-                requirement: "at most 5e7 samples long (length / spacing)",
+                length: self.length,
+                spacing: self.spacing,
+                samples,
+                max: ISO8608_MAX_SAMPLES,
             });
         }
         Ok(())
@@ -281,5 +285,42 @@ impl Iso8608 {
             self.spacing,
             heights,
         )
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_profile_of_too_many_samples_names_the_count_and_the_limit() {
+        let road = Iso8608 {
+            spacing: 1e-9,
+            ..Iso8608::default()
+        };
+        let e = road.table().unwrap_err();
+        assert_eq!(
+            e,
+            RoadError::TooManySamples {
+                road: "iso8608",
+                length: 200.0,
+                spacing: 1e-9,
+                samples: 200.0 / 1e-9,
+                max: ISO8608_MAX_SAMPLES,
+            }
+        );
+        let text = e.to_string();
+        // The count is length / spacing, not the length in metres.
+        assert!(text.contains("2.000e11 samples"), "{text}");
+        assert!(text.contains("limit of 5e7"), "{text}");
+        assert!(text.contains("`spacing`"), "{text}");
+        // Under the limit it is accepted (and not sampled here: only the check is under test).
+        let at_limit = Iso8608 {
+            length: 1000.0,
+            spacing: 2.5e-5,
+            n_max: 2.83,
+            ..Iso8608::default()
+        };
+        assert!(at_limit.validate().is_ok());
     }
 }

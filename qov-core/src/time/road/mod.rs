@@ -11,7 +11,7 @@ mod profile;
 mod table;
 
 pub use input::RoadInput;
-pub use iso8608::{ISO8608_N0, ISO8608_WAVINESS, Iso8608, RoadClass, SplitMix64};
+pub use iso8608::{ISO8608_MAX_SAMPLES, ISO8608_N0, ISO8608_WAVINESS, Iso8608, RoadClass, SplitMix64};
 pub use profile::{Bump, Chirp, Profile, Sine, Step, Transient};
 pub use table::{Axis, Table};
 
@@ -50,6 +50,22 @@ pub enum RoadError {
         line: usize,
         /// What is wrong.
         message: String,
+    },
+    /// A sampled profile would have more samples than the limit.
+    #[error(
+        "road `{road}`: a length of {length} m at a spacing of {spacing} m is {samples:.3e} samples, more than the limit of {max:.0e}; use a larger `spacing` or a shorter `length`"
+    )]
+    TooManySamples {
+        /// The kind of road.
+        road: &'static str,
+        /// The profile's length, m.
+        length: f64,
+        /// The distance between samples, m.
+        spacing: f64,
+        /// length / spacing.
+        samples: f64,
+        /// The most samples a profile may have.
+        max: f64,
     },
     /// A road channel's delay is not a finite, non-negative time.
     #[error(
