@@ -2,6 +2,11 @@
 
 use super::FrequencyError;
 
+/// The highest frequency (Hz) a response is computed at: up to it the solve's squares of `2 pi f` and of
+/// the matrix entries stay far inside f64's range; beyond it they overflow and the response would not be a
+/// number.
+pub const MAX_FREQUENCY_HZ: f64 = 1e100;
+
 /// How the points of a frequency grid are spaced.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Spacing {
@@ -32,6 +37,12 @@ pub fn grid(
         return Err(FrequencyError::Grid(format!(
             "the lower frequency must be below the upper one, found {from} to {to} Hz"
         )));
+    }
+    if to > MAX_FREQUENCY_HZ {
+        return Err(FrequencyError::AboveLimit {
+            value: to,
+            max: MAX_FREQUENCY_HZ,
+        });
     }
     if points < 2 {
         return Err(FrequencyError::Grid(format!(
@@ -67,10 +78,42 @@ pub fn grid(
     })
 }
 
-/// Checks a list of frequencies: each finite and non-negative.
+/// Checks a list of frequencies: each finite, non-negative and at most [`MAX_FREQUENCY_HZ`].
 pub fn check_frequencies(frequencies: &[f64]) -> Result<(), FrequencyError> {
-    match frequencies.iter().find(|f| !f.is_finite() || **f < 0.0) {
-        Some(&value) => Err(FrequencyError::BadFrequency { value }),
+    if let Some(&value) = frequencies.iter().find(|f| !f.is_finite() || **f < 0.0) {
+        return Err(FrequencyError::BadFrequency { value });
+    }
+    match frequencies.iter().find(|f| **f > MAX_FREQUENCY_HZ) {
+        Some(&value) => Err(FrequencyError::AboveLimit {
+            value,
+            max: MAX_FREQUENCY_HZ,
+        }),
         None => Ok(()),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_frequency_beyond_the_limit_is_refused_with_the_limit() {
+        assert!(check_frequencies(&[0.0, 1.0, MAX_FREQUENCY_HZ]).is_ok());
+        for value in [1e101, 1e308] {
+            let e = check_frequencies(&[1.0, value]).unwrap_err();
+            assert_eq!(
+                e,
+                FrequencyError::AboveLimit {
+                    value,
+                    max: MAX_FREQUENCY_HZ
+                }
+            );
+            let text = e.to_string();
+            assert!(text.contains("1e100 Hz") && !text.contains("resonance"), "{text}");
+        }
+        assert!(matches!(
+            grid(1.0, 1e308, 10, Spacing::Log),
+            Err(FrequencyError::AboveLimit { .. })
+        ));
     }
 }

@@ -33,7 +33,7 @@ mod rows;
 mod solve;
 
 pub use batch::{BatchWorkspace, LANES};
-pub use grid::{Spacing, check_frequencies, grid};
+pub use grid::{MAX_FREQUENCY_HZ, Spacing, check_frequencies, grid};
 pub use linear::{InputChannel, LinearResponse, Workspace};
 pub use result::{FrequencyResponse, Transmissibility, phase_deg};
 pub use rows::OutputRow;
@@ -68,6 +68,16 @@ pub enum FrequencyError {
     BadFrequency {
         /// The value.
         value: f64,
+    },
+    /// A frequency above the highest one the response is computed at.
+    #[error(
+        "frequency {value:e} Hz is above {max:e} Hz, the highest at which the response is computed (beyond it 2*pi*f squared overflows f64); use a lower frequency"
+    )]
+    AboveLimit {
+        /// The value.
+        value: f64,
+        /// The limit, [`MAX_FREQUENCY_HZ`].
+        max: f64,
     },
     /// jw is an eigenvalue of A (an undamped model exactly at resonance): the response is infinite.
     #[error(
