@@ -348,7 +348,12 @@ fn bench(c: &mut Criterion) {
     let eigenvalues = best_of(3, || {
         matrices
             .iter()
-            .map(|a| rk4_largest_stable_dt(a).map_or(0.0, |l| l.largest_stable_dt))
+            .map(|a| {
+                rk4_largest_stable_dt(a)
+                    .ok()
+                    .flatten()
+                    .map_or(0.0, |l| l.largest_stable_dt)
+            })
             .sum()
     }) / matrices.len() as f64;
     // The batched kernel, side by side with the scalar runs above.

@@ -377,9 +377,10 @@ fn a_run_going_non_finite_is_handed_back_and_the_others_are_kept() {
         seed: 7,
     };
     let mut lanes = lanes(&model, &case);
-    // A tyre so stiff that the hold discretisation's matrix exponential overflows.
+    // A tyre so stiff that the hold discretisation's matrix exponential overflows (its entries still
+    // within the range the numeric check takes).
     let mut params = ParameterSet::defaults(&model);
-    params.set(&model, "kt", 1e300).unwrap();
+    params.set(&model, "kt", 1e90).unwrap();
     lanes[1].system = RuntimeModel::new(&assemble(&model).unwrap(), &params);
     lanes[1].numeric = lanes[1].system.numeric();
     lanes[1].values = params.values().to_vec();

@@ -386,7 +386,7 @@ fn an_undamped_model_conserves_energy_and_a_damped_one_never_gains_it() {
 #[test]
 fn rk4_refuses_an_unstable_step_and_names_the_largest_stable_one() {
     let (_, rt) = build(ONE_DOF);
-    let limit = rk4_largest_stable_dt(&rt.numeric().a).unwrap();
+    let limit = rk4_largest_stable_dt(&rt.numeric().a).unwrap().unwrap();
     // The eigenvalues are -zeta w +- i w sqrt(1 - zeta^2): |lambda| = w.
     let angle = limit.eigenvalue.im.atan2(limit.eigenvalue.re);
     let expected = rk4_stability_radius(angle).unwrap() / W1;
@@ -453,6 +453,7 @@ fn the_rk4_step_check_decides_as_the_eigenvalues_do() {
     cases.push(rt.numeric().a);
     for a in &cases {
         let limit = rk4_largest_stable_dt(a)
+            .expect("the entries are in range")
             .expect("damped modes limit the step")
             .largest_stable_dt;
         let radius = a

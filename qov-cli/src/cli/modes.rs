@@ -36,13 +36,14 @@ pub fn run(args: ModesArgs) -> Result<String, CliError> {
         args.parameters.params.as_deref(),
         &args.parameters.set,
     )?;
-    let numeric = NumericSystem::new(loaded.symbolic(), &params);
-    let modes = modal::analyse(&numeric).map_err(|e| {
+    let refused = |e: &dyn std::fmt::Display| {
         CliError::Invalid(format!(
             "cannot compute the modes of `{}`: {e}",
             loaded.model().name
         ))
-    })?;
+    };
+    let numeric = NumericSystem::checked(loaded.symbolic(), &params).map_err(|e| refused(&e))?;
+    let modes = modal::analyse(&numeric).map_err(|e| refused(&e))?;
     Ok(match args.format {
         Format::Json => super::json::to_string(&json_value(&loaded.model().name, &params, &modes))?,
         Format::Text => text(&loaded.model().name, &modes),

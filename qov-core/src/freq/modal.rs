@@ -16,22 +16,16 @@
 //! does.)
 
 use crate::system::NumericSystem;
+use crate::system::numeric::{NumericError, check_matrix};
 use nalgebra::{Complex, DMatrix, DVector, SVD, Schur};
 use std::f64::consts::PI;
 
 /// Why the modes could not be computed.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum ModalError {
-    /// A has an entry that is not a finite number (a parameter set to NaN or infinity).
-    #[error(
-        "the state matrix has a non-finite entry at ({row}, {col}); check the parameter values"
-    )]
-    NonFinite {
-        /// Row, 0-based.
-        row: usize,
-        /// Column, 0-based.
-        col: usize,
-    },
+    /// The numbers of the state space cannot be computed with, or its passive plant is not stable.
+    #[error(transparent)]
+    Numbers(#[from] NumericError),
     /// The Schur iteration did not converge.
     #[error("the eigenvalue iteration did not converge for a {size} x {size} state matrix")]
     NoConvergence {
@@ -113,8 +107,10 @@ pub fn analyse(system: &NumericSystem) -> Result<Modes, ModalError> {
     if !states.is_multiple_of(2) {
         return Err(ModalError::OddStateCount { states });
     }
+    system.check()?;
     let dofs: Vec<String> = system.states.iter().step_by(2).cloned().collect();
     let pairs = eigenpairs(&system.a)?;
+    check_pairs(&pairs, &dofs, resolution(&system.a))?;
     let mut modes = Vec::new();
     let mut overdamped = Vec::new();
     for (lambda, v) in pairs {
@@ -182,9 +178,92 @@ fn argmax_norm(v: &[Complex<f64>]) -> usize {
 /// All eigenvalues of a real square matrix, conjugate pairs adjacent (positive imaginary part first),
 /// from the real Schur form of the balanced matrix. Real eigenvalues have an imaginary part of exactly 0.
 pub fn eigenvalues(a: &DMatrix<f64>) -> Result<Vec<Complex<f64>>, ModalError> {
-    check_finite(a)?;
+    Ok(checked_eigenvalues(a)?)
+}
+
+/// [`eigenvalues`], its error the numeric one: an entry out of range, or the iteration's bound reached.
+pub(crate) fn checked_eigenvalues(a: &DMatrix<f64>) -> Result<Vec<Complex<f64>>, NumericError> {
+    check_matrix("A", a, &[], &[])?;
     let (balanced, _) = balance(a);
     schur_eigenvalues(&balanced)
+}
+
+/// How far from zero (1/s) an eigenvalue of `a` must be to be told from the rounding of the others: a
+/// thousand times the backward error `eps ||A_b||` of the Schur iteration on the balanced matrix.
+pub fn resolution(a: &DMatrix<f64>) -> f64 {
+    let (balanced, _) = balance(a);
+    1e3 * f64::EPSILON * balanced.norm()
+}
+
+/// The tolerance (1/s) on the real part of an eigenvalue `lambda` of a stable matrix: the resolution
+/// and a relative part for the rounding of `lambda` itself.
+fn growth_tolerance(lambda: Complex<f64>, resolution: f64) -> f64 {
+    resolution + 1e-9 * lambda.norm()
+}
+
+/// Checks that a passive plant's eigenpairs are those of a stable system whose every mode is resolved:
+/// no eigenvalue with a real part above its tolerance, none within the resolution of zero. `dofs` names
+/// the DOFs (states two per DOF).
+fn check_pairs(pairs: &[Eigenpair], dofs: &[String], resolution: f64) -> Result<(), NumericError> {
+    let dof = |v: &[Complex<f64>]| {
+        let displacement: Vec<Complex<f64>> = v.iter().step_by(2).copied().collect();
+        dofs.get(argmax_norm(&displacement))
+            .cloned()
+            .unwrap_or_default()
+    };
+    // The growing modes first: they are the worse news, and each one is also unresolved when small.
+    for (lambda, v) in pairs {
+        let tolerance = growth_tolerance(*lambda, resolution);
+        if lambda.re > tolerance {
+            return Err(NumericError::Unstable {
+                eigenvalue: *lambda,
+                dof: dof(v),
+                tolerance,
+            });
+        }
+    }
+    for (lambda, v) in pairs {
+        if lambda.norm() <= resolution {
+            return Err(NumericError::Unresolved {
+                eigenvalue: *lambda,
+                dof: dof(v),
+                resolution,
+            });
+        }
+    }
+    Ok(())
+}
+
+/// Checks that the passive plant of `system` (its A: actuator forces are inputs, no controller) is stable
+/// and its every mode resolved, as [`analyse`] does; the error names the mode's eigenvalue and DOF.
+pub fn check_stability(system: &NumericSystem) -> Result<(), NumericError> {
+    system.check()?;
+    let a = &system.a;
+    let resolution = resolution(a);
+    let values = checked_eigenvalues(a)?;
+    let bad = values
+        .iter()
+        .any(|l| l.re > growth_tolerance(*l, resolution) || l.norm() <= resolution);
+    if !bad || system.states.len() % 2 != 0 {
+        return Ok(());
+    }
+    // Only now the eigenvectors, for the DOF the offending mode lives on.
+    let dofs: Vec<String> = system.states.iter().step_by(2).cloned().collect();
+    let pairs = eigenpairs(a).map_err(|e| match e {
+        ModalError::Numbers(n) => n,
+        _ => NumericError::NoConvergence {
+            routine: "the eigenvector computation (SVD)",
+            size: a.nrows(),
+            iterations: iteration_bound(a.nrows()),
+        },
+    })?;
+    check_pairs(&pairs, &dofs, resolution)
+}
+
+/// The iteration bound of the Schur and SVD iterations for an `n` x `n` matrix (they take a few
+/// iterations per eigenvalue when they converge).
+pub fn iteration_bound(n: usize) -> usize {
+    1000 * n.max(10)
 }
 
 /// An eigenvalue and its eigenvector over the states.
@@ -193,7 +272,7 @@ pub type Eigenpair = (Complex<f64>, Vec<Complex<f64>>);
 /// Every eigenvalue with a non-negative imaginary part (one of each conjugate pair, every real one), with
 /// its eigenvector (unit 2-norm, arbitrary phase), over the state vector of `a`.
 pub fn eigenpairs(a: &DMatrix<f64>) -> Result<Vec<Eigenpair>, ModalError> {
-    check_finite(a)?;
+    check_matrix("A", a, &[], &[])?;
     let n = a.nrows();
     if n == 0 {
         return Ok(Vec::new());
@@ -220,7 +299,7 @@ pub fn eigenpairs(a: &DMatrix<f64>) -> Result<Vec<Eigenpair>, ModalError> {
         for k in 0..n {
             shifted[(k, k)] -= centre;
         }
-        let svd = SVD::try_new(shifted, false, true, f64::EPSILON, 1000 * n.max(10))
+        let svd = SVD::try_new(shifted, false, true, f64::EPSILON, iteration_bound(n))
             .ok_or(ModalError::NoConvergence { size: n })?;
         let v_t = svd
             .v_t
@@ -261,17 +340,6 @@ pub fn eigenpairs(a: &DMatrix<f64>) -> Result<Vec<Eigenpair>, ModalError> {
     Ok(out)
 }
 
-fn check_finite(a: &DMatrix<f64>) -> Result<(), ModalError> {
-    for c in 0..a.ncols() {
-        for r in 0..a.nrows() {
-            if !a[(r, c)].is_finite() {
-                return Err(ModalError::NonFinite { row: r, col: c });
-            }
-        }
-    }
-    Ok(())
-}
-
 /// `D^-1 A D` balanced by powers of two, and the diagonal of D.
 pub(crate) fn balance(a: &DMatrix<f64>) -> (DMatrix<f64>, DVector<f64>) {
     // nalgebra's balancing squares the row and column norms: past 1e150 they overflow to infinity and
@@ -284,13 +352,18 @@ pub(crate) fn balance(a: &DMatrix<f64>) -> (DMatrix<f64>, DVector<f64>) {
     (balanced, d)
 }
 
-fn schur_eigenvalues(a: &DMatrix<f64>) -> Result<Vec<Complex<f64>>, ModalError> {
+fn schur_eigenvalues(a: &DMatrix<f64>) -> Result<Vec<Complex<f64>>, NumericError> {
     let n = a.nrows();
     if n == 0 {
         return Ok(Vec::new());
     }
-    let schur = Schur::try_new(a.clone(), f64::EPSILON, 1000 * n.max(10))
-        .ok_or(ModalError::NoConvergence { size: n })?;
+    let schur = Schur::try_new(a.clone(), f64::EPSILON, iteration_bound(n)).ok_or(
+        NumericError::NoConvergence {
+            routine: "the Schur eigenvalue iteration",
+            size: n,
+            iterations: iteration_bound(n),
+        },
+    )?;
     let (_, t) = schur.unpack();
     let mut out = Vec::with_capacity(n);
     let mut m = 0;
@@ -353,6 +426,91 @@ mod tests {
         // Independent: the 2x2 Gram matrix is far from singular.
         let g = v0.dotc(&v1).norm();
         assert!(g < 0.999, "the two vectors are parallel: |<v0, v1>| = {g}");
+    }
+
+    fn one_dof(a: DMatrix<f64>) -> NumericSystem {
+        NumericSystem {
+            states: vec!["x".into(), "x_dot".into()],
+            controls: vec![],
+            roads: vec![],
+            outputs: vec![],
+            a,
+            bu: DMatrix::zeros(2, 0),
+            bw: DMatrix::zeros(2, 0),
+            bw_rate: DMatrix::zeros(2, 0),
+            c: DMatrix::zeros(0, 2),
+            du: DMatrix::zeros(0, 0),
+            dw: DMatrix::zeros(0, 0),
+            dw_rate: DMatrix::zeros(0, 0),
+        }
+    }
+
+    #[test]
+    fn a_growing_mode_is_an_error_naming_its_eigenvalue_and_dof() {
+        // x'' - 0.5 x' + 4 x = 0: lambda = 0.25 +- j sqrt(4 - 0.0625).
+        let system = one_dof(DMatrix::from_row_slice(2, 2, &[0.0, 1.0, -4.0, 0.5]));
+        let expected = Complex::new(0.25, (4.0f64 - 0.0625).sqrt());
+        for e in [
+            analyse(&system).unwrap_err(),
+            ModalError::from(check_stability(&system).unwrap_err()),
+        ] {
+            match &e {
+                ModalError::Numbers(NumericError::Unstable {
+                    eigenvalue, dof, ..
+                }) => {
+                    assert!((eigenvalue - expected).norm() < 1e-12, "{eigenvalue}");
+                    assert_eq!(dof, "x");
+                }
+                other => panic!("{other}"),
+            }
+            assert!(e.to_string().contains("DOF `x`"), "{e}");
+        }
+        // A positive real eigenvalue: x'' - 4 x = 0, lambda = +-2.
+        let saddle = one_dof(DMatrix::from_row_slice(2, 2, &[0.0, 1.0, 4.0, 0.0]));
+        match check_stability(&saddle).unwrap_err() {
+            NumericError::Unstable { eigenvalue, .. } => {
+                assert!(
+                    (eigenvalue - Complex::new(2.0, 0.0)).norm() < 1e-12,
+                    "{eigenvalue}"
+                );
+            }
+            other => panic!("{other}"),
+        }
+    }
+
+    #[test]
+    fn stable_modes_pass_the_stability_check_undamped_ones_too() {
+        for damping in [0.0, 1.0, 4.0, 40.0] {
+            let system = one_dof(DMatrix::from_row_slice(2, 2, &[0.0, 1.0, -4.0, -damping]));
+            assert!(check_stability(&system).is_ok(), "c = {damping}");
+            assert!(analyse(&system).is_ok(), "c = {damping}");
+        }
+    }
+
+    #[test]
+    fn a_mode_within_the_rounding_of_a_is_unresolved() {
+        // Two uncoupled DOFs: one at 1e-10 rad/s, one at 1e10 rad/s. The slow mode's |lambda| is far below
+        // 1e3 eps ||A|| ~ 2e-3 1/s.
+        let mut a = DMatrix::zeros(4, 4);
+        a[(0, 1)] = 1.0;
+        a[(1, 0)] = -1e-20;
+        a[(1, 1)] = -1e-11;
+        a[(2, 3)] = 1.0;
+        a[(3, 2)] = -1e20;
+        a[(3, 3)] = -1e9;
+        let mut system = one_dof(a);
+        system.states = ["slow", "slow_dot", "fast", "fast_dot"]
+            .map(String::from)
+            .to_vec();
+        system.bu = DMatrix::zeros(4, 0);
+        system.bw = DMatrix::zeros(4, 0);
+        system.bw_rate = DMatrix::zeros(4, 0);
+        system.c = DMatrix::zeros(0, 4);
+        match check_stability(&system).unwrap_err() {
+            NumericError::Unresolved { dof, .. } => assert_eq!(dof, "slow"),
+            NumericError::Unstable { dof, .. } => assert_eq!(dof, "slow"),
+            other => panic!("{other}"),
+        }
     }
 
     #[test]

@@ -11,6 +11,7 @@ use crate::lang::diagnostic::UnknownName;
 use crate::model::ParameterError;
 use crate::model::parameter_file::ParameterFileError;
 use crate::study::sweep::SweepStudyError;
+use crate::system::numeric::NumericError;
 use crate::time::control::ControlError;
 use crate::time::controller_spec::ControllerSpecError;
 use crate::time::road::RoadError;
@@ -120,6 +121,9 @@ pub enum Error {
     /// A frequency study was refused (its input, a ratio, the criteria).
     #[error(transparent)]
     Study(#[from] StudyError),
+    /// The model's numbers at these parameter values cannot be computed with.
+    #[error(transparent)]
+    Numbers(#[from] NumericError),
     /// A parameter sweep was refused or stopped.
     #[error(transparent)]
     Sweep(#[from] SweepStudyError),

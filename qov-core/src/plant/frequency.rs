@@ -53,7 +53,7 @@ impl<R: Registry> Plant<R> {
         study: &FrequencyStudy,
         progress: Option<Progress<'_>>,
     ) -> Result<StudyResult> {
-        let numeric = self.numeric();
+        let numeric = self.checked_numeric()?;
         let mut setup = self.study_setup(study, &numeric)?;
         let mut responses = Vec::new();
         for spec in &study.controllers {
@@ -90,7 +90,7 @@ impl<R: Registry> Plant<R> {
     /// The RMS of the standard outputs on a random road from its spectral density, with their units and
     /// descriptions and the road channels.
     pub fn random_road_study(&self, road: &RoadSpectrum) -> Result<RmsStudy> {
-        let numeric = self.numeric();
+        let numeric = self.checked_numeric()?;
         let channels = RoadChannels::of(&self.model, self.params.values())?;
         let outputs = spectral::standard_outputs(&self.model, &numeric, &self.params);
         let started = Instant::now();

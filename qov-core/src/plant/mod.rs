@@ -229,6 +229,12 @@ impl<R: Registry> Plant<R> {
         NumericSystem::new(&self.system, &self.params)
     }
 
+    /// [`Plant::numeric`] after the check of its numbers ([`NumericSystem::checked`]): an error names the
+    /// entry out of range and the parameters it depends on.
+    pub fn checked_numeric(&self) -> Result<NumericSystem> {
+        Ok(NumericSystem::checked(&self.system, &self.params)?)
+    }
+
     /// The engine a time-domain run uses: the generated type for a built-in model, else the run-time evaluator.
     pub fn engine(&self) -> Engine {
         match self.source {
@@ -242,6 +248,8 @@ impl<R: Registry> Plant<R> {
     /// Runs `work` on the plant's engine: the generated type of a built-in model (its parameters applied
     /// by name), else the run-time evaluator.
     pub fn on_engine<V: Visitor>(&self, work: V) -> Result<(V::Output, Engine)> {
+        // The numbers first, named by parameter, before the work iterates on them.
+        self.checked_numeric()?;
         let mut work = Some(work);
         if let Source::Builtin(b) = self.source
             && let Some(out) = R::with_generated(b.name, self.params.iter(), Forward(&mut work))
@@ -343,7 +351,7 @@ impl<R: Registry> Plant<R> {
 
     /// Natural frequencies, damping ratios and mode shapes at the plant's parameter values.
     pub fn modes(&self) -> Result<Modes> {
-        Ok(modal::analyse(&self.numeric())?)
+        Ok(modal::analyse(&self.checked_numeric()?)?)
     }
 
     /// The exact linear response of every output to input `input` (a road or an actuator, by name) at
@@ -353,7 +361,7 @@ impl<R: Registry> Plant<R> {
         input: &str,
         frequency_hz: &[f64],
     ) -> Result<FrequencyResponse> {
-        let response = LinearResponse::new(&self.numeric())?;
+        let response = LinearResponse::new(&self.checked_numeric()?)?;
         let channel = response.input(input)?;
         Ok(response.sweep(channel, frequency_hz)?)
     }
@@ -384,7 +392,7 @@ impl<R: Registry> Plant<R> {
     /// The RMS of the standard outputs (displacements, accelerations, Wk-weighted comfort, suspension
     /// deflection, dynamic tyre load) over a random road, from its spectral density.
     pub fn random_road_rms(&self, road: &RoadSpectrum) -> Result<RmsResult> {
-        let numeric = self.numeric();
+        let numeric = self.checked_numeric()?;
         let outputs = spectral::standard_outputs(&self.model, &numeric, &self.params);
         let channels = RoadChannels::of(&self.model, self.params.values())?;
         Ok(spectral::rms(

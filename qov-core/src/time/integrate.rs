@@ -19,6 +19,7 @@
 //! force is held (zero-order) because that is what a digital controller sampling at dt does.
 
 use crate::system::NumericSystem;
+use crate::system::numeric::NumericError;
 use crate::system::state_space::{Input, StateSpace};
 use nalgebra::Complex;
 use nalgebra::DMatrix;
@@ -128,12 +129,22 @@ pub struct StabilityLimit {
 
 /// RK4's largest stable step for x' = A x: the minimum over A's eigenvalues lambda (with Re lambda <= 0)
 /// of the boundary radius along lambda's direction divided by |lambda|. `None` when A has no nonzero
-/// eigenvalue in the closed left half-plane (nothing limits the step).
-pub fn rk4_largest_stable_dt(a: &DMatrix<f64>) -> Option<StabilityLimit> {
+/// eigenvalue in the closed left half-plane (nothing limits the step). An error when an entry of A is not
+/// finite or out of range ([`crate::system::numeric::check_matrix`]) or the eigenvalue iteration reaches
+/// its bound ([`crate::freq::modal::iteration_bound`]).
+pub fn rk4_largest_stable_dt(a: &DMatrix<f64>) -> Result<Option<StabilityLimit>, NumericError> {
     if a.nrows() == 0 {
-        return None;
+        return Ok(None);
     }
-    let eigenvalues = a.clone().complex_eigenvalues();
+    crate::system::numeric::check_matrix("A", a, &[], &[])?;
+    let bound = crate::freq::modal::iteration_bound(a.nrows());
+    let eigenvalues = nalgebra::Schur::try_new(a.clone(), f64::EPSILON, bound)
+        .ok_or(NumericError::NoConvergence {
+            routine: "the Schur eigenvalue iteration of RK4's step limit",
+            size: a.nrows(),
+            iterations: bound,
+        })?
+        .complex_eigenvalues();
     let mut best: Option<StabilityLimit> = None;
     for lambda in eigenvalues.iter() {
         let magnitude = lambda.norm();
@@ -151,7 +162,7 @@ pub fn rk4_largest_stable_dt(a: &DMatrix<f64>) -> Option<StabilityLimit> {
             });
         }
     }
-    best
+    Ok(best)
 }
 
 /// The hold discretisation of x' = A x + Bz z + Bf f over one step `dt`, with z held constant and f
@@ -605,6 +616,40 @@ mod tests {
         let imaginary = rk4_stability_radius(std::f64::consts::FRAC_PI_2).unwrap();
         assert!((imaginary - 8f64.sqrt()).abs() < 1e-6, "{imaginary}");
         assert!(rk4_stability_radius(0.3).is_none());
+    }
+
+    #[test]
+    fn the_step_limit_of_an_out_of_range_matrix_is_an_error_not_a_hang() {
+        // A quarter car's A with the body's row scaled by 1 / ms for ms = 1e-320 (infinite) and 1e-300.
+        for scale in [f64::INFINITY, 2e304, f64::NAN] {
+            let a = DMatrix::from_row_slice(
+                4,
+                4,
+                &[
+                    0.0, 1.0, 0.0, 0.0, //
+                    -scale, -scale, scale, scale, //
+                    0.0, 0.0, 0.0, 1.0, //
+                    500.0, 37.5, -5000.0, -37.5,
+                ],
+            );
+            let started = std::time::Instant::now();
+            let e = rk4_largest_stable_dt(&a).unwrap_err();
+            assert!(
+                started.elapsed().as_secs() < 5,
+                "took {:?}",
+                started.elapsed()
+            );
+            match e {
+                NumericError::Entry { row, column, .. } => {
+                    assert_eq!((row.as_str(), column.as_str()), ("1", "0"))
+                }
+                other => panic!("{other}"),
+            }
+        }
+        // In range it still gives the limit: the 1-DOF oscillator's |lambda| = 2.
+        let a = DMatrix::from_row_slice(2, 2, &[0.0, 1.0, -4.0, -0.4]);
+        let limit = rk4_largest_stable_dt(&a).unwrap().unwrap();
+        assert!((limit.eigenvalue.norm() - 2.0).abs() < 1e-12);
     }
 
     #[test]

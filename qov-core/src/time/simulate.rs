@@ -117,7 +117,7 @@ pub(crate) fn rk4_step_check_within(
     if radius * dt <= RK4_SMALLEST_STABILITY_RADIUS {
         return Ok(());
     }
-    if let Some(limit) = rk4_largest_stable_dt(a)
+    if let Some(limit) = rk4_largest_stable_dt(a)?
         && dt > limit.largest_stable_dt
     {
         return Err(SimulateError::StepTooLarge {
@@ -177,6 +177,10 @@ pub enum SimulateError {
         /// Imaginary part of the binding eigenvalue, 1/s.
         eigenvalue_im: f64,
     },
+    /// The model's numbers cannot be computed with (an entry of its matrices not finite or out of range,
+    /// or an iteration on them that reached its bound).
+    #[error(transparent)]
+    Numbers(#[from] crate::system::numeric::NumericError),
     /// The road input does not fit the model.
     #[error("the road input has {found} channels but the model has {expected} road inputs")]
     RoadChannels {
@@ -290,9 +294,12 @@ impl<'a, M: StateSpace, C: Controller> Simulation<'a, M, C> {
                 found: road.channels(),
             });
         }
+        // The numbers first: no integrator or step check iterates on a matrix the check refuses.
+        let numeric = model.numeric();
+        numeric.check()?;
         let stepper = match options.integrator {
             Integrator::Rk4 => {
-                rk4_step_check(&model.numeric().a, options.dt)?;
+                rk4_step_check(&numeric.a, options.dt)?;
                 match model.fixed_rk4(options.dt) {
                     Some(step) => Stepper::Fixed { step, rk4: true },
                     None => Stepper::Rk4(Rk4Map::new(model, options.dt)),

@@ -109,7 +109,10 @@ mod tests {
                 }
             );
             let text = e.to_string();
-            assert!(text.contains("1e100 Hz") && !text.contains("resonance"), "{text}");
+            assert!(
+                text.contains("1e100 Hz") && !text.contains("resonance"),
+                "{text}"
+            );
         }
         assert!(matches!(
             grid(1.0, 1e308, 10, Spacing::Log),

@@ -74,11 +74,10 @@ impl LinearResponse {
         system: &NumericSystem,
         outputs: &[OutputRow],
     ) -> Result<Self, FrequencyError> {
+        system.check()?;
+        crate::freq::modal::check_stability(system)?;
         let a = &system.a;
         let n = a.nrows();
-        if a.iter().any(|v| !v.is_finite()) {
-            return Err(FrequencyError::NonFinite);
-        }
         let (balanced, t) = crate::freq::modal::balance(a);
         let (q, h) = if n == 0 {
             (DMatrix::zeros(0, 0), DMatrix::zeros(0, 0))

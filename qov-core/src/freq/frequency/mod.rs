@@ -87,9 +87,9 @@ pub enum FrequencyError {
         /// The frequency.
         frequency_hz: f64,
     },
-    /// The state matrix has a non-finite entry.
-    #[error("the state matrix has a non-finite entry; check the parameter values")]
-    NonFinite,
+    /// The numbers of the state space cannot be computed with, or its passive plant is not stable.
+    #[error(transparent)]
+    Numbers(#[from] crate::system::numeric::NumericError),
     /// A grid cannot be built from these settings.
     #[error("{0}")]
     Grid(String),

@@ -169,6 +169,7 @@ fn prepare<'a, M: StateSpace>(
     // Checks the delays.
     RoadInput::new(Profile::Flat, delays.to_vec())?;
     let numeric = system.numeric();
+    numeric.check()?;
     let (ns, nc, nr) = (
         numeric.states.len(),
         numeric.controls.len(),
@@ -183,7 +184,7 @@ fn prepare<'a, M: StateSpace>(
         }
     }
     let rk4_limit = match o.integrator {
-        Integrator::Rk4 => rk4_largest_stable_dt(&numeric.a).map(|l| l.largest_stable_dt),
+        Integrator::Rk4 => rk4_largest_stable_dt(&numeric.a)?.map(|l| l.largest_stable_dt),
         Integrator::Zoh => None,
     };
     Ok(Shared {

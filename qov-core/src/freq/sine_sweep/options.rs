@@ -103,6 +103,9 @@ pub enum SweepError {
     /// The road could not be built (a bad delay).
     #[error(transparent)]
     Road(#[from] RoadError),
+    /// The model's numbers cannot be computed with (an entry out of range, an iteration's bound reached).
+    #[error(transparent)]
+    Numbers(#[from] crate::system::numeric::NumericError),
     /// The state became NaN or infinite.
     #[error(
         "at {frequency_hz} Hz the state `{state}` became {value} at t = {time} s (the controller or a parameter drives the model unstable)"

@@ -9,7 +9,6 @@ mod topology;
 mod units;
 mod values;
 
-use crate::assembly::dense;
 use crate::lang::diagnostic::{Diagnostic, did_you_mean};
 use crate::model::ir::{self, BodyKind, ElementKind, Expr, ExprNode, Ident, ModelIr, OutputKind};
 use crate::model::units::Dimension;

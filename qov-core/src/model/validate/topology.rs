@@ -82,31 +82,101 @@ impl<'a> Validator<'a> {
         }
     }
 
-    /// A DOF that the stiffness matrix does not restrain (e.g. a pitch with all springs at the centre of mass).
+    /// A DOF that the springs do not restrain (e.g. a pitch with all springs at the centre of mass).
+    ///
+    /// Structural, so independent of the stiffness values: K = sum over springs of k_e d_e d_e^T, d_e the
+    /// spring's relative displacement per DOF (its ends' lever arms), and with every k_e > 0 (a stiffness
+    /// must be positive) K is singular exactly when the d_e do not span the DOFs. So the check is on the
+    /// unweighted S = sum d_e d_e^T, scaled to a unit diagonal (which makes it independent of each DOF's
+    /// unit too): a DOF no spring moves has a zero diagonal, and a combination of DOFs no spring resists
+    /// gives S an eigenvalue of (nearly) zero. A stiffness ratio of any size, in a file or through
+    /// `--set`, passes alike.
     pub(super) fn free_modes(&self, model: &Model) -> Result<(), Vec<Diagnostic>> {
+        let n = model.dof_count();
         let values = model.default_values();
-        let dense = dense::assemble(model, &values);
-        let eig = nalgebra::SymmetricEigen::new(dense.stiffness.clone());
-        let scale = dense.stiffness.amax().max(f64::MIN_POSITIVE);
+        let value = |name: &str| model.parameter_index(name).map_or(f64::NAN, |i| values[i]);
+        let lever = |k: &Kinematics| {
+            let mut g = vec![0.0; n];
+            for (j, c) in &k.dofs {
+                g[*j] += c.evaluate(&value);
+            }
+            g
+        };
         let mut errors = Vec::new();
-        for (k, lambda) in eig.eigenvalues.iter().enumerate() {
-            if *lambda <= 1e-9 * scale {
-                let v = eig.eigenvectors.column(k);
-                let j = v.iamax();
-                let dof = &model.dofs[j];
-                let body = &self.ir.bodies[dof.body];
+        let at_dof = |j: usize| &self.ir.bodies[model.dofs[j].body];
+        let mut s = nalgebra::DMatrix::<f64>::zeros(n, n);
+        for e in model
+            .elements
+            .iter()
+            .filter(|e| e.kind == ElementKind::Spring)
+        {
+            let (ga, gb) = (lever(&e.from.kinematics), lever(&e.to.kinematics));
+            let d: Vec<f64> = ga.iter().zip(&gb).map(|(a, b)| a - b).collect();
+            if let Some(j) = d.iter().position(|v| !v.is_finite()) {
+                let body = at_dof(j);
                 errors.push(
                     Diagnostic::new(
                         body.name.span,
                         format!(
-                            "DOF `{}` of body `{}` has no restoring stiffness: the springs give it none, so it is free and A would be singular",
-                            dof.name, body.name.name
+                            "spring `{}` moves DOF `{}` of body `{}` by a lever arm that is not a finite number ({}) at the parameters' default values",
+                            e.name, model.dofs[j].name, body.name.name, d[j]
                         ),
                     )
-                    .with_label("free mode")
-                    .with_hint("attach springs at points with different lever arms so that every DOF is restrained"),
+                    .with_label("lever arm out of range")
+                    .with_hint("give the points on this body finite positions (an `x = ...` whose value is a number)"),
                 );
+                continue;
             }
+            for i in 0..n {
+                for j in 0..n {
+                    s[(i, j)] += d[i] * d[j];
+                }
+            }
+        }
+        if !errors.is_empty() {
+            return Err(errors);
+        }
+        let free = |j: usize| {
+            let dof = &model.dofs[j];
+            let body = at_dof(j);
+            Diagnostic::new(
+                body.name.span,
+                format!(
+                    "DOF `{}` of body `{}` has no restoring stiffness: the springs give it none, so it is free and A would be singular",
+                    dof.name, body.name.name
+                ),
+            )
+            .with_label("free mode")
+            .with_hint("attach springs at points with different lever arms so that every DOF is restrained")
+        };
+        // A DOF no spring moves.
+        let moved: Vec<usize> = (0..n).filter(|&j| s[(j, j)] > 0.0).collect();
+        errors.extend((0..n).filter(|j| !moved.contains(j)).map(free));
+        // Combinations of the moved DOFs that no spring resists.
+        let m = moved.len();
+        let scale: Vec<f64> = moved.iter().map(|&j| s[(j, j)].sqrt()).collect();
+        let scaled = nalgebra::DMatrix::from_fn(m, m, |a, b| {
+            s[(moved[a], moved[b])] / (scale[a] * scale[b])
+        });
+        let bound = crate::freq::modal::iteration_bound(m);
+        match nalgebra::SymmetricEigen::try_new(scaled, f64::EPSILON, bound) {
+            Some(eig) => {
+                for (k, lambda) in eig.eigenvalues.iter().enumerate() {
+                    if *lambda <= FREE_MODE_TOLERANCE {
+                        errors.push(free(moved[eig.eigenvectors.column(k).iamax()]));
+                    }
+                }
+            }
+            None if m > 0 => errors.push(
+                Diagnostic::new(
+                    at_dof(moved[0]).name.span,
+                    format!(
+                        "the check that the springs restrain every DOF did not converge within {bound} iterations"
+                    ),
+                )
+                .with_hint("check the points' positions (`x = ...`) on the bodies"),
+            ),
+            None => {}
         }
         if errors.is_empty() {
             Ok(())
@@ -115,3 +185,9 @@ impl<'a> Validator<'a> {
         }
     }
 }
+
+/// The smallest eigenvalue of the springs' geometry, scaled to a unit diagonal ([`Validator::free_modes`]),
+/// that counts as restraining: at most this, a combination of DOFs is free. (Two springs on a body at
+/// lever arms `a` and `a (1 + r)`, and nothing else, restrain its pitch by an eigenvalue near `r^2 / 8`:
+/// this tolerance calls them free below a relative separation `r` of about 1e-5.)
+const FREE_MODE_TOLERANCE: f64 = 1e-11;

@@ -209,6 +209,7 @@ impl<'m> Plan<'m> {
     /// probes. Build it once per parameter set and share it among the lanes that have it.
     pub fn setup(&self, numeric: &NumericSystem, values: &[f64]) -> Result<Setup, SimulateError> {
         self.options.checked_steps()?;
+        numeric.check()?;
         let dt = self.options.dt;
         let lay = self.layout(numeric);
         let (step, radius) = step_matrix(numeric, lay, dt);

@@ -11,7 +11,9 @@ mod profile;
 mod table;
 
 pub use input::RoadInput;
-pub use iso8608::{ISO8608_MAX_SAMPLES, ISO8608_N0, ISO8608_WAVINESS, Iso8608, RoadClass, SplitMix64};
+pub use iso8608::{
+    ISO8608_MAX_SAMPLES, ISO8608_N0, ISO8608_WAVINESS, Iso8608, RoadClass, SplitMix64,
+};
 pub use profile::{Bump, Chirp, Profile, Sine, Step, Transient};
 pub use table::{Axis, Table};
 
