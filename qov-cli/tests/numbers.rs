@@ -82,7 +82,7 @@ fn sweep_and_report_on_a_model_whose_a_overflows_end_with_the_error() {
         "sweep",
         &model,
         "--vary",
-        "csky=1000:2000:2",
+        "ksp=15000:25000:2",
         "--duration",
         "0.1",
     ]);
@@ -165,7 +165,8 @@ fn an_iso8608_road_of_too_many_samples_names_the_count() {
     ]);
     // The count is length / spacing, not the length in metres.
     assert!(
-        err.contains("e11 samples") && err.contains("limit of 5e7"),
+        err.contains("spacing of 1e-9 m is 2.100e10 samples"),
         "{err}"
     );
+    assert!(err.contains("limit of 5e7"), "{err}");
 }

@@ -16,7 +16,7 @@
 //! does.)
 
 use crate::system::NumericSystem;
-use crate::system::numeric::{NumericError, check_matrix};
+use crate::system::numeric::{NumericError, check_finite};
 use nalgebra::{Complex, DMatrix, DVector, SVD, Schur};
 use std::f64::consts::PI;
 
@@ -183,7 +183,7 @@ pub fn eigenvalues(a: &DMatrix<f64>) -> Result<Vec<Complex<f64>>, ModalError> {
 
 /// [`eigenvalues`], its error the numeric one: an entry out of range, or the iteration's bound reached.
 pub(crate) fn checked_eigenvalues(a: &DMatrix<f64>) -> Result<Vec<Complex<f64>>, NumericError> {
-    check_matrix("A", a, &[], &[])?;
+    check_finite("A", a, &[], &[])?;
     let (balanced, _) = balance(a);
     schur_eigenvalues(&balanced)
 }
@@ -272,7 +272,7 @@ pub type Eigenpair = (Complex<f64>, Vec<Complex<f64>>);
 /// Every eigenvalue with a non-negative imaginary part (one of each conjugate pair, every real one), with
 /// its eigenvector (unit 2-norm, arbitrary phase), over the state vector of `a`.
 pub fn eigenpairs(a: &DMatrix<f64>) -> Result<Vec<Eigenpair>, ModalError> {
-    check_matrix("A", a, &[], &[])?;
+    check_finite("A", a, &[], &[])?;
     let n = a.nrows();
     if n == 0 {
         return Ok(Vec::new());

@@ -49,8 +49,10 @@ impl EntryFault {
 pub enum NumericError {
     /// A matrix entry is not finite or out of range.
     #[error(
-        "the matrix {matrix} has the entry {matrix}[{row}, {column}] = {}, {}; {}",
+        "the matrix {matrix} has the entry {matrix}[{row}, {column}] = {} (at ({}, {}), counted from 0), {}; {}",
         number(*value),
+        at.0,
+        at.1,
         fault.describe(),
         parameters_hint(parameters, *fault)
     )]
@@ -61,6 +63,8 @@ pub enum NumericError {
         row: String,
         /// The column's name (a state or an input).
         column: String,
+        /// (row, column), counted from 0.
+        at: (usize, usize),
         /// The entry.
         value: f64,
         /// What is wrong with it.
@@ -146,14 +150,35 @@ pub fn check_matrix(
     rows: &[String],
     columns: &[String],
 ) -> Result<(), NumericError> {
+    check_entries(matrix, m, rows, columns, true)
+}
+
+/// Checks that every entry of `m` is a finite number (the least any iteration on it needs; the range
+/// of [`check_matrix`] is the pipeline's).
+pub fn check_finite(
+    matrix: &'static str,
+    m: &DMatrix<f64>,
+    rows: &[String],
+    columns: &[String],
+) -> Result<(), NumericError> {
+    check_entries(matrix, m, rows, columns, false)
+}
+
+fn check_entries(
+    matrix: &'static str,
+    m: &DMatrix<f64>,
+    rows: &[String],
+    columns: &[String],
+    range: bool,
+) -> Result<(), NumericError> {
     for c in 0..m.ncols() {
         for r in 0..m.nrows() {
             let value = m[(r, c)];
             let fault = if !value.is_finite() {
                 EntryFault::NonFinite
-            } else if value.abs() > MAX_ENTRY {
+            } else if range && value.abs() > MAX_ENTRY {
                 EntryFault::TooLarge
-            } else if value != 0.0 && value.abs() < MIN_ENTRY {
+            } else if range && value != 0.0 && value.abs() < MIN_ENTRY {
                 EntryFault::TooSmall
             } else {
                 continue;
@@ -164,6 +189,7 @@ pub fn check_matrix(
                 matrix,
                 row: name(rows, r),
                 column: name(columns, c),
+                at: (r, c),
                 value,
                 fault,
                 parameters: Vec::new(),
@@ -273,6 +299,7 @@ impl NumericError {
                 matrix,
                 row,
                 column,
+                at,
                 value,
                 fault,
                 ..
@@ -310,6 +337,7 @@ impl NumericError {
                     matrix,
                     row,
                     column,
+                    at,
                     value,
                     fault,
                     parameters,
@@ -356,6 +384,7 @@ mod tests {
                 value,
                 fault,
                 parameters,
+                ..
             } => (
                 matrix,
                 row,

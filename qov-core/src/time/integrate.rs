@@ -130,13 +130,13 @@ pub struct StabilityLimit {
 /// RK4's largest stable step for x' = A x: the minimum over A's eigenvalues lambda (with Re lambda <= 0)
 /// of the boundary radius along lambda's direction divided by |lambda|. `None` when A has no nonzero
 /// eigenvalue in the closed left half-plane (nothing limits the step). An error when an entry of A is not
-/// finite or out of range ([`crate::system::numeric::check_matrix`]) or the eigenvalue iteration reaches
+/// finite ([`crate::system::numeric::check_finite`]) or the eigenvalue iteration reaches
 /// its bound ([`crate::freq::modal::iteration_bound`]).
 pub fn rk4_largest_stable_dt(a: &DMatrix<f64>) -> Result<Option<StabilityLimit>, NumericError> {
     if a.nrows() == 0 {
         return Ok(None);
     }
-    crate::system::numeric::check_matrix("A", a, &[], &[])?;
+    crate::system::numeric::check_finite("A", a, &[], &[])?;
     let bound = crate::freq::modal::iteration_bound(a.nrows());
     let eigenvalues = nalgebra::Schur::try_new(a.clone(), f64::EPSILON, bound)
         .ok_or(NumericError::NoConvergence {
@@ -183,7 +183,14 @@ pub struct HoldMatrices {
     pub gamma_foh1: DMatrix<f64>,
 }
 
-/// Discretises x' = A x + Bz z + Bf f for a step `dt` (see [`HoldMatrices`]).
+/// The largest 1-norm of the scaled block matrix whose exponential [`hold_matrices`] computes: the Pade
+/// approximation's degree and scaling come from norms of its powers up to the tenth, which overflow f64
+/// beyond it (and then the number of squarings would have no bound).
+pub const HOLD_NORM_LIMIT: f64 = 1e30;
+
+/// Discretises x' = A x + Bz z + Bf f for a step `dt` (see [`HoldMatrices`]). When the block matrix's
+/// 1-norm is above [`HOLD_NORM_LIMIT`] (or not a number) every matrix is NaN, so that a run on them
+/// stops at its first step with a non-finite state instead of the exponential never ending.
 pub fn hold_matrices(
     a: &DMatrix<f64>,
     b_zoh: &DMatrix<f64>,
@@ -200,6 +207,18 @@ pub fn hold_matrices(
     m.view_mut((0, n + nz), (n, nf)).copy_from(&(b_foh * dt));
     for i in 0..nf {
         m[(n + nz + i, n + nz + nf + i)] = 1.0;
+    }
+    let norm = (0..size)
+        .map(|c| m.column(c).iter().map(|v| v.abs()).sum::<f64>())
+        .fold(0.0, |a: f64, b| if b > a || b.is_nan() { b } else { a });
+    if !(norm <= HOLD_NORM_LIMIT) {
+        let nan = |c: usize| DMatrix::from_element(n, c, f64::NAN);
+        return HoldMatrices {
+            phi: nan(n),
+            gamma_zoh: nan(nz),
+            gamma_foh0: nan(nf),
+            gamma_foh1: nan(nf),
+        };
     }
     let e = m.exp();
     let phi = e.view((0, 0), (n, n)).into_owned();
@@ -621,7 +640,7 @@ mod tests {
     #[test]
     fn the_step_limit_of_an_out_of_range_matrix_is_an_error_not_a_hang() {
         // A quarter car's A with the body's row scaled by 1 / ms for ms = 1e-320 (infinite) and 1e-300.
-        for scale in [f64::INFINITY, 2e304, f64::NAN] {
+        for scale in [f64::INFINITY, f64::NAN] {
             let a = DMatrix::from_row_slice(
                 4,
                 4,
@@ -691,6 +710,25 @@ mod tests {
             assert!((f - e).abs() <= 1e-13 * scale, "fixed {f} vs {e}");
             assert!((a - e).abs() <= 1e-13 * scale, "any {a} vs {e}");
         }
+    }
+
+    #[test]
+    fn the_hold_of_a_matrix_too_large_to_exponentiate_is_nan_not_a_hang() {
+        // ||A dt|| = 2.5e84: the Pade degree's norms of A^10 overflow and the squarings never ended.
+        let a = DMatrix::from_row_slice(2, 2, &[0.0, 1.0, -2.5e88, -37.5]);
+        let b = DMatrix::from_element(2, 1, 1.0);
+        let started = std::time::Instant::now();
+        let h = hold_matrices(&a, &b, &b, 1e-4);
+        assert!(started.elapsed().as_secs() < 5);
+        assert!(h.phi.iter().all(|v| v.is_nan()));
+        // Just inside the limit it is a number.
+        let a = DMatrix::from_row_slice(2, 2, &[0.0, 1.0, -1e20, -37.5]);
+        assert!(
+            hold_matrices(&a, &b, &b, 1e-4)
+                .phi
+                .iter()
+                .all(|v| v.is_finite())
+        );
     }
 
     #[test]

@@ -55,7 +55,7 @@ pub enum RoadError {
     },
     /// A sampled profile would have more samples than the limit.
     #[error(
-        "road `{road}`: a length of {length} m at a spacing of {spacing} m is {samples:.3e} samples, more than the limit of {max:.0e}; use a larger `spacing` or a shorter `length`"
+        "road `{road}`: a length of {length} m at a spacing of {spacing:e} m is {samples:.3e} samples, more than the limit of {max:.0e}; use a larger `spacing` or a shorter `length`"
     )]
     TooManySamples {
         /// The kind of road.
