@@ -35,10 +35,10 @@ fn numbers<T: std::fmt::Debug>(started: Instant, result: qov_core::Result<T>) ->
         started.elapsed()
     );
     match result.unwrap_err() {
-        qov_core::Error::Numbers(e) => e,
-        qov_core::Error::Modal(qov_core::freq::modal::ModalError::Numbers(e)) => e,
-        qov_core::Error::Frequency(qov_core::freq::frequency::FrequencyError::Numbers(e)) => e,
-        qov_core::Error::Simulate(qov_core::time::simulate::SimulateError::Numbers(e)) => e,
+        qov_core::Error::Numbers(e) => *e,
+        qov_core::Error::Modal(qov_core::freq::modal::ModalError::Numbers(e)) => *e,
+        qov_core::Error::Frequency(qov_core::freq::frequency::FrequencyError::Numbers(e)) => *e,
+        qov_core::Error::Simulate(qov_core::time::simulate::SimulateError::Numbers(e)) => *e,
         other => panic!("not a numeric error: {other}"),
     }
 }

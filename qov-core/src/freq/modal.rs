@@ -25,7 +25,7 @@ use std::f64::consts::PI;
 pub enum ModalError {
     /// The numbers of the state space cannot be computed with, or its passive plant is not stable.
     #[error(transparent)]
-    Numbers(#[from] NumericError),
+    Numbers(Box<NumericError>),
     /// The Schur iteration did not converge.
     #[error("the eigenvalue iteration did not converge for a {size} x {size} state matrix")]
     NoConvergence {
@@ -244,13 +244,13 @@ pub fn check_stability(system: &NumericSystem) -> Result<(), NumericError> {
     let bad = values
         .iter()
         .any(|l| l.re > growth_tolerance(*l, resolution) || l.norm() <= resolution);
-    if !bad || system.states.len() % 2 != 0 {
+    if !bad || !system.states.len().is_multiple_of(2) {
         return Ok(());
     }
     // Only now the eigenvectors, for the DOF the offending mode lives on.
     let dofs: Vec<String> = system.states.iter().step_by(2).cloned().collect();
     let pairs = eigenpairs(a).map_err(|e| match e {
-        ModalError::Numbers(n) => n,
+        ModalError::Numbers(n) => *n,
         _ => NumericError::NoConvergence {
             routine: "the eigenvector computation (SVD)",
             size: a.nrows(),
@@ -392,6 +392,12 @@ fn schur_eigenvalues(a: &DMatrix<f64>) -> Result<Vec<Complex<f64>>, NumericError
     Ok(out)
 }
 
+impl From<NumericError> for ModalError {
+    fn from(e: NumericError) -> Self {
+        ModalError::Numbers(Box::new(e))
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -455,9 +461,13 @@ mod tests {
             ModalError::from(check_stability(&system).unwrap_err()),
         ] {
             match &e {
-                ModalError::Numbers(NumericError::Unstable {
-                    eigenvalue, dof, ..
-                }) => {
+                ModalError::Numbers(n) if matches!(**n, NumericError::Unstable { .. }) => {
+                    let NumericError::Unstable {
+                        eigenvalue, dof, ..
+                    } = &**n
+                    else {
+                        unreachable!()
+                    };
                     assert!((eigenvalue - expected).norm() < 1e-12, "{eigenvalue}");
                     assert_eq!(dof, "x");
                 }

@@ -123,7 +123,7 @@ pub enum Error {
     Study(#[from] StudyError),
     /// The model's numbers at these parameter values cannot be computed with.
     #[error(transparent)]
-    Numbers(#[from] NumericError),
+    Numbers(Box<NumericError>),
     /// A parameter sweep was refused or stopped.
     #[error(transparent)]
     Sweep(#[from] SweepStudyError),
@@ -137,3 +137,9 @@ impl From<Diagnostics> for Error {
 
 /// The result of a high-level call.
 pub type Result<T, E = Error> = std::result::Result<T, E>;
+
+impl From<NumericError> for Error {
+    fn from(e: NumericError) -> Self {
+        Error::Numbers(Box::new(e))
+    }
+}

@@ -211,7 +211,7 @@ pub fn hold_matrices(
     let norm = (0..size)
         .map(|c| m.column(c).iter().map(|v| v.abs()).sum::<f64>())
         .fold(0.0, |a: f64, b| if b > a || b.is_nan() { b } else { a });
-    if !(norm <= HOLD_NORM_LIMIT) {
+    if norm.is_nan() || norm > HOLD_NORM_LIMIT {
         let nan = |c: usize| DMatrix::from_element(n, c, f64::NAN);
         return HoldMatrices {
             phi: nan(n),

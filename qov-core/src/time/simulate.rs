@@ -180,7 +180,7 @@ pub enum SimulateError {
     /// The model's numbers cannot be computed with (an entry of its matrices not finite or out of range,
     /// or an iteration on them that reached its bound).
     #[error(transparent)]
-    Numbers(#[from] crate::system::numeric::NumericError),
+    Numbers(Box<crate::system::numeric::NumericError>),
     /// The road input does not fit the model.
     #[error("the road input has {found} channels but the model has {expected} road inputs")]
     RoadChannels {
@@ -700,5 +700,11 @@ impl<M: StateSpace> Observer<M> for Recorder<M> {
 
     fn end(&mut self, model: &M) {
         self.derive(model);
+    }
+}
+
+impl From<crate::system::numeric::NumericError> for SimulateError {
+    fn from(e: crate::system::numeric::NumericError) -> Self {
+        SimulateError::Numbers(Box::new(e))
     }
 }

@@ -89,7 +89,7 @@ pub enum FrequencyError {
     },
     /// The numbers of the state space cannot be computed with, or its passive plant is not stable.
     #[error(transparent)]
-    Numbers(#[from] crate::system::numeric::NumericError),
+    Numbers(Box<crate::system::numeric::NumericError>),
     /// A grid cannot be built from these settings.
     #[error("{0}")]
     Grid(String),
@@ -101,4 +101,10 @@ pub enum FrequencyError {
         /// Delays given.
         found: usize,
     },
+}
+
+impl From<crate::system::numeric::NumericError> for FrequencyError {
+    fn from(e: crate::system::numeric::NumericError) -> Self {
+        FrequencyError::Numbers(Box::new(e))
+    }
 }

@@ -105,7 +105,7 @@ pub enum SweepError {
     Road(#[from] RoadError),
     /// The model's numbers cannot be computed with (an entry out of range, an iteration's bound reached).
     #[error(transparent)]
-    Numbers(#[from] crate::system::numeric::NumericError),
+    Numbers(Box<crate::system::numeric::NumericError>),
     /// The state became NaN or infinite.
     #[error(
         "at {frequency_hz} Hz the state `{state}` became {value} at t = {time} s (the controller or a parameter drives the model unstable)"
@@ -168,4 +168,10 @@ pub(super) fn check_settings(options: &SweepOptions) -> Result<(), SweepError> {
     count("min_periods", o.min_periods, 1)?;
     count("max_period_multiple", o.max_period_multiple, 1)?;
     Ok(())
+}
+
+impl From<crate::system::numeric::NumericError> for SweepError {
+    fn from(e: crate::system::numeric::NumericError) -> Self {
+        SweepError::Numbers(Box::new(e))
+    }
 }
