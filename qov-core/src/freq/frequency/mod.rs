@@ -33,7 +33,7 @@ mod rows;
 mod solve;
 
 pub use batch::{BatchWorkspace, LANES};
-pub use grid::{Spacing, check_frequencies, grid};
+pub use grid::{MAX_FREQUENCY_HZ, Spacing, check_frequencies, grid};
 pub use linear::{InputChannel, LinearResponse, Workspace};
 pub use result::{FrequencyResponse, Transmissibility, phase_deg};
 pub use rows::OutputRow;
@@ -69,6 +69,16 @@ pub enum FrequencyError {
         /// The value.
         value: f64,
     },
+    /// A frequency above the highest one the response is computed at.
+    #[error(
+        "frequency {value:e} Hz is above {max:e} Hz, the highest at which the response is computed (beyond it 2*pi*f squared overflows f64); use a lower frequency"
+    )]
+    AboveLimit {
+        /// The value.
+        value: f64,
+        /// The limit, [`MAX_FREQUENCY_HZ`].
+        max: f64,
+    },
     /// jw is an eigenvalue of A (an undamped model exactly at resonance): the response is infinite.
     #[error(
         "the response is infinite at {frequency_hz} Hz: j*2*pi*f is an eigenvalue of A (an undamped resonance)"
@@ -77,9 +87,9 @@ pub enum FrequencyError {
         /// The frequency.
         frequency_hz: f64,
     },
-    /// The state matrix has a non-finite entry.
-    #[error("the state matrix has a non-finite entry; check the parameter values")]
-    NonFinite,
+    /// The numbers of the state space cannot be computed with, or its passive plant is not stable.
+    #[error(transparent)]
+    Numbers(Box<crate::system::numeric::NumericError>),
     /// A grid cannot be built from these settings.
     #[error("{0}")]
     Grid(String),
@@ -91,4 +101,10 @@ pub enum FrequencyError {
         /// Delays given.
         found: usize,
     },
+}
+
+impl From<crate::system::numeric::NumericError> for FrequencyError {
+    fn from(e: crate::system::numeric::NumericError) -> Self {
+        FrequencyError::Numbers(Box::new(e))
+    }
 }
