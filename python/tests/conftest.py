@@ -46,3 +46,17 @@ def require(module):
     if os.environ.get("QOV_REQUIRE_TOOLS") == "1":
         return __import__(module)
     return pytest.importorskip(module)
+
+
+def read_csv_exact(path, index):
+    """A CSV of numbers as a DataFrame, each cell parsed by Python's float() (correctly rounded, so a
+    number the CLI printed with Rust's shortest round-trip form reads back bit for bit)."""
+    import csv
+
+    import pandas as pd
+
+    with open(path, newline="") as f:
+        rows = [row for row in csv.reader(f) if row and not row[0].startswith("#")]
+    header, body = rows[0], rows[1:]
+    data = {name: [float(r[j]) if r[j] != "" else float("nan") for r in body] for j, name in enumerate(header)}
+    return pd.DataFrame(data).set_index(index)
