@@ -172,7 +172,7 @@ def test_a_long_simulation_releases_the_gil():
     started = time.perf_counter()
     other.start()
     try:
-        model.simulate(road="bump", duration=20.0, dt=1e-4, every=1000)
+        model.simulate(road="bump", duration=5.0, dt=1e-4, every=1000)
     finally:
         done.set()
         other.join()
