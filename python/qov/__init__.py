@@ -259,14 +259,39 @@ class Model:
                 out.append(z.conjugate())
         return np.array(out)
 
-    def freq(self, f: Union[Sequence[float], np.ndarray], input: Optional[str] = None):
-        """The exact linear response of every output to ``input`` (a road or an actuator; default the
-        first road) at the frequencies ``f`` (Hz): a DataFrame of complex values, frequency as the
-        index, one column per output, units (per unit input) in ``df.attrs['units']``. ``np.abs(df)``
-        is the transmissibility ``qov freq`` prints."""
+    def freq(
+        self,
+        f: Union[Sequence[float], np.ndarray],
+        input: Optional[str] = None,
+        controller: SpecLike = None,
+        amplitude: float = 0.015,
+    ):
+        """The frequency response at the frequencies ``f`` (Hz), frequency as the index, one column per
+        output, units (per unit input) in ``df.attrs['units']``.
+
+        Without ``controller``: the exact linear response of every output to ``input`` (a road or an
+        actuator; default the first road), complex; ``np.abs(df)`` is the transmissibility ``qov freq``
+        prints. With ``controller`` (e.g. ``"skyhook:csky=2500"``): the controller-in-the-loop sine
+        sweep of ``qov freq --controller``, every road channel driven by ``amplitude`` sin(w t) until
+        periodic; the DataFrame holds each output's amplitude ratio (half its peak-to-peak over
+        ``amplitude``) and ``df.attrs['first_harmonic']`` the complex first harmonics. The GIL is
+        released while it runs."""
         pd = _pandas()
         freqs = [float(x) for x in np.atleast_1d(np.asarray(f, dtype=float))]
         sig = self.signals
+        if controller is not None:
+            if input is not None and input not in sig["roads"]:
+                raise Error("the sine sweep drives the roads: give no input= with controller=")
+            outputs, ratio, re, im = self._plant.sine_sweep(str(controller), freqs, float(amplitude))
+            k, n = len(freqs), len(outputs)
+            index = pd.Index(freqs, name="frequency_hz")
+            df = pd.DataFrame(np.frombuffer(ratio, dtype=np.float64).reshape(n, k).T, index=index, columns=list(outputs))
+            harmonic = np.frombuffer(re, dtype=np.float64).reshape(n, k) + 1j * np.frombuffer(im, dtype=np.float64).reshape(n, k)
+            df.attrs["first_harmonic"] = pd.DataFrame(harmonic.T, index=index, columns=list(outputs))
+            df.attrs["units"] = {o: f"{u}/m" if u else "" for o, u in zip(outputs, self._plant.units(list(outputs)))}
+            df.attrs["method"] = "sine sweep"
+            df.attrs["controller"] = str(controller)
+            return df
         if input is None:
             if not sig["roads"]:
                 raise Error(f"model `{self.name}` has no road: give input= an actuator ({', '.join(sig['actuators'])})")

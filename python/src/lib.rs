@@ -6,6 +6,7 @@ use pyo3::create_exception;
 use pyo3::exceptions::PyException;
 use pyo3::prelude::*;
 use pyo3::types::{PyBytes, PyDict, PyList};
+use qov::core::freq::sine_sweep::SweepOptions;
 use qov::core::freq::spectral::RoadSpectrum;
 use qov::core::freq::study::unit_of;
 use qov::core::model::DofKind;
@@ -325,6 +326,36 @@ impl NativePlant {
         let re = f64_bytes(py, r.values.iter().flatten().map(|z| z.re));
         let im = f64_bytes(py, r.values.iter().flatten().map(|z| z.im));
         Ok((r.outputs, re, im))
+    }
+
+    /// The controller-in-the-loop sine sweep (`qov freq --controller ...`): every road channel driven by
+    /// `amplitude` sin(w t), simulated until periodic at each frequency; `(outputs, amplitude ratio,
+    /// first-harmonic re, first-harmonic im)`, each output-major bytes of f64.
+    #[allow(clippy::type_complexity)]
+    fn sine_sweep<'py>(
+        &self,
+        py: Python<'py>,
+        controller: &str,
+        frequency_hz: Vec<f64>,
+        amplitude: f64,
+    ) -> PyResult<(
+        Vec<String>,
+        Bound<'py, PyBytes>,
+        Bound<'py, PyBytes>,
+        Bound<'py, PyBytes>,
+    )> {
+        let controller: Controller = controller.parse().map_err(spec_error)?;
+        let options = SweepOptions {
+            amplitude,
+            ..SweepOptions::default()
+        };
+        let r = py
+            .detach(|| self.plant.sine_sweep(&controller, &frequency_hz, &options))
+            .or_py(py)?;
+        let ratio = f64_bytes(py, r.amplitude_ratio.iter().flatten().copied());
+        let re = f64_bytes(py, r.first_harmonic.iter().flatten().map(|z| z.re));
+        let im = f64_bytes(py, r.first_harmonic.iter().flatten().map(|z| z.im));
+        Ok((r.outputs, ratio, re, im))
     }
 
     /// Simulates the plant: `(columns, data, metrics_json, info)`; `data` holds the rows of `qov sim

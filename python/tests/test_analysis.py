@@ -182,3 +182,18 @@ def test_a_long_simulation_releases_the_gil():
     # about every millisecond (allow a tenth of that on a busy machine).
     assert elapsed > 0.05, "the simulation is long enough to tell"
     assert len(during) > 0.1 * elapsed / 0.001, (len(during), elapsed)
+
+
+def test_freq_with_a_controller_equals_qov_freq_sine_sweep(cli, tmp_path):
+    model = qov.Model.builtin("quarter-7dof")
+    f = [1.0, 2.0, 5.0]
+    df = model.freq(f, controller="skyhook:csky=2500")
+    path = tmp_path / "sweep.csv"
+    path.write_text(cli("freq", "quarter-7dof", "--controller", "skyhook", "--csky", "2500", "--at", "1,2,5", "--format", "csv").stdout)
+    ref = read_csv_exact(path, "frequency_hz")
+    assert df.attrs["method"] == "sine sweep"
+    for out in df.columns:
+        np.testing.assert_allclose(df[out].to_numpy(), ref[out].to_numpy(), rtol=1e-12, atol=0)
+    # Skyhook lowers the body's resonance against the linear passive response.
+    passive = np.abs(model.freq([1.0]))
+    assert df.loc[1.0, "zsp"] < passive.loc[1.0, "zsp"]
