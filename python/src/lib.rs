@@ -74,9 +74,19 @@ fn spec_error(e: impl std::fmt::Display) -> PyErr {
     Error::new_err(e.to_string())
 }
 
-fn f64_bytes<'py>(py: Python<'py>, values: impl Iterator<Item = f64>) -> Bound<'py, PyBytes> {
-    let bytes: Vec<u8> = values.flat_map(f64::to_ne_bytes).collect();
-    PyBytes::new(py, &bytes)
+/// `values` as the bytes of native-endian f64s (for `numpy.frombuffer`), written straight into a
+/// Python `bytes` object.
+fn f64_bytes<'py>(
+    py: Python<'py>,
+    values: impl Iterator<Item = f64>,
+) -> PyResult<Bound<'py, PyBytes>> {
+    let values: Vec<f64> = values.collect();
+    PyBytes::new_with(py, 8 * values.len(), |buffer| {
+        for (cell, v) in buffer.chunks_exact_mut(8).zip(&values) {
+            cell.copy_from_slice(&v.to_ne_bytes());
+        }
+        Ok(())
+    })
 }
 
 fn options(duration: f64, dt: f64, integrator: &str) -> PyResult<Options> {
@@ -323,8 +333,8 @@ impl NativePlant {
         let r = py
             .detach(|| self.plant.frequency_response(input, &frequency_hz))
             .or_py(py)?;
-        let re = f64_bytes(py, r.values.iter().flatten().map(|z| z.re));
-        let im = f64_bytes(py, r.values.iter().flatten().map(|z| z.im));
+        let re = f64_bytes(py, r.values.iter().flatten().map(|z| z.re))?;
+        let im = f64_bytes(py, r.values.iter().flatten().map(|z| z.im))?;
         Ok((r.outputs, re, im))
     }
 
@@ -352,9 +362,9 @@ impl NativePlant {
         let r = py
             .detach(|| self.plant.sine_sweep(&controller, &frequency_hz, &options))
             .or_py(py)?;
-        let ratio = f64_bytes(py, r.amplitude_ratio.iter().flatten().copied());
-        let re = f64_bytes(py, r.first_harmonic.iter().flatten().map(|z| z.re));
-        let im = f64_bytes(py, r.first_harmonic.iter().flatten().map(|z| z.im));
+        let ratio = f64_bytes(py, r.amplitude_ratio.iter().flatten().copied())?;
+        let re = f64_bytes(py, r.first_harmonic.iter().flatten().map(|z| z.re))?;
+        let im = f64_bytes(py, r.first_harmonic.iter().flatten().map(|z| z.im))?;
         Ok((r.outputs, ratio, re, im))
     }
 
@@ -396,16 +406,16 @@ impl NativePlant {
         );
         let last = t.len().saturating_sub(1);
         let every = every.max(1);
-        let rows = (0..t.len()).filter(|i| i % every == 0 || *i == last);
-        let values = rows.flat_map(|i| {
-            std::iter::once(t.times[i])
-                .chain(t.roads[i * nr..(i + 1) * nr].iter().copied())
-                .chain(t.states[i * ns..(i + 1) * ns].iter().copied())
-                .chain(t.accelerations[i * nd..(i + 1) * nd].iter().copied())
-                .chain(t.controls[i * nc..(i + 1) * nc].iter().copied())
-                .chain(t.outputs[i * no + nd..(i + 1) * no].iter().copied())
-        });
-        let data = f64_bytes(py, values);
+        let mut values = Vec::with_capacity(columns.len() * (t.len() / every + 2));
+        for i in (0..t.len()).filter(|i| i % every == 0 || *i == last) {
+            values.push(t.times[i]);
+            values.extend_from_slice(&t.roads[i * nr..(i + 1) * nr]);
+            values.extend_from_slice(&t.states[i * ns..(i + 1) * ns]);
+            values.extend_from_slice(&t.accelerations[i * nd..(i + 1) * nd]);
+            values.extend_from_slice(&t.controls[i * nc..(i + 1) * nc]);
+            values.extend_from_slice(&t.outputs[i * no + nd..(i + 1) * no]);
+        }
+        let data = f64_bytes(py, values.into_iter())?;
         let metrics = serde_json::to_string(run.metrics()).map_err(spec_error)?;
         let info = PyDict::new(py);
         info.set_item("engine", format!("{:?}", run.engine()).to_lowercase())?;
@@ -526,13 +536,13 @@ impl NativePlant {
         };
         let (total, header, names, metrics, rows) = py.detach(run).or_py(py)?;
         let runs = rows.iter().map(|r| r.run).collect();
-        let values = f64_bytes(py, rows.iter().flat_map(|r| r.values.iter().copied()));
+        let values = f64_bytes(py, rows.iter().flat_map(|r| r.values.iter().copied()))?;
         let metric_values = f64_bytes(
             py,
             rows.iter()
                 .flat_map(|r| r.metrics.iter().map(|m| m.unwrap_or(f64::NAN))),
         );
-        Ok((total, header, names, metrics, runs, values, metric_values))
+        Ok((total, header, names, metrics, runs, values, metric_values?))
     }
 }
 
