@@ -84,7 +84,7 @@ fn sweep_and_report_on_a_model_whose_a_overflows_end_with_the_error() {
         "--vary",
         "ksp=15000:25000:2",
         "--duration",
-        "0.1",
+        "0.6",
     ]);
     assert!(err.contains("A[zsp_dot, zsp]"), "{err}");
     let out = dir.path().join("report");

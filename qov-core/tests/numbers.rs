@@ -78,7 +78,7 @@ fn every_workflow_refuses_an_infinite_entry_by_name_without_iterating_on_it() {
         for integrator in [Integrator::Rk4, Integrator::Zoh] {
             let options = Options {
                 integrator,
-                duration: 0.1,
+                duration: 0.6,
                 ..Options::default()
             };
             let t = Instant::now();
