@@ -198,6 +198,7 @@ fn role_tokens(role: Role, core: &TokenStream) -> TokenStream {
         Role::Inertance => quote!(Inertance),
         Role::Length => quote!(Length),
         Role::Delay => quote!(Delay),
+        Role::Factor => quote!(Factor),
         Role::Unused => quote!(Unused),
     };
     quote!(#core::model::Role::#v)

@@ -50,7 +50,7 @@ pub fn assemble(model: &Model, values: &[f64]) -> DenseSecondOrder {
         out.mass[(d, d)] += values[model.dofs[d].inertia];
     }
     for e in &model.elements {
-        let coefficient = values[e.coefficient];
+        let coefficient = e.coefficient.value(values);
         let ga = lever(&e.from.kinematics, n, &value);
         let gb = lever(&e.to.kinematics, n, &value);
         let d: Vec<f64> = ga.iter().zip(&gb).map(|(a, b)| a - b).collect();

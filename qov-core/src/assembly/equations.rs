@@ -143,11 +143,11 @@ fn equation(model: &Model, i: usize, latex: bool) -> String {
             ElementKind::Damper => Order::Velocity,
             ElementKind::Inerter => Order::Acceleration,
         };
-        let coefficient = &model.parameters[e.coefficient].name;
-        let coeff = if latex {
-            latex_symbol(coefficient)
-        } else {
-            coefficient.clone()
+        let coeff = match (e.coefficient.parameter, latex) {
+            (Some(p), true) => latex_symbol(&model.parameters[p].name),
+            (Some(p), false) => model.parameters[p].name.clone(),
+            (None, true) => format!("\\left({}\\right)", e.coefficient.expr.to_latex()),
+            (None, false) => e.coefficient.factor_text(),
         };
         let lever = if factor.is_one() {
             String::new()

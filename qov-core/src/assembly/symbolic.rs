@@ -257,7 +257,7 @@ impl SecondOrder {
             mass.add_to(d, d, &SymExpr::from_poly(sym(dof.inertia)));
         }
         for e in &model.elements {
-            let k = sym(e.coefficient);
+            let k = &e.coefficient.expr;
             let ga = coefficients(&e.from.kinematics, n);
             let gb = coefficients(&e.to.kinematics, n);
             let d: Vec<Poly> = ga.iter().zip(&gb).map(|(a, b)| a.sub(b)).collect();
@@ -272,16 +272,16 @@ impl SecondOrder {
                 }
                 for j in 0..n {
                     if !d[j].is_zero() {
-                        matrix.add_to(i, j, &SymExpr::from_poly(k.mul(&d[i]).mul(&d[j])));
+                        matrix.add_to(i, j, &k.mul_poly(&d[i].mul(&d[j])));
                     }
                 }
                 if let Some(rm) = road_matrix.as_deref_mut() {
                     // Generalised force -k d (z_from - z_to): a road at `from` gives -k d w, at `to` +k d w.
                     if let Some(r) = e.from.kinematics.road {
-                        rm.add_to(i, r, &SymExpr::from_poly(k.mul(&d[i]).neg()));
+                        rm.add_to(i, r, &k.mul_poly(&d[i]).neg());
                     }
                     if let Some(r) = e.to.kinematics.road {
-                        rm.add_to(i, r, &SymExpr::from_poly(k.mul(&d[i])));
+                        rm.add_to(i, r, &k.mul_poly(&d[i]));
                     }
                 }
             }
@@ -365,7 +365,6 @@ impl OutputMatrices {
         let nr = model.roads.len();
         let na = model.actuators.len();
         let ns = 2 * n;
-        let sym = |i: usize| Poly::symbol(&model.parameters[i].name);
         let no = model.outputs.len();
         let mut c = SymMatrix::zeros(no, ns);
         let mut du = SymMatrix::zeros(no, na);
@@ -386,7 +385,7 @@ impl OutputMatrices {
                 Measure::Deflection(p, q) => rows.displacement(p).sub(rows.displacement(q)),
                 Measure::ElementForce(e) => {
                     let e = &model.elements[*e];
-                    let k = SymExpr::from_poly(sym(e.coefficient));
+                    let k = e.coefficient.expr.clone();
                     let rel = match e.kind {
                         ElementKind::Spring => {
                             rows.displacement(&e.to).sub(rows.displacement(&e.from))

@@ -338,7 +338,7 @@ pub fn standard_outputs(
     let lookup = params.lookup();
     for tyre in model.tyres() {
         let (e, body, road) = (&model.elements[tyre.spring], tyre.body, tyre.road);
-        let k = params.values()[e.coefficient];
+        let k = e.coefficient.value(params.values());
         let damping = tyre.damping(model, params.values());
         let mut row = OutputRow {
             name: format!("{}.load", e.name),

@@ -27,6 +27,9 @@ pub const OUTPUT_KINDS: &[&str] = &[
 /// The deepest nesting an expression may have: parentheses and unary minus signs, each one level.
 pub const MAX_EXPRESSION_DEPTH: usize = 256;
 
+/// The largest exponent (in absolute value) a power `x^n` may have.
+pub const MAX_EXPONENT: i32 = 16;
+
 /// The most numbers and parameter names one expression may hold.
 pub const MAX_EXPRESSION_OPERANDS: usize = 1024;
 
@@ -224,6 +227,9 @@ impl Parser {
         let name = self.ident("the parameter's name")?;
         self.punct('=')
             .map_err(|e| e.with_hint("write `param NAME = VALUE UNIT \"description\"`"))?;
+        if self.is_derived_value() {
+            return self.derived(start, name);
+        }
         let negative = if self.peek().kind == TokenKind::Punct('-') {
             Some(self.bump().span)
         } else {
@@ -251,7 +257,58 @@ impl Parser {
                 format!("`{text}` is too large to be a finite number"),
             ));
         }
-        // The unit is the raw text between the value and the description, comment or end of line.
+        let (unit, unit_text, unit_span) = self.unit()?;
+        let description = self.description();
+        let span = self.span_from(start);
+        self.ir.parameters.push(Parameter {
+            name,
+            value,
+            value_span,
+            unit,
+            unit_text,
+            unit_span,
+            description,
+            span,
+        });
+        Ok(())
+    }
+
+    /// Whether the value after `param NAME =` is an expression rather than a plain, signed number.
+    fn is_derived_value(&self) -> bool {
+        let mut i = self.pos;
+        if self.tokens[i].kind == TokenKind::Punct('-') {
+            i += 1;
+        }
+        match &self.tokens[i.min(self.tokens.len() - 1)].kind {
+            TokenKind::Number(_) => matches!(
+                self.tokens.get(i + 1).map(|t| &t.kind),
+                Some(TokenKind::Punct('+' | '-' | '*' | '/' | '^'))
+            ),
+            TokenKind::Ident(_) | TokenKind::Punct('(') => true,
+            _ => false,
+        }
+    }
+
+    /// The rest of `param NAME = EXPR UNIT "description"`, after the `=`.
+    fn derived(&mut self, start: Span, name: Ident) -> PResult<()> {
+        let expr = self.expression()?;
+        let (unit, unit_text, unit_span) = self.unit()?;
+        let description = self.description();
+        let span = self.span_from(start);
+        self.ir.derived.push(DerivedParameter {
+            name,
+            expr,
+            unit,
+            unit_text,
+            unit_span,
+            description,
+            span,
+        });
+        Ok(())
+    }
+
+    /// A unit: the raw text up to the description, comment or end of the line.
+    fn unit(&mut self) -> PResult<(crate::model::units::Dimension, String, Span)> {
         let unit_start = self.pos;
         while !self.at_line_end() && !matches!(self.peek().kind, TokenKind::Str(_)) {
             self.bump();
@@ -270,19 +327,7 @@ impl Parser {
                 .with_label("expected a unit")
                 .with_hint(format!("units are {ACCEPTED_UNITS}"))
         })?;
-        let description = self.description();
-        let span = self.span_from(start);
-        self.ir.parameters.push(Parameter {
-            name,
-            value,
-            value_span,
-            unit,
-            unit_text,
-            unit_span,
-            description,
-            span,
-        });
-        Ok(())
+        Ok((unit, unit_text, unit_span))
     }
 
     /// Rebuilds a unit's text from its tokens, keeping spaces only where the source had them.
@@ -471,16 +516,27 @@ impl Parser {
     }
 
     fn element(&mut self, start: Span, kind: ElementKind) -> PResult<()> {
-        let first = self.ident(&format!(
-            "the {}'s coefficient (a parameter)",
-            kind.keyword()
-        ))?;
-        let (name, coefficient) = if self.peek().kind == TokenKind::Punct('=') {
+        let named = matches!(self.peek().kind, TokenKind::Ident(_))
+            && self.tokens.get(self.pos + 1).map(|t| &t.kind) == Some(&TokenKind::Punct('='));
+        let explicit = if named {
+            let name = self.ident("the element's name")?;
             self.bump();
-            (first, self.ident("the coefficient (a parameter)")?)
+            Some(name)
         } else {
-            (first.clone(), first)
+            None
         };
+        if !matches!(
+            self.peek().kind,
+            TokenKind::Ident(_) | TokenKind::Number(_) | TokenKind::Punct('(' | '-')
+        ) {
+            return Err(self.unexpected(&format!(
+                "the {}'s coefficient (a parameter or an expression)",
+                kind.keyword()
+            )));
+        }
+        let coefficient = self.expression()?;
+        let name =
+            explicit.unwrap_or_else(|| Ident::new(coefficient.to_compact_text(), coefficient.span));
         let from = self.ident("the first end (a body, point, road or `ground`)")?;
         self.link()?;
         let to = self.ident("the second end (a body, point, road or `ground`)")?;
@@ -575,15 +631,15 @@ impl Parser {
         Ok(())
     }
 
-    /// One whole expression (a lever arm or a delay), within the depth and size limits.
+    /// One whole expression (a lever arm, a delay, a coefficient or a derived parameter's value), within the depth and size limits.
     fn expression(&mut self) -> PResult<Expr> {
         self.depth = 0;
         self.operands = 0;
         self.expr()
     }
 
-    // expr := term (('+'|'-') term)* ; term := unary (('*'|'/') unary)* ; unary := '-' unary | atom ;
-    // atom := NUMBER | NAME | '(' expr ')'. Read by operator precedence with explicit stacks, so the
+    // expr := term (('+'|'-') term)* ; term := unary (('*'|'/') unary)* ; unary := '-' unary | power ;
+    // power := atom ('^' ['-'] INTEGER)* ; atom := NUMBER | NAME | '(' expr ')'. Read by operator precedence with explicit stacks, so the
     // parser itself never recurses; parentheses and unary minus count towards MAX_EXPRESSION_DEPTH and the
     // numbers and names towards MAX_EXPRESSION_OPERANDS, which bound the depth of every later pass.
     fn expr(&mut self) -> PResult<Expr> {
@@ -624,6 +680,17 @@ impl Parser {
                         ops.push(Pending::Binary(op));
                         break;
                     }
+                    TokenKind::Punct('^') => {
+                        let at = self.bump().span;
+                        let n = self.exponent(at)?;
+                        if let Some(base) = operands.pop() {
+                            let span = base.span.join(n.1);
+                            operands.push(Expr {
+                                node: ExprNode::Power(Box::new(base), n.0),
+                                span,
+                            });
+                        }
+                    }
                     TokenKind::Punct(')') if ops.iter().any(|o| matches!(o, Pending::Open(_))) => {
                         let close = self.bump().span;
                         let open = loop {
@@ -651,6 +718,41 @@ impl Parser {
                     }
                 }
             }
+        }
+    }
+
+    /// The integer exponent after a `^` at `at`, with its span: an optional `-` and a whole number.
+    fn exponent(&mut self, at: Span) -> PResult<(i32, Span)> {
+        let minus = if self.peek().kind == TokenKind::Punct('-') {
+            Some(self.bump().span)
+        } else {
+            None
+        };
+        let hint = format!(
+            "write a whole number from -{MAX_EXPONENT} to {MAX_EXPONENT} after `^`, e.g. `mr^2` or `mr^-2`; powers are kept exact, so they are integers"
+        );
+        let TokenKind::Number(text) = self.peek().kind.clone() else {
+            return Err(self.unexpected("an integer exponent").with_hint(hint));
+        };
+        let span = self.bump().span;
+        let whole = minus.map_or(span, |m| m.join(span));
+        let value =
+            parse_number(&text).filter(|v| v.fract() == 0.0 && v.abs() <= MAX_EXPONENT as f64);
+        match value {
+            Some(v) => Ok((
+                if minus.is_some() {
+                    -(v as i32)
+                } else {
+                    v as i32
+                },
+                whole,
+            )),
+            None => Err(Diagnostic::new(
+                at.join(whole),
+                format!("`{text}` is not an allowed exponent"),
+            )
+            .with_label("expected a whole number")
+            .with_hint(hint)),
         }
     }
 
@@ -807,7 +909,7 @@ output f = force(k)
             Some("a / 2 + 0.1")
         );
         assert_eq!(ir.elements[1].name.name, "susp");
-        assert_eq!(ir.elements[1].coefficient.name, "c");
+        assert_eq!(ir.elements[1].coefficient.to_text(), "c");
         assert_eq!(ir.outputs.len(), 2);
         assert_eq!(ir.roads[0].delay.as_ref().unwrap().evaluate(&|_| 3.0), 1.5);
     }

@@ -34,6 +34,8 @@ pub struct ModelIr {
     pub description: Option<String>,
     /// Parameters, in declaration order.
     pub parameters: Vec<Parameter>,
+    /// Derived parameters (`param NAME = EXPR UNIT`), in declaration order.
+    pub derived: Vec<DerivedParameter>,
     /// Bodies, in declaration order (this fixes the DOF and state order).
     pub bodies: Vec<Body>,
     /// Named points on rigid bodies.
@@ -57,6 +59,25 @@ pub struct Parameter {
     pub value: f64,
     /// Where the value was written.
     pub value_span: Span,
+    /// The declared unit's dimension.
+    pub unit: Dimension,
+    /// The unit as written.
+    pub unit_text: String,
+    /// Where the unit was written.
+    pub unit_span: Span,
+    /// What the parameter is.
+    pub description: Option<String>,
+    /// The whole declaration.
+    pub span: Span,
+}
+
+/// `param NAME = EXPR UNIT "description"`: a parameter whose value is an expression of others.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct DerivedParameter {
+    /// The parameter's name, e.g. `kt2`.
+    pub name: Ident,
+    /// The expression it stands for.
+    pub expr: Expr,
     /// The declared unit's dimension.
     pub unit: Dimension,
     /// The unit as written.
@@ -162,6 +183,15 @@ impl ElementKind {
         }
     }
 
+    /// What its coefficient is used as, which fixes the values it may take.
+    pub fn role(self) -> crate::model::Role {
+        match self {
+            ElementKind::Spring => crate::model::Role::Stiffness,
+            ElementKind::Damper => crate::model::Role::Damping,
+            ElementKind::Inerter => crate::model::Role::Inertance,
+        }
+    }
+
     /// The dimension its coefficient must have.
     pub fn dimension(self) -> Dimension {
         match self {
@@ -177,10 +207,10 @@ impl ElementKind {
 pub struct Element {
     /// Spring, damper or inerter.
     pub kind: ElementKind,
-    /// The element's name (defaults to its coefficient's name).
+    /// The element's name (defaults to its coefficient's text).
     pub name: Ident,
-    /// The coefficient parameter.
-    pub coefficient: Ident,
+    /// The coefficient: a parameter or an expression of parameters and numbers.
+    pub coefficient: Expr,
     /// The first (upper) end.
     pub from: Ident,
     /// The second (lower) end.
@@ -254,6 +284,8 @@ pub enum ExprNode {
     Negate(Box<Expr>),
     /// A binary operation: one of `+ - * /`.
     Binary(char, Box<Expr>, Box<Expr>),
+    /// An integer power `base^n`.
+    Power(Box<Expr>, i32),
 }
 
 impl Expr {
@@ -273,6 +305,7 @@ impl Expr {
                 a.collect(out);
                 b.collect(out);
             }
+            ExprNode::Power(a, _) => a.collect(out),
         }
     }
 
@@ -291,6 +324,7 @@ impl Expr {
                     _ => a / b,
                 }
             }
+            ExprNode::Power(a, n) => a.evaluate(value).powi(*n),
         }
     }
 
@@ -301,6 +335,10 @@ impl Expr {
             ExprNode::Parameter(p) => p.clone(),
             ExprNode::Negate(e) => format!("-{}", e.to_text_atom()),
             ExprNode::Binary(op, a, b) => format!("{} {op} {}", a.to_text(), b.to_text_atom()),
+            ExprNode::Power(a, n) => match &a.node {
+                ExprNode::Number(_) | ExprNode::Parameter(_) => format!("{}^{n}", a.to_text()),
+                _ => format!("({})^{n}", a.to_text()),
+            },
         }
     }
 
@@ -308,6 +346,19 @@ impl Expr {
         match &self.node {
             ExprNode::Binary(..) => format!("({})", self.to_text()),
             _ => self.to_text(),
+        }
+    }
+
+    /// The expression as compact text without spaces (`2*kt`, `ks/mr^2`), as an element's default name.
+    pub fn to_compact_text(&self) -> String {
+        self.to_text().replace(' ', "")
+    }
+
+    /// The single parameter the expression is, if it is one.
+    pub fn as_parameter(&self) -> Option<Ident> {
+        match &self.node {
+            ExprNode::Parameter(p) => Some(Ident::new(p.clone(), self.span)),
+            _ => None,
         }
     }
 }

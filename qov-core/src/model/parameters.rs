@@ -24,6 +24,16 @@ pub enum ParameterError {
         /// What is wrong.
         reason: String,
     },
+    /// A derived parameter (`param NAME = EXPR UNIT`): it follows its base parameters and is not set.
+    #[error("parameter `{name}` is derived from {} (`{name} = {expression}`); set {} instead", bases.join(", "), bases.join(" or "))]
+    Derived {
+        /// The derived parameter.
+        name: String,
+        /// Its expression.
+        expression: String,
+        /// The parameters it is computed from.
+        bases: Vec<String>,
+    },
     /// A parameter set made for another model.
     #[error("the parameter set is not one of model `{model}`: its parameters differ")]
     OtherModel {
@@ -58,6 +68,18 @@ impl ParameterSet {
     /// Sets one parameter, checking the name and that the value suits what the model uses it as.
     pub fn set(&mut self, model: &Model, name: &str, value: f64) -> Result<(), ParameterError> {
         let Some(i) = model.parameter_index(name) else {
+            if let Some(d) = model.derived.iter().find(|d| d.name == name) {
+                return Err(ParameterError::Derived {
+                    name: name.to_string(),
+                    expression: d.value.text.clone(),
+                    bases: d
+                        .value
+                        .reads
+                        .iter()
+                        .map(|&j| model.parameters[j].name.clone())
+                        .collect(),
+                });
+            }
             return Err(ParameterError::Unknown {
                 name: name.to_string(),
                 model: model.name.clone(),
@@ -72,8 +94,37 @@ impl ParameterSet {
                 name: name.to_string(),
                 reason,
             })?;
-        self.values[i] = value;
+        let previous = std::mem::replace(&mut self.values[i], value);
+        // Coefficient expressions that read it must still suit their elements.
+        for e in model
+            .elements
+            .iter()
+            .filter(|e| e.coefficient.parameter.is_none())
+        {
+            if !e.coefficient.reads(i) {
+                continue;
+            }
+            let v = e.coefficient.value(&self.values);
+            if let Err(why) =
+                crate::model::validate::coefficient_check(e.kind, &e.coefficient.text, v)
+            {
+                self.values[i] = previous;
+                return Err(ParameterError::Invalid {
+                    name: name.to_string(),
+                    reason: format!("with `{name}` = {value}, {why}"),
+                });
+            }
+        }
         Ok(())
+    }
+
+    /// The value of a derived parameter by name, computed from these values.
+    pub fn derived(&self, model: &Model, name: &str) -> Option<f64> {
+        model
+            .derived
+            .iter()
+            .find(|d| d.name == name)
+            .map(|d| d.value.value(&self.values))
     }
 
     /// Applies an assignment written `NAME=VALUE`.

@@ -2,6 +2,7 @@
 
 use crate::model::ir::{ElementKind, Expr};
 use crate::model::units::Dimension;
+use crate::model::{Coefficient, DerivedInfo};
 use crate::symbolic::Poly;
 use serde::Serialize;
 
@@ -14,6 +15,8 @@ pub struct Model {
     pub description: Option<String>,
     /// Parameters in declaration order.
     pub parameters: Vec<ParameterInfo>,
+    /// Derived parameters (`param NAME = EXPR UNIT`), in declaration order: not set, computed.
+    pub derived: Vec<DerivedInfo>,
     /// Bodies in declaration order.
     pub bodies: Vec<BodyInfo>,
     /// Degrees of freedom in state order (each body's heave, then pitch, then roll).
@@ -46,6 +49,9 @@ pub enum Role {
     Length,
     /// Used in a delay: any finite value (the delay itself must be non-negative).
     Delay,
+    /// A factor of a coefficient expression or a derived parameter: any finite value (the expression's
+    /// value is checked against its use).
+    Factor,
     /// Not used by the model's equations (e.g. a controller gain kept beside the model).
     Unused,
 }
@@ -64,7 +70,7 @@ impl Role {
             Role::Stiffness => (value > 0.0, "a stiffness, must be positive"),
             Role::Inertance => (value > 0.0, "an inertance, must be positive"),
             Role::Damping => (value >= 0.0, "a damping coefficient, must not be negative"),
-            Role::Length | Role::Delay | Role::Unused => (true, ""),
+            Role::Length | Role::Delay | Role::Factor | Role::Unused => (true, ""),
         };
         if ok {
             Ok(())
@@ -202,8 +208,8 @@ pub struct ElementInfo {
     pub kind: ElementKind,
     /// Its name.
     pub name: String,
-    /// Index of its coefficient parameter.
-    pub coefficient: usize,
+    /// Its coefficient, an expression of the parameters.
+    pub coefficient: Coefficient,
     /// First end.
     pub from: Place,
     /// Second end.
@@ -273,7 +279,7 @@ impl Tyre<'_> {
     pub fn damping(&self, model: &Model, values: &[f64]) -> f64 {
         self.dampers
             .iter()
-            .map(|&d| values[model.elements[d].coefficient])
+            .map(|&d| model.elements[d].coefficient.value(values))
             .sum()
     }
 }

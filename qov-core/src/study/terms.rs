@@ -115,7 +115,7 @@ pub(crate) fn tyre_terms(
     tyre: &Tyre<'_>,
     q_static: &nalgebra::DVector<f64>,
 ) -> TyreTerms {
-    let k = values[model.elements[tyre.spring].coefficient];
+    let k = model.elements[tyre.spring].coefficient.value(values);
     let (terms, _) = displacement_terms(model, values, &tyre.body.kinematics);
     let z_static: f64 = terms.iter().map(|&(j, c)| c * q_static[j]).sum();
     TyreTerms {

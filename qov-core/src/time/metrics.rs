@@ -449,7 +449,7 @@ fn tyre_loads(ctx: &Context<'_>, trajectory: &Trajectory) -> Vec<(String, TyreLo
     let mut out = Vec::new();
     for tyre in model.tyres() {
         let (e, road) = (&model.elements[tyre.spring], tyre.road);
-        let k = ctx.values[e.coefficient];
+        let k = e.coefficient.value(ctx.values);
         let (terms, _) = displacement_terms(ctx, &tyre.body.kinematics);
         let z_static: f64 = terms.iter().map(|&(j, c)| c * q_static[j]).sum();
         let static_load = -k * z_static;

@@ -7,6 +7,7 @@ use super::header::{inputs, open, unit_attribute};
 use super::names::{Names, class_name, describe, string};
 use crate::model::ir::ElementKind;
 use crate::model::{DofKind, Kinematics, Measure, Model, Place};
+use crate::symbolic::Notation;
 use std::fmt::Write as _;
 
 /// What an end of an element connects to.
@@ -243,7 +244,10 @@ fn declare_elements(out: &mut String, model: &Model, names: &mut Names) -> Vec<S
         .elements
         .iter()
         .map(|el| {
-            let coefficient = names.parameter(&model.parameters[el.coefficient].name);
+            let coefficient = el
+                .coefficient
+                .expr
+                .render(Notation::Text, &|s| names.parameter(s));
             let (prefix, class, modifier) = match el.kind {
                 ElementKind::Spring => {
                     ("spring", "Spring", format!("c = {coefficient}, s_rel0 = 0"))

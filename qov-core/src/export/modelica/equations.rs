@@ -88,12 +88,12 @@ fn forces(model: &Model, i: usize) -> Forces {
             .kinematics
             .coefficient(i)
             .sub(&e.to.kinematics.coefficient(i));
-        let k = crate::symbolic::Poly::symbol(&model.parameters[e.coefficient].name).mul(&d);
+        let k = e.coefficient.expr.mul_poly(&d);
         if let Some(r) = e.from.kinematics.road {
-            target[r] = target[r].add(&SymExpr::from_poly(k.neg()));
+            target[r] = target[r].add(&k.neg());
         }
         if let Some(r) = e.to.kinematics.road {
-            target[r] = target[r].add(&SymExpr::from_poly(k));
+            target[r] = target[r].add(&k);
         }
     }
     Forces {
@@ -382,7 +382,10 @@ fn output_equations(
                     ),
                     symbol,
                 );
-                let coefficient = symbol(&model.parameters[el.coefficient].name);
+                let coefficient = match el.coefficient.parameter {
+                    Some(p) => symbol(&model.parameters[p].name),
+                    None => format!("({})", el.coefficient.expr.render(Notation::Text, symbol)),
+                };
                 if relative.contains([' ', '-']) {
                     format!("{coefficient}*({relative})")
                 } else {

@@ -7,12 +7,7 @@ impl<'a> Validator<'a> {
         let mut out = Vec::new();
         let mut names: HashMap<String, crate::lang::span::Span> = HashMap::new();
         for e in &self.ir.elements {
-            let role = match e.kind {
-                ElementKind::Spring => Role::Stiffness,
-                ElementKind::Damper => Role::Damping,
-                ElementKind::Inerter => Role::Inertance,
-            };
-            let coefficient = self.use_parameter(&e.coefficient, role, e.kind.dimension());
+            let coefficient = self.element_coefficient(e);
             if let Some(first) = names.get(&e.name.name) {
                 self.error(
                     Diagnostic::new(
@@ -23,7 +18,7 @@ impl<'a> Validator<'a> {
                     .with_hint(format!(
                         "name one explicitly: `{} NAME = {} A -- B`",
                         e.kind.keyword(),
-                        e.coefficient.name
+                        e.coefficient.to_text()
                     )),
                 );
             } else {

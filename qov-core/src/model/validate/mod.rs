@@ -9,6 +9,8 @@ mod topology;
 mod units;
 mod values;
 
+pub(crate) use units::coefficient_check;
+
 use crate::assembly::dense;
 use crate::lang::diagnostic::{Diagnostic, did_you_mean};
 use crate::model::ir::{self, BodyKind, ElementKind, Expr, ExprNode, Ident, ModelIr, OutputKind};
@@ -29,10 +31,13 @@ pub fn validate(ir: &ModelIr, fallback_name: &str) -> Result<Model, Vec<Diagnost
         roles: vec![Role::Unused; ir.parameters.len()],
         role_spans: vec![None; ir.parameters.len()],
         places: HashMap::new(),
+        derived: HashMap::new(),
+        resolved: vec![None; ir.derived.len()],
         dofs: Vec::new(),
         bodies: Vec::new(),
     };
     v.parameters();
+    v.derived_parameters();
     v.bodies();
     v.points();
     let roads = v.roads();
@@ -93,6 +98,19 @@ pub fn validate(ir: &ModelIr, fallback_name: &str) -> Result<Model, Vec<Diagnost
             .unwrap_or_else(|| fallback_name.to_string()),
         description: ir.description.clone(),
         parameters,
+        derived: ir
+            .derived
+            .iter()
+            .zip(&v.resolved)
+            .filter_map(|(d, value)| {
+                Some(DerivedInfo {
+                    name: d.name.name.clone(),
+                    value: value.clone()?,
+                    unit_text: d.unit_text.clone(),
+                    description: d.description.clone(),
+                })
+            })
+            .collect(),
         bodies: v.bodies.clone(),
         dofs: v.dofs.clone(),
         roads,
@@ -121,6 +139,10 @@ struct Validator<'a> {
     roles: Vec<Role>,
     role_spans: Vec<Option<ir::Ident>>,
     places: HashMap<String, (PlaceRef, Ident)>,
+    /// Derived parameters by name: their index into the IR's.
+    derived: HashMap<&'a str, usize>,
+    /// Each derived parameter's value, once resolved.
+    resolved: Vec<Option<Coefficient>>,
     dofs: Vec<Dof>,
     bodies: Vec<BodyInfo>,
 }

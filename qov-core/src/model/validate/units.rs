@@ -1,8 +1,13 @@
-//! Units: each parameter checked against the quantity it is used as, and the dimensions and exact
-//! polynomials of lever-arm and delay expressions.
+//! Units: each parameter checked against the quantity it is used as, the dimensions and exact
+//! polynomials of lever-arm and delay expressions, and the exact expressions of element coefficients
+//! and derived parameters.
 
 use super::*;
-use crate::symbolic::MAX_EXPANDED_TERMS;
+use crate::model::coefficient::Op;
+use crate::symbolic::{MAX_EXPANDED_TERMS, SymExpr};
+
+/// The most evaluation steps a coefficient may take once its derived parameters are written out.
+pub const MAX_COEFFICIENT_STEPS: usize = 4096;
 
 impl<'a> Validator<'a> {
     /// Resolves a parameter used in `role`, checking its unit.
@@ -72,7 +77,7 @@ impl<'a> Validator<'a> {
     /// Converts a lever-arm expression to a polynomial in parameters, checking it is a length.
     pub(super) fn lever_arm(&mut self, e: &Expr) -> Option<Poly> {
         let has_params = !e.parameters().is_empty();
-        let dim = self.dimension(e)?;
+        let dim = self.dimension(e, false)?;
         if has_params && dim != Dimension::LENGTH {
             self.error(
                 Diagnostic::new(
@@ -117,7 +122,9 @@ impl<'a> Validator<'a> {
                         }
                     },
                     ExprNode::Parameter(p) => values.push(Poly::symbol(p)),
-                    ExprNode::Negate(a) => stack.extend([Visit::Exit(e), Visit::Enter(a)]),
+                    ExprNode::Negate(a) | ExprNode::Power(a, _) => {
+                        stack.extend([Visit::Exit(e), Visit::Enter(a)]);
+                    }
                     ExprNode::Binary(_, a, b) => {
                         stack.extend([Visit::Exit(e), Visit::Enter(b), Visit::Enter(a)]);
                     }
@@ -125,6 +132,37 @@ impl<'a> Validator<'a> {
                 Visit::Exit(e) => {
                     let p = match &e.node {
                         ExprNode::Negate(_) => values.pop()?.neg(),
+                        ExprNode::Power(a, n) => {
+                            let base = values.pop()?;
+                            let base = if *n >= 0 {
+                                base
+                            } else {
+                                match base.as_constant() {
+                                    Some(c) if !num_traits::Zero::is_zero(&c) => Poly::constant(
+                                        <crate::symbolic::Rational as num_traits::One>::one() / c,
+                                    ),
+                                    Some(_) => {
+                                        self.error(Diagnostic::new(a.span, "division by zero"));
+                                        return None;
+                                    }
+                                    None => {
+                                        self.error(
+                                            Diagnostic::new(e.span, "a lever arm may be divided only by a number")
+                                                .with_hint("a negative power divides: declare a parameter for the quotient instead"),
+                                        );
+                                        return None;
+                                    }
+                                }
+                            };
+                            let mut p = Poly::one();
+                            for _ in 0..n.unsigned_abs() {
+                                p = p.mul(&base);
+                                if p.len() > MAX_EXPANDED_TERMS {
+                                    break;
+                                }
+                            }
+                            p
+                        }
                         ExprNode::Binary(op, _, b) => {
                             let pb = values.pop()?;
                             let pa = values.pop()?;
@@ -175,8 +213,9 @@ impl<'a> Validator<'a> {
         values.pop()
     }
 
-    /// The dimension of an expression; numbers are dimensionless. Reports unknown names and sums of unlike units.
-    pub(super) fn dimension(&mut self, root: &Expr) -> Option<Dimension> {
+    /// The dimension of an expression; numbers are dimensionless. Reports unknown names and sums of unlike
+    /// units, and derived parameters unless `derived` allows them (coefficients and derived parameters do).
+    pub(super) fn dimension(&mut self, root: &Expr, derived: bool) -> Option<Dimension> {
         // Post-order over an explicit stack; each value carries whether its subexpression names a parameter.
         let mut stack = vec![Visit::Enter(root)];
         let mut values: Vec<(Option<Dimension>, bool)> = Vec::new();
@@ -187,6 +226,21 @@ impl<'a> Validator<'a> {
                     ExprNode::Parameter(p) => {
                         let dim = match self.params.get(p.as_str()) {
                             Some(&i) => Some(self.ir.parameters[i].unit),
+                            None if derived && self.derived.contains_key(p.as_str()) => {
+                                Some(self.ir.derived[self.derived[p.as_str()]].unit)
+                            }
+                            None if self.derived.contains_key(p.as_str()) => {
+                                let d = &self.ir.derived[self.derived[p.as_str()]];
+                                let text = d.expr.to_text();
+                                let at = d.name.span;
+                                self.error(
+                                    Diagnostic::new(e.span, format!("`{p}` is a derived parameter, which lever arms and delays cannot use"))
+                                        .with_label("a derived parameter")
+                                        .with_note(at, "derived here")
+                                        .with_hint(format!("write its expression `{text}` here instead")),
+                                );
+                                None
+                            }
                             None => {
                                 let hint = did_you_mean(
                                     p,
@@ -205,12 +259,18 @@ impl<'a> Validator<'a> {
                         };
                         values.push((dim, true));
                     }
-                    ExprNode::Negate(a) => stack.extend([Visit::Exit(e), Visit::Enter(a)]),
+                    ExprNode::Negate(a) | ExprNode::Power(a, _) => {
+                        stack.extend([Visit::Exit(e), Visit::Enter(a)]);
+                    }
                     ExprNode::Binary(_, a, b) => {
                         stack.extend([Visit::Exit(e), Visit::Enter(b), Visit::Enter(a)]);
                     }
                 },
                 Visit::Exit(e) => match &e.node {
+                    ExprNode::Power(_, n) => {
+                        let (d, params) = values.pop()?;
+                        values.push((d.map(|d| d.pow(*n)), params));
+                    }
                     ExprNode::Binary(op, ..) => {
                         let (db, params_b) = values.pop()?;
                         let (da, params_a) = values.pop()?;
@@ -251,6 +311,341 @@ impl<'a> Validator<'a> {
             }
         }
         values.pop()?.0
+    }
+    /// Resolves the derived parameters: unique names, no cycles, known names, units that match the
+    /// expressions; fills `self.resolved` in declaration order.
+    pub(super) fn derived_parameters(&mut self) {
+        let ir = self.ir;
+        for (i, d) in ir.derived.iter().enumerate() {
+            let first = match (
+                self.params.get(d.name.name.as_str()),
+                self.derived.get(d.name.name.as_str()),
+            ) {
+                (Some(&j), _) => Some(ir.parameters[j].name.span),
+                (None, Some(&j)) => Some(ir.derived[j].name.span),
+                (None, None) => None,
+            };
+            match first {
+                Some(at) => self.error(
+                    Diagnostic::new(
+                        d.name.span,
+                        format!("parameter `{}` is declared twice", d.name.name),
+                    )
+                    .with_label("declared again")
+                    .with_note(at, "first declared")
+                    .with_hint("give each parameter its own name"),
+                ),
+                None => {
+                    self.derived.insert(d.name.name.as_str(), i);
+                }
+            }
+        }
+        // The derived parameters each one names, then an order in which every one follows those it names.
+        let deps: Vec<Vec<usize>> = ir
+            .derived
+            .iter()
+            .map(|d| {
+                let mut v: Vec<usize> = d
+                    .expr
+                    .parameters()
+                    .iter()
+                    .filter(|p| !self.params.contains_key(p.name.as_str()))
+                    .filter_map(|p| self.derived.get(p.name.as_str()).copied())
+                    .collect();
+                v.sort_unstable();
+                v.dedup();
+                v
+            })
+            .collect();
+        let n = ir.derived.len();
+        let mut waiting: Vec<usize> = deps.iter().map(Vec::len).collect();
+        let mut users: Vec<Vec<usize>> = vec![Vec::new(); n];
+        for (i, ds) in deps.iter().enumerate() {
+            for &j in ds {
+                users[j].push(i);
+            }
+        }
+        let mut ready: Vec<usize> = (0..n).filter(|&i| waiting[i] == 0).rev().collect();
+        let mut order = Vec::with_capacity(n);
+        while let Some(i) = ready.pop() {
+            order.push(i);
+            for &u in &users[i] {
+                waiting[u] -= 1;
+                if waiting[u] == 0 {
+                    ready.push(u);
+                }
+            }
+        }
+        // What is left waits on a cycle: report each cycle once, at its first parameter.
+        let mut reported = vec![false; n];
+        for start in 0..n {
+            if waiting[start] == 0 || reported[start] {
+                continue;
+            }
+            let mut path = vec![start];
+            let mut at = start;
+            let cycle = loop {
+                let Some(&next) = deps[at].iter().find(|&&j| waiting[j] > 0) else {
+                    break None;
+                };
+                if let Some(k) = path.iter().position(|&p| p == next) {
+                    break Some(path[k..].to_vec());
+                }
+                path.push(next);
+                at = next;
+            };
+            let Some(cycle) = cycle else { continue };
+            if cycle.iter().any(|&c| reported[c]) {
+                continue;
+            }
+            for &c in &cycle {
+                reported[c] = true;
+            }
+            let names: Vec<&str> = cycle
+                .iter()
+                .chain(std::iter::once(&cycle[0]))
+                .map(|&c| ir.derived[c].name.name.as_str())
+                .collect();
+            let head = &ir.derived[cycle[0]];
+            let mut d = Diagnostic::new(
+                head.expr.span,
+                format!(
+                    "derived parameter `{}` depends on itself: {}",
+                    head.name.name,
+                    names.join(" -> ")
+                ),
+            )
+            .with_label("part of a cycle")
+            .with_hint("give one of them a value instead of an expression");
+            if cycle.len() > 1 {
+                d = d.with_note(ir.derived[cycle[1]].span, "next in the cycle");
+            }
+            self.error(d);
+        }
+        for i in order {
+            let d = &ir.derived[i];
+            let Some(found) = self.dimension(&d.expr, true) else {
+                continue;
+            };
+            if found != d.unit && !d.expr.parameters().is_empty() {
+                self.error(
+                    Diagnostic::new(
+                        d.expr.span,
+                        format!(
+                            "unit mismatch: `{}` is in {}, but `{}` is declared in {}",
+                            d.expr.to_text(),
+                            found.unit_name(),
+                            d.name.name,
+                            d.unit_text
+                        ),
+                    )
+                    .with_label(format!("this is {}", found.unit_name()))
+                    .with_note(d.unit_span, "unit declared")
+                    .with_hint(format!(
+                        "declare `{}` in {}, or check the units of the parameters in the expression",
+                        d.name.name,
+                        found.unit_name()
+                    )),
+                );
+                continue;
+            }
+            self.resolved[i] = self.expression_coefficient(&d.expr);
+        }
+    }
+
+    /// An element's coefficient: a parameter checked as before, or an expression whose unit must be the
+    /// element's and whose value at the defaults must suit it.
+    pub(super) fn element_coefficient(&mut self, e: &ir::Element) -> Option<Coefficient> {
+        let role = e.kind.role();
+        let dim = e.kind.dimension();
+        if let Some(id) = e.coefficient.as_parameter()
+            && !self.derived.contains_key(id.name.as_str())
+        {
+            return self
+                .use_parameter(&id, role, dim)
+                .map(|i| Coefficient::parameter(i, &id.name));
+        }
+        let found = self.dimension(&e.coefficient, true)?;
+        let text = e.coefficient.to_text();
+        // A plain number is taken in the element's SI unit.
+        let plain = e.coefficient.parameters().is_empty();
+        if found != dim && !plain {
+            self.error(
+                Diagnostic::new(
+                    e.coefficient.span,
+                    format!(
+                        "unit mismatch: the {} coefficient `{text}` is in {}, but must be {} ({})",
+                        e.kind.keyword(),
+                        found.unit_name(),
+                        dim.quantity(),
+                        dim.unit_name()
+                    ),
+                )
+                .with_label(format!(
+                    "expected {}, found {}",
+                    dim.unit_name(),
+                    found.unit_name()
+                ))
+                .with_hint(format!(
+                    "check the units of the parameters in the expression: it must come out in {}",
+                    dim.unit_name()
+                )),
+            );
+            return None;
+        }
+        let coefficient = self.expression_coefficient(&e.coefficient)?;
+        for &i in &coefficient.reads {
+            let name = self.ir.parameters[i].name.name.clone();
+            let unit = self.ir.parameters[i].unit;
+            self.use_parameter(&Ident::new(name, e.coefficient.span), Role::Factor, unit);
+        }
+        let defaults: Vec<f64> = self.ir.parameters.iter().map(|p| p.value).collect();
+        let value = coefficient.value(&defaults);
+        if let Err(why) = coefficient_check(e.kind, &text, value) {
+            self.error(
+                Diagnostic::new(e.coefficient.span, why)
+                    .with_label("at the default values")
+                    .with_hint("check the signs and values of the parameters in the expression"),
+            );
+            return None;
+        }
+        Some(coefficient)
+    }
+
+    /// The exact expression and evaluation steps of an expression over parameters, derived parameters
+    /// written out; the first error ends it.
+    pub(super) fn expression_coefficient(&mut self, root: &Expr) -> Option<Coefficient> {
+        let mut stack = vec![Visit::Enter(root)];
+        let mut values: Vec<(SymExpr, Vec<Op>)> = Vec::new();
+        while let Some(visit) = stack.pop() {
+            match visit {
+                Visit::Enter(e) => match &e.node {
+                    ExprNode::Number(s) => {
+                        let (Some(c), Some(x)) = (Poly::parse_decimal(s), ir::parse_number(s))
+                        else {
+                            self.error(
+                                Diagnostic::new(e.span, format!("`{s}` cannot be used as an exact coefficient"))
+                                    .with_hint("coefficients are exact: round the number so that it needs no power of ten beyond 10^400"),
+                            );
+                            return None;
+                        };
+                        values.push((SymExpr::from_poly(Poly::constant(c)), vec![Op::Number(x)]));
+                    }
+                    ExprNode::Parameter(p) => {
+                        if let Some(&i) = self.params.get(p.as_str()) {
+                            values.push((
+                                SymExpr::from_poly(Poly::symbol(p)),
+                                vec![Op::Parameter(i)],
+                            ));
+                        } else {
+                            let j = *self.derived.get(p.as_str())?;
+                            let c = self.resolved[j].as_ref()?;
+                            values.push((c.expr.clone(), c.program().to_vec()));
+                        }
+                    }
+                    ExprNode::Negate(a) | ExprNode::Power(a, _) => {
+                        stack.extend([Visit::Exit(e), Visit::Enter(a)]);
+                    }
+                    ExprNode::Binary(_, a, b) => {
+                        stack.extend([Visit::Exit(e), Visit::Enter(b), Visit::Enter(a)]);
+                    }
+                },
+                Visit::Exit(e) => {
+                    let (value, program) = match &e.node {
+                        ExprNode::Negate(_) => {
+                            let (x, mut p) = values.pop()?;
+                            p.push(Op::Negate);
+                            (x.neg(), p)
+                        }
+                        ExprNode::Power(a, n) => {
+                            let (x, mut p) = values.pop()?;
+                            let base = if *n >= 0 {
+                                x
+                            } else if x.is_zero() {
+                                self.error(
+                                    Diagnostic::new(a.span, "division by zero")
+                                        .with_label("this is 0"),
+                                );
+                                return None;
+                            } else {
+                                SymExpr::ratio(x.denominator().clone(), x.numerator().clone())
+                            };
+                            let mut r = SymExpr::one();
+                            for _ in 0..n.unsigned_abs() {
+                                r = r.mul(&base);
+                                if r.numerator().len() + r.denominator().len() > MAX_EXPANDED_TERMS
+                                {
+                                    break;
+                                }
+                            }
+                            p.push(Op::Power(*n));
+                            (r, p)
+                        }
+                        ExprNode::Binary(op, _, b) => {
+                            let (y, q) = values.pop()?;
+                            let (x, mut p) = values.pop()?;
+                            p.extend(q);
+                            p.push(Op::Binary(*op));
+                            let v = match op {
+                                '+' => x.add(&y),
+                                '-' => x.sub(&y),
+                                '*' => x.mul(&y),
+                                _ => {
+                                    if y.is_zero() {
+                                        self.error(
+                                            Diagnostic::new(b.span, "division by zero")
+                                                .with_label("this is 0"),
+                                        );
+                                        return None;
+                                    }
+                                    x.mul(&SymExpr::ratio(
+                                        y.denominator().clone(),
+                                        y.numerator().clone(),
+                                    ))
+                                }
+                            };
+                            (v, p)
+                        }
+                        ExprNode::Number(_) | ExprNode::Parameter(_) => continue,
+                    };
+                    let terms = value.numerator().len() + value.denominator().len();
+                    if terms > MAX_EXPANDED_TERMS || program.len() > MAX_COEFFICIENT_STEPS {
+                        self.error(
+                            Diagnostic::new(
+                                e.span,
+                                format!(
+                                    "expression too large: it expands to {terms} terms and {} steps, more than the limits of {MAX_EXPANDED_TERMS} and {MAX_COEFFICIENT_STEPS}",
+                                    program.len()
+                                ),
+                            )
+                            .with_label("expands too far")
+                            .with_hint("coefficients are exact quotients of polynomials: multiply out fewer sums and powers"),
+                        );
+                        return None;
+                    }
+                    values.push((value, program));
+                }
+            }
+        }
+        let (expr, program) = values.pop()?;
+        Some(Coefficient::from_parts(root.to_text(), expr, program))
+    }
+}
+
+/// Checks a coefficient's value for an element of `kind`; the error names the expression and the value.
+pub(crate) fn coefficient_check(kind: ElementKind, text: &str, value: f64) -> Result<(), String> {
+    let (ok, what) = match kind {
+        ElementKind::Spring => (value > 0.0, "a stiffness, must be positive"),
+        ElementKind::Damper => (value >= 0.0, "a damping coefficient, must not be negative"),
+        ElementKind::Inerter => (value > 0.0, "an inertance, must be positive"),
+    };
+    if ok && value.is_finite() {
+        Ok(())
+    } else {
+        Err(format!(
+            "the {} coefficient `{text}` is {value}; it is {what}",
+            kind.keyword()
+        ))
     }
 }
 

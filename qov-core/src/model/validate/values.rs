@@ -24,7 +24,7 @@ impl<'a> Validator<'a> {
 
     /// Checks a road channel's delay: a time, its parameters used as delays, its value finite and at least 0.
     pub(super) fn delay(&mut self, delay: &Expr) {
-        if let Some(dim) = self.dimension(delay)
+        if let Some(dim) = self.dimension(delay, false)
             && !delay.parameters().is_empty()
             && dim != Dimension::TIME
         {
