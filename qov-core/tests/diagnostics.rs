@@ -518,3 +518,124 @@ fn acceleration_output_of_a_road() {
         "`zr` is a road: its acceleration is not an input",
     );
 }
+
+// ---- coefficient expressions and derived parameters ----
+
+#[test]
+fn wrong_units_in_a_coefficient_expression() {
+    let d = expect(
+        &with_base("spring kk = k*m body -- wheel\n"),
+        1,
+        12,
+        13,
+        "unit mismatch: the spring coefficient `k * m` is in kg^2/s^2, but must be a stiffness (N/m)",
+    );
+    assert!(d.render().contains("expected N/m, found kg^2/s^2"));
+}
+
+#[test]
+fn wrong_units_in_a_derived_parameter() {
+    let d = expect(
+        &with_base("param kt2 = kt/m N/m\n"),
+        1,
+        12,
+        13,
+        "unit mismatch: `kt / m` is in 1/s^2, but `kt2` is declared in N/m",
+    );
+    // The note points at the declared unit.
+    assert!(d.render().contains("unit declared"), "{}", d.render());
+}
+
+#[test]
+fn unknown_name_in_a_coefficient_expression() {
+    let d = expect(
+        &with_base("spring kk = 2*kq body -- wheel\n"),
+        1,
+        12,
+        15,
+        "unknown parameter `kq`",
+    );
+    assert!(hint(&d).contains("did you mean `k"), "{}", hint(&d));
+}
+
+#[test]
+fn unknown_name_in_a_derived_parameter() {
+    expect(
+        &with_base("param k2 = 2*kk N/m\n"),
+        1,
+        12,
+        14,
+        "unknown parameter `kk`",
+    );
+}
+
+#[test]
+fn cycle_of_derived_parameters() {
+    let d = expect(
+        &with_base("param ka = 2*kb N/m\nparam kb = kc/2 N/m\nparam kc = ka + k N/m\n"),
+        1,
+        12,
+        12,
+        "derived parameter `ka` depends on itself: ka -> kb -> kc -> ka",
+    );
+    assert!(d.render().contains("next in the cycle"));
+}
+
+#[test]
+fn a_parameter_that_is_its_own_expression() {
+    expect(
+        &with_base("param ka = ka*2 N/m\n"),
+        1,
+        12,
+        12,
+        "derived parameter `ka` depends on itself: ka -> ka",
+    );
+}
+
+#[test]
+fn a_derived_parameter_declared_twice() {
+    expect(
+        &with_base("param k = 2*kt N/m\n"),
+        1,
+        12,
+        7,
+        "parameter `k` is declared twice",
+    );
+}
+
+#[test]
+fn a_non_integer_exponent() {
+    let d = expect(
+        &with_base("spring kk = k*2^0.5 body -- wheel\n"),
+        1,
+        12,
+        16,
+        "`0.5` is not an allowed exponent",
+    );
+    assert!(hint(&d).contains("whole number"));
+}
+
+#[test]
+fn a_coefficient_negative_at_the_defaults() {
+    expect(
+        &with_base("damper cc = c - 2*c body -- wheel\n"),
+        1,
+        12,
+        13,
+        "the damper coefficient `c - (2 * c)` is -1500; it is a damping coefficient, must not be negative",
+    );
+}
+
+#[test]
+fn a_derived_parameter_in_a_lever_arm() {
+    let text = "param m = 100 kg\nparam i = 20 kg*m^2\nparam k = 1000 N/m\nparam a = 1 m\n\
+                param a2 = 2*a m\nrigid b heave = z mass = m pitch = p pitch_inertia = i\n\
+                point f on b x = a2\npoint r on b x = -a\nspring k f -- ground\nspring kr = k r -- ground\n";
+    expect(
+        text,
+        1,
+        7,
+        18,
+        "`a2` is a derived parameter, which lever arms and delays cannot use",
+    );
+}
