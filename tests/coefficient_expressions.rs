@@ -237,3 +237,50 @@ fn a_derived_model_type_takes_expressions() {
         dx[1]
     );
 }
+
+#[test]
+fn exports_write_the_expressions_out() {
+    use qov::ExportFormat;
+    let plant = Plant::from_text("motion-ratio.qov", MOTION_RATIO).unwrap();
+    let export = |f| plant.export(f).unwrap();
+    // Modelica: each component's coefficient is the expression over the declared parameters.
+    let modelica = export(ExportFormat::Modelica);
+    assert!(
+        modelica.contains("Spring spring_ks(c = ku*mr^2, s_rel0 = 0)"),
+        "{modelica}"
+    );
+    assert!(
+        modelica.contains("Damper damper_cs(d = cu*mr^2)"),
+        "{modelica}"
+    );
+    assert!(
+        modelica.contains("Spring spring_tyres(c = 2*kt, s_rel0 = 0)"),
+        "{modelica}"
+    );
+    assert!(
+        !modelica.contains("parameter SI.TranslationalSpringConstant ks"),
+        "{modelica}"
+    );
+    // LaTeX: the derived parameter by name in Newton's equations, written out in the matrices.
+    let latex = export(ExportFormat::Latex);
+    assert!(
+        latex.contains(r"-k_{s}(z_{s} - z_{u}) - \left(c_{u} m_{r}^{2}\right)"),
+        "{latex}"
+    );
+    assert!(
+        latex.contains(r"-\frac{2 k_{t} + k_{u} m_{r}^{2}}{m_{u}}"),
+        "{latex}"
+    );
+    // JSON, Octave and Python: the numeric matrices at the base values, which list no derived parameter.
+    let json: serde_json::Value = serde_json::from_str(&export(ExportFormat::Json)).unwrap();
+    let params = json["parameters"].as_object().unwrap();
+    assert_eq!(params.len(), 6);
+    assert!(!params.contains_key("ks"));
+    let a = &json["A"];
+    let a10 = a[1][0].as_f64().unwrap();
+    assert!((a10 - -28125.0 * 0.64 / 400.0).abs() <= 1e-12, "{a10}");
+    for f in [ExportFormat::Octave, ExportFormat::Python] {
+        let text = export(f);
+        assert!(text.contains("-45"), "A(2,1) = -18000/400 = -45 in\n{text}");
+    }
+}

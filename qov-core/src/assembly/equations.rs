@@ -146,6 +146,10 @@ fn equation(model: &Model, i: usize, latex: bool) -> String {
         let coeff = match (e.coefficient.parameter, latex) {
             (Some(p), true) => latex_symbol(&model.parameters[p].name),
             (Some(p), false) => model.parameters[p].name.clone(),
+            // A derived parameter keeps its name; an expression is written out.
+            (None, true) if e.coefficient.factor_text() == e.coefficient.text => {
+                latex_symbol(&e.coefficient.text)
+            }
             (None, true) => format!("\\left({}\\right)", e.coefficient.expr.to_latex()),
             (None, false) => e.coefficient.factor_text(),
         };
