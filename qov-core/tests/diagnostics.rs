@@ -639,3 +639,17 @@ fn a_derived_parameter_in_a_lever_arm() {
         "`a2` is a derived parameter, which lever arms and delays cannot use",
     );
 }
+
+#[test]
+fn a_derived_parameter_as_a_mass() {
+    let d = expect(
+        &with_base(
+            "param m2 = 2*m kg\nmass extra dof = ze mass = m2\nspring ke = k extra -- ground\n",
+        ),
+        1,
+        13,
+        28,
+        "`m2` is a derived parameter; a mass names a plain parameter",
+    );
+    assert!(hint(&d).contains("declare `m2` with a value"));
+}

@@ -141,3 +141,39 @@ fn the_stated_sign_conventions_hold() {
     let k = sys.stiffness.get(0, 1).to_text().replace(' ', "");
     assert_eq!(k, "a*ksp-b*ksp", "K[zb, theta]");
 }
+
+/// The first ```qov block after the heading "## Coefficient expressions and derived parameters".
+fn expressions_example() -> &'static str {
+    let section = &DOC[DOC
+        .find("## Coefficient expressions and derived parameters")
+        .expect("the doc has a section on coefficient expressions")..];
+    let start = section
+        .find("```qov\n")
+        .expect("a qov block in the section")
+        + "```qov\n".len();
+    let end = section[start..].find("```").expect("the block is closed");
+    &section[start..start + end]
+}
+
+#[test]
+fn the_coefficient_expression_example_loads_and_writes_its_expressions_out() {
+    let model = qov_core::load("motion-ratio.qov", expressions_example())
+        .unwrap_or_else(|d| panic!("{}", d.render()));
+    let sys = assemble(&model).expect("the example assembles");
+    // The derived parameter is no symbol: the parameters are the six plain ones.
+    let names: Vec<&str> = model.parameters.iter().map(|p| p.name.as_str()).collect();
+    assert_eq!(names, ["ms", "mu", "ku", "cu", "mr", "kt"]);
+    assert_eq!(model.derived[0].name, "ks");
+    assert_eq!(sys.a.get(1, 0).to_text(), "-ku*mr^2/ms");
+    assert_eq!(sys.a.get(3, 2).to_text(), "-(2*kt + ku*mr^2)/mu");
+    assert_eq!(sys.a.get(3, 3).to_text(), "-cu*mr^2/mu");
+    assert_eq!(sys.bw.get(3, 0).to_text(), "2*kt/mu");
+    // At the defaults: ks = 28125 * 0.64 = 18000 N/m, the tyres 180000 N/m.
+    let values = model.default_values();
+    let ks = model.derived[0].value.value(&values);
+    let close = |x: f64, y: f64| (x - y).abs() <= 1e-12 * y.abs();
+    assert!(close(ks, 18000.0), "{ks}");
+    let stiffness = qov_core::assembly::dense::assemble(&model, &values).stiffness;
+    assert!(close(stiffness[(0, 0)], 18000.0), "{stiffness}");
+    assert!(close(stiffness[(1, 1)], 18000.0 + 180000.0), "{stiffness}");
+}

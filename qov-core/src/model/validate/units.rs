@@ -18,6 +18,27 @@ impl<'a> Validator<'a> {
         dim: Dimension,
     ) -> Option<usize> {
         let Some(&i) = self.params.get(ident.name.as_str()) else {
+            if let Some(&j) = self.derived.get(ident.name.as_str()) {
+                let d = &self.ir.derived[j];
+                let (at, text) = (d.name.span, d.expr.to_text());
+                self.error(
+                    Diagnostic::new(
+                        ident.span,
+                        format!(
+                            "`{}` is a derived parameter; {} names a plain parameter",
+                            ident.name,
+                            dim.quantity()
+                        ),
+                    )
+                    .with_label("a derived parameter")
+                    .with_note(at, "derived here")
+                    .with_hint(format!(
+                        "declare `{}` with a value instead of `{text}`",
+                        ident.name
+                    )),
+                );
+                return None;
+            }
             let hint = did_you_mean(
                 &ident.name,
                 self.ir.parameters.iter().map(|p| p.name.name.as_str()),
