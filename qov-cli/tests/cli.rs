@@ -486,3 +486,35 @@ fn a_closed_stdout_is_not_a_panic() {
     assert!(!err.contains("panicked"), "{err}");
     assert!(out.status.success(), "{err}");
 }
+
+/// The motion-ratio quarter car of the root crate's tests: a derived parameter and coefficient expressions.
+fn motion_ratio_model() -> String {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../tests/models/motion-ratio.qov")
+        .to_string_lossy()
+        .into_owned()
+}
+
+#[test]
+fn coefficient_expressions_through_the_command_line() {
+    let file = motion_ratio_model();
+    let show = ok(&["show", &file]);
+    assert!(
+        show.contains("Derived parameters (set their parameters instead)"),
+        "{show}"
+    );
+    assert!(show.contains("ku * mr^2"), "{show}");
+    assert!(show.contains("x3 = -(2*kt + ku*mr^2)/mu"), "{show}");
+    // --set of a base parameter reaches the coefficients: -ku*mr^2/ms = -28125*0.25/400.
+    let json: Value =
+        serde_json::from_str(&ok(&["ss", &file, "--set", "mr=0.5", "--format", "json"])).unwrap();
+    let a10 = json["A"][1][0].as_f64().unwrap();
+    assert!((a10 - -28125.0 * 0.25 / 400.0).abs() <= 1e-12, "{a10}");
+    let err = fails(&["ss", &file, "--set", "ks=1"]);
+    assert!(
+        err.contains(
+            "parameter `ks` is derived from ku, mr (`ks = ku * mr^2`); set ku or mr instead"
+        ),
+        "{err}"
+    );
+}

@@ -203,6 +203,27 @@ fn text(loaded: &Loaded) -> String {
         ]);
     }
     out.push_str(&columns(&rows, "  "));
+    if !model.derived.is_empty() {
+        let _ = writeln!(out, "\nDerived parameters (set their parameters instead)");
+        let values = loaded.parameters().values();
+        let mut rows = vec![vec![
+            "name".into(),
+            "value".into(),
+            "unit".into(),
+            "expression".into(),
+            "description".into(),
+        ]];
+        for d in &model.derived {
+            rows.push(vec![
+                d.name.clone(),
+                d.value.value(values).to_string(),
+                d.unit_text.clone(),
+                d.value.text.clone(),
+                d.description.clone().unwrap_or_default(),
+            ]);
+        }
+        out.push_str(&columns(&rows, "  "));
+    }
 
     let _ = writeln!(
         out,

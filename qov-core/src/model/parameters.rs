@@ -25,7 +25,7 @@ pub enum ParameterError {
         reason: String,
     },
     /// A derived parameter (`param NAME = EXPR UNIT`): it follows its base parameters and is not set.
-    #[error("parameter `{name}` is derived from {} (`{name} = {expression}`); set {} instead", bases.join(", "), bases.join(" or "))]
+    #[error("{}", derived_message(name, expression, bases))]
     Derived {
         /// The derived parameter.
         name: String,
@@ -46,6 +46,21 @@ pub enum ParameterError {
         /// The text given.
         text: String,
     },
+}
+
+/// Why a derived parameter is not set, and what to set instead.
+fn derived_message(name: &str, expression: &str, bases: &[String]) -> String {
+    if bases.is_empty() {
+        format!(
+            "parameter `{name}` is derived (`{name} = {expression}`), a constant; change it in the model"
+        )
+    } else {
+        format!(
+            "parameter `{name}` is derived from {} (`{name} = {expression}`); set {} instead",
+            bases.join(", "),
+            bases.join(" or ")
+        )
+    }
 }
 
 /// Values for every parameter of one model, in declaration order.
