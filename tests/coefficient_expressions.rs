@@ -284,3 +284,39 @@ fn exports_write_the_expressions_out() {
         assert!(text.contains("-45"), "A(2,1) = -18000/400 = -45 in\n{text}");
     }
 }
+
+/// Passive sweeps of the motion ratio: each row is what `simulate` gives with the ratio set, and a
+/// derived parameter is not a varied name.
+#[test]
+fn a_sweep_of_a_base_parameter_reaches_the_expressions() {
+    use qov::core::study::sweep::{Kernel, SweepStudy};
+    let plant = Plant::from_text("motion-ratio.qov", MOTION_RATIO).unwrap();
+    let options = Options {
+        dt: 1e-3,
+        duration: 1.0,
+        ..Options::default()
+    };
+    let study = SweepStudy {
+        vary: vec!["mr=0.5:0.9:3".into()],
+        options,
+        metrics: vec!["zs.peak".into(), "max_force".into()],
+        kernel: Kernel::Scalar,
+        ..SweepStudy::default()
+    };
+    let rows = plant.sweep(&study).unwrap();
+    assert_eq!(rows.len(), 3);
+    for row in rows.iter() {
+        let run = plant
+            .clone()
+            .set("mr", row.values[0])
+            .unwrap()
+            .simulate(Road::bump(), Controller::passive(), options)
+            .unwrap();
+        let zs = run.metrics().output("zs").unwrap().peak;
+        assert_eq!(row.metrics[0], Some(zs));
+    }
+    let mut derived = study.clone();
+    derived.vary = vec!["ks=1000:2000:2".into()];
+    let e = plant.sweep(&derived).unwrap_err();
+    assert!(e.to_string().contains("set ku or mr instead"), "{e}");
+}

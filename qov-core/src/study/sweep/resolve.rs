@@ -49,6 +49,11 @@ pub(super) fn resolve(
                 parameter: Some(i),
                 controller: None,
             }),
+            None if model.derived.iter().any(|d| d.name == name) => {
+                // The refusal `set` gives: a derived parameter follows the ones it is computed from.
+                let mut probe = crate::model::ParameterSet::defaults(model);
+                Err(probe.set(model, name, 0.0).unwrap_err().into())
+            }
             None => {
                 let names = || model.parameters.iter().map(|p| p.name.as_str());
                 Err(SweepStudyError::UnknownVaried {
