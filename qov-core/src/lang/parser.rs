@@ -942,6 +942,10 @@ output f = force(k)
             ("a/b/c", "a / b / c", 0.375),
             ("((a))", "a", 3.0),
             ("a+b*c-a/b", "a + (b * c) - (a / b)", 9.5),
+            ("-a^2", "-a^2", -9.0),
+            ("b*a^-2", "b * a^-2", 2.0 / 9.0),
+            ("(a+b)^2/c", "(a + b)^2 / c", 6.25),
+            ("c/b^2^2", "c / (b^2)^2", 0.25),
         ];
         let value = |n: &str| match n {
             "a" => 3.0,
@@ -955,6 +959,59 @@ output f = force(k)
             // The span covers the whole expression, after `x = ` (byte 17) to the end of the line.
             assert_eq!(e.span, Span::new(17, 17 + text.len()), "{text}");
         }
+    }
+
+    #[test]
+    fn derived_parameters_and_coefficient_expressions() {
+        let text = "param a = -1.2 m\nparam r = 2 1/s\nparam k2 = 2*kt N/m \"twin\"\n\
+                    param ks = -(ku/mr^2) N/m\nparam c = (c0) N*s/m\nparam n = 3 * 2 1\n\
+                    spring 2*kt wheel -- zr\nspring ks = ku/mr^2 body -- wheel\ndamper c0 + c1 body -- wheel\n";
+        let (ir, errors) = parse(text);
+        assert!(errors.is_empty(), "{errors:?}");
+        let plain: Vec<(&str, f64)> = ir
+            .parameters
+            .iter()
+            .map(|p| (p.name.name.as_str(), p.value))
+            .collect();
+        assert_eq!(plain, [("a", -1.2), ("r", 2.0)]);
+        let derived: Vec<(&str, String, &str)> = ir
+            .derived
+            .iter()
+            .map(|d| (d.name.name.as_str(), d.expr.to_text(), d.unit_text.as_str()))
+            .collect();
+        assert_eq!(
+            derived,
+            [
+                ("k2", "2 * kt".to_string(), "N/m"),
+                ("ks", "-(ku / mr^2)".to_string(), "N/m"),
+                ("c", "c0".to_string(), "N*s/m"),
+                ("n", "3 * 2".to_string(), "1"),
+            ]
+        );
+        assert_eq!(ir.derived[0].description.as_deref(), Some("twin"));
+        let elements: Vec<(&str, String)> = ir
+            .elements
+            .iter()
+            .map(|e| (e.name.name.as_str(), e.coefficient.to_text()))
+            .collect();
+        assert_eq!(
+            elements,
+            [
+                ("2*kt", "2 * kt".to_string()),
+                ("ks", "ku / mr^2".to_string()),
+                ("c0+c1", "c0 + c1".to_string()),
+            ]
+        );
+    }
+
+    #[test]
+    fn exponents_are_whole_numbers_within_the_limit() {
+        for (x, bad) in [("a^0.5", "`0.5`"), ("a^17", "`17`"), ("a^b", "found `b`")] {
+            let e = point_x(x).unwrap_err();
+            assert!(e[0].message.contains(bad), "{x}: {e:?}");
+        }
+        assert!(point_x("a^16").is_ok());
+        assert!(point_x("a^-16").is_ok());
     }
 
     #[test]
