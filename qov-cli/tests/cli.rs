@@ -510,6 +510,9 @@ fn coefficient_expressions_through_the_command_line() {
         serde_json::from_str(&ok(&["ss", &file, "--set", "mr=0.5", "--format", "json"])).unwrap();
     let a10 = json["A"][1][0].as_f64().unwrap();
     assert!((a10 - -28125.0 * 0.25 / 400.0).abs() <= 1e-12, "{a10}");
+    let show: Value = serde_json::from_str(&ok(&["show", &file, "--format", "json"])).unwrap();
+    assert_eq!(show["derived"][0]["name"], "ks");
+    assert_eq!(show["derived"][0]["text"], "ku*mr^2");
     let err = fails(&["ss", &file, "--set", "ks=1"]);
     assert!(
         err.contains(

@@ -390,7 +390,7 @@ fn json_value(loaded: &Loaded) -> Value {
         .collect();
     let rates: Vec<String> = system.roads.iter().map(|r| format!("{r}'")).collect();
     let (states, outputs) = (&system.states, &system.outputs);
-    json!({
+    let mut value = json!({
         "name": model.name,
         "description": model.description,
         "source": match origin {
@@ -415,5 +415,26 @@ fn json_value(loaded: &Loaded) -> Value {
         "Du": nonzeros_json(&system.du, outputs, &system.controls),
         "Dw": nonzeros_json(&system.dw, outputs, &system.roads),
         "Dw_rate": nonzeros_json(&system.dw_rate, outputs, &rates),
-    })
+    });
+    // Derived parameters, only for models that have them.
+    if !model.derived.is_empty() {
+        let values = loaded.parameters().values();
+        let derived: Vec<Value> = model
+            .derived
+            .iter()
+            .map(|d| {
+                json!({
+                    "name": d.name,
+                    "value": d.value.value(values),
+                    "unit": d.unit_text,
+                    "expression": d.value.text,
+                    "text": d.value.expr.to_text(),
+                    "latex": d.value.expr.to_latex(),
+                    "description": d.description,
+                })
+            })
+            .collect();
+        value["derived"] = Value::Array(derived);
+    }
+    value
 }
