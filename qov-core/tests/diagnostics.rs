@@ -653,3 +653,22 @@ fn a_derived_parameter_as_a_mass() {
     );
     assert!(hint(&d).contains("declare `m2` with a value"));
 }
+
+#[test]
+fn powers_of_powers_past_the_limit() {
+    // (m^16)^16 = m^256 passes, (m^256)^16 = m^4096 is refused before any exponent can overflow.
+    expect(
+        &with_base("param r = 2 1\nspring kk = k*r^16^16^16^16^16^16^16^16 body -- wheel\n"),
+        1,
+        13,
+        15,
+        "powers too high: the expression reaches a power beyond 1024",
+    );
+    expect(
+        &with_base("param l = 2 m\nspring kk = k*l^16^16^16^16^16^16^16^16/l^2 body -- wheel\n"),
+        1,
+        13,
+        15,
+        "powers too high: the expression reaches a power beyond 1024",
+    );
+}

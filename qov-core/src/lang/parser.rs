@@ -735,6 +735,8 @@ impl Parser {
             return Err(self.unexpected("an integer exponent").with_hint(hint));
         };
         let span = self.bump().span;
+        // An exponent counts as an operand, which bounds how long a chain of powers can grow.
+        self.operand(span)?;
         let whole = minus.map_or(span, |m| m.join(span));
         let value =
             parse_number(&text).filter(|v| v.fract() == 0.0 && v.abs() <= MAX_EXPONENT as f64);

@@ -10,6 +10,7 @@ mod units;
 mod values;
 
 pub(crate) use units::coefficient_check;
+pub use units::{MAX_COEFFICIENT_STEPS, MAX_DEGREE};
 
 use crate::assembly::dense;
 use crate::lang::diagnostic::{Diagnostic, did_you_mean};

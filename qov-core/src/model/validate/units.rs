@@ -9,6 +9,27 @@ use crate::symbolic::{MAX_EXPANDED_TERMS, SymExpr};
 /// The most evaluation steps a coefficient may take once its derived parameters are written out.
 pub const MAX_COEFFICIENT_STEPS: usize = 4096;
 
+/// The highest power of one symbol or base unit an expression may reach (`a^16^16^16` is refused).
+pub const MAX_DEGREE: u32 = 1024;
+
+/// The highest power of any symbol in a polynomial.
+fn degree(p: &Poly) -> u32 {
+    p.terms()
+        .flat_map(|(m, _)| m.factors().iter().map(|(_, e)| *e))
+        .max()
+        .unwrap_or(0)
+}
+
+/// The error for an expression whose powers grow past [`MAX_DEGREE`].
+fn too_high(at: crate::lang::span::Span) -> Diagnostic {
+    Diagnostic::new(
+        at,
+        format!("powers too high: the expression reaches a power beyond {MAX_DEGREE}"),
+    )
+    .with_label("the limit is passed here")
+    .with_hint("raise to smaller powers, or declare a parameter for the value")
+}
+
 impl<'a> Validator<'a> {
     /// Resolves a parameter used in `role`, checking its unit.
     pub(super) fn use_parameter(
@@ -212,6 +233,10 @@ impl<'a> Validator<'a> {
                         }
                         ExprNode::Number(_) | ExprNode::Parameter(_) => continue,
                     };
+                    if degree(&p) > MAX_DEGREE {
+                        self.error(too_high(e.span));
+                        return None;
+                    }
                     // Every partial result stays within the limit, so no product costs more than its square.
                     if p.len() > MAX_EXPANDED_TERMS {
                         self.error(
@@ -290,6 +315,14 @@ impl<'a> Validator<'a> {
                 Visit::Exit(e) => match &e.node {
                     ExprNode::Power(_, n) => {
                         let (d, params) = values.pop()?;
+                        let limit = MAX_DEGREE as i64;
+                        let fits = |x: i32| (x as i64 * *n as i64).abs() <= limit;
+                        if let Some(d) = d
+                            && !(fits(d.mass) && fits(d.length) && fits(d.time))
+                        {
+                            self.error(too_high(e.span));
+                            return None;
+                        }
                         values.push((d.map(|d| d.pow(*n)), params));
                     }
                     ExprNode::Binary(op, ..) => {
@@ -629,6 +662,10 @@ impl<'a> Validator<'a> {
                         }
                         ExprNode::Number(_) | ExprNode::Parameter(_) => continue,
                     };
+                    if degree(value.numerator()).max(degree(value.denominator())) > MAX_DEGREE {
+                        self.error(too_high(e.span));
+                        return None;
+                    }
                     let terms = value.numerator().len() + value.denominator().len();
                     if terms > MAX_EXPANDED_TERMS || program.len() > MAX_COEFFICIENT_STEPS {
                         self.error(
