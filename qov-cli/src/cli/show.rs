@@ -204,6 +204,27 @@ fn text(loaded: &Loaded) -> String {
         ]);
     }
     out.push_str(&columns(&rows, "  "));
+    if !model.derived.is_empty() {
+        let _ = writeln!(out, "\nDerived parameters (set their parameters instead)");
+        let values = loaded.parameters().values();
+        let mut rows = vec![vec![
+            "name".into(),
+            "value".into(),
+            "unit".into(),
+            "expression".into(),
+            "description".into(),
+        ]];
+        for d in &model.derived {
+            rows.push(vec![
+                d.name.clone(),
+                d.value.value(values).to_string(),
+                d.unit_text.clone(),
+                d.value.text.clone(),
+                d.description.clone().unwrap_or_default(),
+            ]);
+        }
+        out.push_str(&columns(&rows, "  "));
+    }
 
     let _ = writeln!(
         out,
@@ -370,7 +391,7 @@ fn json_value(loaded: &Loaded) -> Value {
         .collect();
     let rates: Vec<String> = system.roads.iter().map(|r| format!("{r}'")).collect();
     let (states, outputs) = (&system.states, &system.outputs);
-    json!({
+    let mut value = json!({
         "name": model.name,
         "description": model.description,
         "source": match origin {
@@ -395,5 +416,26 @@ fn json_value(loaded: &Loaded) -> Value {
         "Du": nonzeros_json(&system.du, outputs, &system.controls),
         "Dw": nonzeros_json(&system.dw, outputs, &system.roads),
         "Dw_rate": nonzeros_json(&system.dw_rate, outputs, &rates),
-    })
+    });
+    // Derived parameters, only for models that have them.
+    if !model.derived.is_empty() {
+        let values = loaded.parameters().values();
+        let derived: Vec<Value> = model
+            .derived
+            .iter()
+            .map(|d| {
+                json!({
+                    "name": d.name,
+                    "value": d.value.value(values),
+                    "unit": d.unit_text,
+                    "expression": d.value.text,
+                    "text": d.value.expr.to_text(),
+                    "latex": d.value.expr.to_latex(),
+                    "description": d.description,
+                })
+            })
+            .collect();
+        value["derived"] = Value::Array(derived);
+    }
+    value
 }

@@ -27,6 +27,9 @@ pub const OUTPUT_KINDS: &[&str] = &[
 /// The deepest nesting an expression may have: parentheses and unary minus signs, each one level.
 pub const MAX_EXPRESSION_DEPTH: usize = 256;
 
+/// The largest exponent (in absolute value) a power `x^n` may have.
+pub const MAX_EXPONENT: i32 = 16;
+
 /// The most numbers and parameter names one expression may hold.
 pub const MAX_EXPRESSION_OPERANDS: usize = 1024;
 
@@ -224,6 +227,9 @@ impl Parser {
         let name = self.ident("the parameter's name")?;
         self.punct('=')
             .map_err(|e| e.with_hint("write `param NAME = VALUE UNIT \"description\"`"))?;
+        if self.is_derived_value() {
+            return self.derived(start, name);
+        }
         let negative = if self.peek().kind == TokenKind::Punct('-') {
             Some(self.bump().span)
         } else {
@@ -251,7 +257,58 @@ impl Parser {
                 format!("`{text}` is too large to be a finite number"),
             ));
         }
-        // The unit is the raw text between the value and the description, comment or end of line.
+        let (unit, unit_text, unit_span) = self.unit()?;
+        let description = self.description();
+        let span = self.span_from(start);
+        self.ir.parameters.push(Parameter {
+            name,
+            value,
+            value_span,
+            unit,
+            unit_text,
+            unit_span,
+            description,
+            span,
+        });
+        Ok(())
+    }
+
+    /// Whether the value after `param NAME =` is an expression rather than a plain, signed number.
+    fn is_derived_value(&self) -> bool {
+        let mut i = self.pos;
+        if self.tokens[i].kind == TokenKind::Punct('-') {
+            i += 1;
+        }
+        match &self.tokens[i.min(self.tokens.len() - 1)].kind {
+            TokenKind::Number(_) => matches!(
+                self.tokens.get(i + 1).map(|t| &t.kind),
+                Some(TokenKind::Punct('+' | '-' | '*' | '/' | '^'))
+            ),
+            TokenKind::Ident(_) | TokenKind::Punct('(') => true,
+            _ => false,
+        }
+    }
+
+    /// The rest of `param NAME = EXPR UNIT "description"`, after the `=`.
+    fn derived(&mut self, start: Span, name: Ident) -> PResult<()> {
+        let expr = self.expression()?;
+        let (unit, unit_text, unit_span) = self.unit()?;
+        let description = self.description();
+        let span = self.span_from(start);
+        self.ir.derived.push(DerivedParameter {
+            name,
+            expr,
+            unit,
+            unit_text,
+            unit_span,
+            description,
+            span,
+        });
+        Ok(())
+    }
+
+    /// A unit: the raw text up to the description, comment or end of the line.
+    fn unit(&mut self) -> PResult<(crate::model::units::Dimension, String, Span)> {
         let unit_start = self.pos;
         while !self.at_line_end() && !matches!(self.peek().kind, TokenKind::Str(_)) {
             self.bump();
@@ -270,19 +327,7 @@ impl Parser {
                 .with_label("expected a unit")
                 .with_hint(format!("units are {ACCEPTED_UNITS}"))
         })?;
-        let description = self.description();
-        let span = self.span_from(start);
-        self.ir.parameters.push(Parameter {
-            name,
-            value,
-            value_span,
-            unit,
-            unit_text,
-            unit_span,
-            description,
-            span,
-        });
-        Ok(())
+        Ok((unit, unit_text, unit_span))
     }
 
     /// Rebuilds a unit's text from its tokens, keeping spaces only where the source had them.
@@ -471,16 +516,27 @@ impl Parser {
     }
 
     fn element(&mut self, start: Span, kind: ElementKind) -> PResult<()> {
-        let first = self.ident(&format!(
-            "the {}'s coefficient (a parameter)",
-            kind.keyword()
-        ))?;
-        let (name, coefficient) = if self.peek().kind == TokenKind::Punct('=') {
+        let named = matches!(self.peek().kind, TokenKind::Ident(_))
+            && self.tokens.get(self.pos + 1).map(|t| &t.kind) == Some(&TokenKind::Punct('='));
+        let explicit = if named {
+            let name = self.ident("the element's name")?;
             self.bump();
-            (first, self.ident("the coefficient (a parameter)")?)
+            Some(name)
         } else {
-            (first.clone(), first)
+            None
         };
+        if !matches!(
+            self.peek().kind,
+            TokenKind::Ident(_) | TokenKind::Number(_) | TokenKind::Punct('(' | '-')
+        ) {
+            return Err(self.unexpected(&format!(
+                "the {}'s coefficient (a parameter or an expression)",
+                kind.keyword()
+            )));
+        }
+        let coefficient = self.expression()?;
+        let name =
+            explicit.unwrap_or_else(|| Ident::new(coefficient.to_compact_text(), coefficient.span));
         let from = self.ident("the first end (a body, point, road or `ground`)")?;
         self.link()?;
         let to = self.ident("the second end (a body, point, road or `ground`)")?;
@@ -575,15 +631,15 @@ impl Parser {
         Ok(())
     }
 
-    /// One whole expression (a lever arm or a delay), within the depth and size limits.
+    /// One whole expression (a lever arm, a delay, a coefficient or a derived parameter's value), within the depth and size limits.
     fn expression(&mut self) -> PResult<Expr> {
         self.depth = 0;
         self.operands = 0;
         self.expr()
     }
 
-    // expr := term (('+'|'-') term)* ; term := unary (('*'|'/') unary)* ; unary := '-' unary | atom ;
-    // atom := NUMBER | NAME | '(' expr ')'. Read by operator precedence with explicit stacks, so the
+    // expr := term (('+'|'-') term)* ; term := unary (('*'|'/') unary)* ; unary := '-' unary | power ;
+    // power := atom ('^' ['-'] INTEGER)* ; atom := NUMBER | NAME | '(' expr ')'. Read by operator precedence with explicit stacks, so the
     // parser itself never recurses; parentheses and unary minus count towards MAX_EXPRESSION_DEPTH and the
     // numbers and names towards MAX_EXPRESSION_OPERANDS, which bound the depth of every later pass.
     fn expr(&mut self) -> PResult<Expr> {
@@ -624,6 +680,17 @@ impl Parser {
                         ops.push(Pending::Binary(op));
                         break;
                     }
+                    TokenKind::Punct('^') => {
+                        let at = self.bump().span;
+                        let n = self.exponent(at)?;
+                        if let Some(base) = operands.pop() {
+                            let span = base.span.join(n.1);
+                            operands.push(Expr {
+                                node: ExprNode::Power(Box::new(base), n.0),
+                                span,
+                            });
+                        }
+                    }
                     TokenKind::Punct(')') if ops.iter().any(|o| matches!(o, Pending::Open(_))) => {
                         let close = self.bump().span;
                         let open = loop {
@@ -651,6 +718,43 @@ impl Parser {
                     }
                 }
             }
+        }
+    }
+
+    /// The integer exponent after a `^` at `at`, with its span: an optional `-` and a whole number.
+    fn exponent(&mut self, at: Span) -> PResult<(i32, Span)> {
+        let minus = if self.peek().kind == TokenKind::Punct('-') {
+            Some(self.bump().span)
+        } else {
+            None
+        };
+        let hint = format!(
+            "write a whole number from -{MAX_EXPONENT} to {MAX_EXPONENT} after `^`, e.g. `mr^2` or `mr^-2`; powers are kept exact, so they are integers"
+        );
+        let TokenKind::Number(text) = self.peek().kind.clone() else {
+            return Err(self.unexpected("an integer exponent").with_hint(hint));
+        };
+        let span = self.bump().span;
+        // An exponent counts as an operand, which bounds how long a chain of powers can grow.
+        self.operand(span)?;
+        let whole = minus.map_or(span, |m| m.join(span));
+        let value =
+            parse_number(&text).filter(|v| v.fract() == 0.0 && v.abs() <= MAX_EXPONENT as f64);
+        match value {
+            Some(v) => Ok((
+                if minus.is_some() {
+                    -(v as i32)
+                } else {
+                    v as i32
+                },
+                whole,
+            )),
+            None => Err(Diagnostic::new(
+                at.join(whole),
+                format!("`{text}` is not an allowed exponent"),
+            )
+            .with_label("expected a whole number")
+            .with_hint(hint)),
         }
     }
 
@@ -807,7 +911,7 @@ output f = force(k)
             Some("a / 2 + 0.1")
         );
         assert_eq!(ir.elements[1].name.name, "susp");
-        assert_eq!(ir.elements[1].coefficient.name, "c");
+        assert_eq!(ir.elements[1].coefficient.to_text(), "c");
         assert_eq!(ir.outputs.len(), 2);
         assert_eq!(ir.roads[0].delay.as_ref().unwrap().evaluate(&|_| 3.0), 1.5);
     }
@@ -840,6 +944,10 @@ output f = force(k)
             ("a/b/c", "a / b / c", 0.375),
             ("((a))", "a", 3.0),
             ("a+b*c-a/b", "a + (b * c) - (a / b)", 9.5),
+            ("-a^2", "-a^2", -9.0),
+            ("b*a^-2", "b * a^-2", 2.0 / 9.0),
+            ("(a+b)^2/c", "(a + b)^2 / c", 6.25),
+            ("c/b^2^2", "c / (b^2)^2", 0.25),
         ];
         let value = |n: &str| match n {
             "a" => 3.0,
@@ -853,6 +961,59 @@ output f = force(k)
             // The span covers the whole expression, after `x = ` (byte 17) to the end of the line.
             assert_eq!(e.span, Span::new(17, 17 + text.len()), "{text}");
         }
+    }
+
+    #[test]
+    fn derived_parameters_and_coefficient_expressions() {
+        let text = "param a = -1.2 m\nparam r = 2 1/s\nparam k2 = 2*kt N/m \"twin\"\n\
+                    param ks = -(ku/mr^2) N/m\nparam c = (c0) N*s/m\nparam n = 3 * 2 1\n\
+                    spring 2*kt wheel -- zr\nspring ks = ku/mr^2 body -- wheel\ndamper c0 + c1 body -- wheel\n";
+        let (ir, errors) = parse(text);
+        assert!(errors.is_empty(), "{errors:?}");
+        let plain: Vec<(&str, f64)> = ir
+            .parameters
+            .iter()
+            .map(|p| (p.name.name.as_str(), p.value))
+            .collect();
+        assert_eq!(plain, [("a", -1.2), ("r", 2.0)]);
+        let derived: Vec<(&str, String, &str)> = ir
+            .derived
+            .iter()
+            .map(|d| (d.name.name.as_str(), d.expr.to_text(), d.unit_text.as_str()))
+            .collect();
+        assert_eq!(
+            derived,
+            [
+                ("k2", "2 * kt".to_string(), "N/m"),
+                ("ks", "-(ku / mr^2)".to_string(), "N/m"),
+                ("c", "c0".to_string(), "N*s/m"),
+                ("n", "3 * 2".to_string(), "1"),
+            ]
+        );
+        assert_eq!(ir.derived[0].description.as_deref(), Some("twin"));
+        let elements: Vec<(&str, String)> = ir
+            .elements
+            .iter()
+            .map(|e| (e.name.name.as_str(), e.coefficient.to_text()))
+            .collect();
+        assert_eq!(
+            elements,
+            [
+                ("2*kt", "2 * kt".to_string()),
+                ("ks", "ku / mr^2".to_string()),
+                ("c0+c1", "c0 + c1".to_string()),
+            ]
+        );
+    }
+
+    #[test]
+    fn exponents_are_whole_numbers_within_the_limit() {
+        for (x, bad) in [("a^0.5", "`0.5`"), ("a^17", "`17`"), ("a^b", "found `b`")] {
+            let e = point_x(x).unwrap_err();
+            assert!(e[0].message.contains(bad), "{x}: {e:?}");
+        }
+        assert!(point_x("a^16").is_ok());
+        assert!(point_x("a^-16").is_ok());
     }
 
     #[test]
