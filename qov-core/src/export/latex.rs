@@ -115,7 +115,17 @@ impl Symbols<'_> {
                 ElementKind::Damper => 1,
                 ElementKind::Inerter => 2,
             };
-            let coeff = (self.name)(&model.parameters[e.coefficient].name);
+            let coeff = match e.coefficient.parameter {
+                Some(p) => (self.name)(&model.parameters[p].name),
+                // A derived parameter keeps its name; an expression is written out.
+                None if e.coefficient.factor_text() == e.coefficient.text => {
+                    (self.name)(&e.coefficient.text)
+                }
+                None => format!(
+                    "\\left({}\\right)",
+                    e.coefficient.expr.render(Notation::Latex, self.name)
+                ),
+            };
             let lever = if factor.is_one() {
                 String::new()
             } else if factor.len() > 1 {
@@ -325,6 +335,8 @@ mod tests {
             include_str!("../../../models/quarter-7dof.qov"),
             include_str!("../../../models/full-car.qov"),
             include_str!("../../../models/half-car.qov"),
+            include_str!("../../../tests/models/twin-tyre.qov"),
+            include_str!("../../../tests/models/motion-ratio.qov"),
         ] {
             let model = crate::load("m.qov", text).unwrap();
             let system = crate::assembly::assemble(&model).unwrap();

@@ -175,11 +175,26 @@ pub struct RmsStudy {
     pub seconds: f64,
 }
 
+/// The message of [`StudyError::NoRoadInput`]: which input to name, or that nothing drives the model.
+fn no_road_input(model: &str, inputs: &[String]) -> String {
+    if inputs.is_empty() {
+        format!(
+            "model `{model}` has no road input and no actuator, so nothing drives it; add a `road` \
+             line and a spring or damper to it, or an `actuator`"
+        )
+    } else {
+        format!(
+            "model `{model}` has no road input; name an actuator as the input (its inputs: {})",
+            inputs.join(", ")
+        )
+    }
+}
+
 /// Why a frequency study was refused.
 #[derive(Debug, thiserror::Error)]
 pub enum StudyError {
     /// No input was named and the model has no road.
-    #[error("model `{model}` has no road input; name an actuator as the input (its inputs: {})", inputs.join(", "))]
+    #[error("{}", no_road_input(model, inputs))]
     NoRoadInput {
         /// The model's name.
         model: String,
@@ -275,5 +290,27 @@ pub fn ratio_unit(
         "1".to_string()
     } else {
         format!("{a}/{b}")
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::StudyError;
+
+    #[test]
+    fn a_model_without_road_or_actuator_is_told_what_drives_nothing() {
+        let none = StudyError::NoRoadInput {
+            model: "m".into(),
+            inputs: Vec::new(),
+        }
+        .to_string();
+        assert!(none.contains("nothing drives it"), "{none}");
+        assert!(!none.contains("()") && !none.contains(": )"), "{none}");
+        let some = StudyError::NoRoadInput {
+            model: "m".into(),
+            inputs: vec!["fa".into(), "fb".into()],
+        }
+        .to_string();
+        assert!(some.ends_with("(its inputs: fa, fb)"), "{some}");
     }
 }
