@@ -51,11 +51,11 @@ def test_sweep_chunks_stream_the_whole_sweep():
 def test_sweep_refuses_a_bad_range_and_an_unknown_metric():
     model = qov.Model.builtin(MODEL)
     with pytest.raises(qov.Error, match="nope"):
-        qov.sweep(model, {"nope": (1, 2, 3)}, duration=0.1, dt=1e-3)
+        qov.sweep(model, {"nope": (1, 2, 3)}, duration=0.6, dt=1e-3)
     with pytest.raises(qov.Error, match="zsp.rsm"):
-        qov.sweep(model, VARY, metrics=["zsp.rsm"], duration=0.1, dt=1e-3)
+        qov.sweep(model, VARY, metrics=["zsp.rsm"], duration=0.6, dt=1e-3)
     with pytest.raises(qov.Error):
-        qov.sweep(model, VARY, shard=(5, 4), duration=0.1, dt=1e-3)
+        qov.sweep(model, VARY, shard=(5, 4), duration=0.6, dt=1e-3)
 
 
 def test_dask_local_cluster_sweep_equals_the_one_process_sweep():
