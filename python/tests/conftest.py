@@ -24,7 +24,7 @@ def _find_cli():
     return shutil.which("qov")
 
 
-@pytest.fixture(scope="session")
+@pytest.fixture(scope="module")
 def cli():
     path = _find_cli()
     if path is None:
