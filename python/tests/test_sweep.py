@@ -67,7 +67,7 @@ def test_dask_local_cluster_sweep_equals_the_one_process_sweep():
     settings = dict(metrics=["zsp.rms", "zsp.peak"], road="bump:start=0.05", controller="skyhook", duration=0.3, dt=2e-3)
     whole = qov.sweep(model, vary, **settings)
     assert len(whole) == 2000 and (whole["zsp.rms"] > 0).all()
-    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=False, dashboard_address=None) as cluster:
+    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None) as cluster:
         with distributed.Client(cluster) as client:
             gathered = qov.dask.sweep(client, model, vary, shards=4, **settings)
     pd.testing.assert_frame_equal(gathered, whole, check_exact=True)
