@@ -180,3 +180,22 @@ fn generated_and_runtime_engines_agree_through_the_plant() {
         );
     }
 }
+
+#[test]
+fn too_many_frequencies_are_refused_before_any_work() {
+    let plant = Plant::builtin("quarter-2dof").unwrap();
+    let linear = plant
+        .frequency_response("zr", &vec![1.0; 100_001])
+        .unwrap_err()
+        .to_string();
+    assert!(linear.contains("limit of 100000"), "{linear}");
+    let sweep = plant
+        .sine_sweep(
+            &Controller::skyhook(100.0),
+            &vec![1.0; 10_001],
+            &SweepOptions::default(),
+        )
+        .unwrap_err()
+        .to_string();
+    assert!(sweep.contains("limit of 10000"), "{sweep}");
+}

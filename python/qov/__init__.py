@@ -440,6 +440,8 @@ def sweep_chunks(
 ) -> Iterator:
     """:func:`sweep` as a stream of DataFrames of at most ``chunk_size`` runs each, in run order, so that
     a large study never holds all its rows at once (arguments as for :func:`sweep`)."""
+    if int(chunk_size) < 1:
+        raise Error(f"chunk_size must be at least 1, got {chunk_size}")
     start = 0
     opts = dict(metrics=None, road="bump", controller="passive", duration=5.0, dt=1e-4, integrator="rk4", samples=None, seed=None, kernel="auto", precision="f64")
     opts.update(kwargs)

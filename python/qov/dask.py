@@ -40,7 +40,7 @@ def sweep(
     if shards is None:
         shards = max(1, 2 * len(client.scheduler_info().get("workers", {})))
     futures = [
-        client.submit(_run_shard, model, vary, (k, shards), dict(kwargs), pure=False, key=f"qov-sweep-shard-{k}-of-{shards}-{id(model)}")
+        client.submit(_run_shard, model, vary, (k, shards), dict(kwargs), pure=False)
         for k in range(1, shards + 1)
     ]
     parts = client.gather(futures)

@@ -152,18 +152,21 @@ impl NativePlant {
 
 #[pymethods]
 impl NativePlant {
+    /// A built-in model by name (see `qov list`).
     #[staticmethod]
     fn builtin(py: Python<'_>, name: &str) -> PyResult<Self> {
         let plant = py.detach(|| Plant::builtin(name)).or_py(py)?;
         Ok(NativePlant { plant })
     }
 
+    /// A model read from a `.qov` file.
     #[staticmethod]
     fn from_file(py: Python<'_>, path: &str) -> PyResult<Self> {
         let plant = py.detach(|| Plant::from_file(path)).or_py(py)?;
         Ok(NativePlant { plant })
     }
 
+    /// A model from `.qov` text; `name` is the file name its diagnostics show.
     #[staticmethod]
     fn from_text(py: Python<'_>, name: &str, text: &str) -> PyResult<Self> {
         let plant = py.detach(|| Plant::from_text(name, text)).or_py(py)?;
@@ -518,7 +521,10 @@ impl NativePlant {
             let total = sweep.runs().len();
             let slice = shard.runs(total);
             let range = match chunk {
-                Some((a, b)) => (slice.start + a).min(slice.end)..(slice.start + b).min(slice.end),
+                Some((a, b)) => {
+                    slice.start.saturating_add(a).min(slice.end)
+                        ..slice.start.saturating_add(b).min(slice.end)
+                }
                 None => slice,
             };
             let mut rows = Vec::with_capacity(range.len());

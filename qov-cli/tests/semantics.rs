@@ -152,8 +152,8 @@ fn a_range_matlab_would_read_otherwise_is_refused_with_both_spellings() {
         "csky=0:500:5000",
     ]);
     assert!(
-        e.contains("5000 runs from 0 to 500")
-            && e.contains("`csky=0:5000:11`")
+        e.contains("5000 points from 0 to 500")
+            && e.contains("`csky=0:5000:n=11`")
             && e.contains("`csky=0:500:n=5000`"),
         "{e}"
     );

@@ -147,7 +147,12 @@ fn equation(model: &Model, i: usize, latex: bool) -> String {
             (Some(p), true) => latex_symbol(&model.parameters[p].name),
             (Some(p), false) => model.parameters[p].name.clone(),
             // A derived parameter keeps its name; an expression is written out.
-            (None, true) if e.coefficient.factor_text() == e.coefficient.text => {
+            (None, true)
+                if e.coefficient.factor_text() == e.coefficient.text
+                    && e.coefficient
+                        .text
+                        .starts_with(|c: char| c.is_alphabetic() || c == '_') =>
+            {
                 latex_symbol(&e.coefficient.text)
             }
             (None, true) => format!("\\left({}\\right)", e.coefficient.expr.to_latex()),

@@ -118,7 +118,11 @@ impl Symbols<'_> {
             let coeff = match e.coefficient.parameter {
                 Some(p) => (self.name)(&model.parameters[p].name),
                 // A derived parameter keeps its name; an expression is written out.
-                None if e.coefficient.factor_text() == e.coefficient.text => {
+                None if e.coefficient.factor_text() == e.coefficient.text
+                    && e.coefficient
+                        .text
+                        .starts_with(|c: char| c.is_alphabetic() || c == '_') =>
+                {
                     (self.name)(&e.coefficient.text)
                 }
                 None => format!(

@@ -244,7 +244,7 @@ pub fn check_stability(system: &NumericSystem) -> Result<(), NumericError> {
     let bad = values
         .iter()
         .any(|l| l.re > growth_tolerance(*l, resolution) || l.norm() <= resolution);
-    if !bad || !system.states.len().is_multiple_of(2) {
+    if !bad {
         return Ok(());
     }
     // Only now the eigenvectors, for the DOF the offending mode lives on.

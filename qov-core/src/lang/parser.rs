@@ -44,7 +44,7 @@ pub fn parse(text: &str) -> (ModelIr, Vec<Diagnostic>) {
         depth: 0,
         operands: 0,
     };
-    if errors.len() <= MAX_ERRORS {
+    if errors.len() < MAX_ERRORS {
         p.statements(errors.len());
     }
     errors.append(&mut p.errors);
@@ -948,6 +948,8 @@ output f = force(k)
             ("b*a^-2", "b * a^-2", 2.0 / 9.0),
             ("(a+b)^2/c", "(a + b)^2 / c", 6.25),
             ("c/b^2^2", "c / (b^2)^2", 0.25),
+            ("(a+b)*c", "(a + b) * c", 20.0),
+            ("(a-b)/c", "(a - b) / c", 0.25),
         ];
         let value = |n: &str| match n {
             "a" => 3.0,

@@ -334,7 +334,16 @@ impl Expr {
             ExprNode::Number(s) => s.clone(),
             ExprNode::Parameter(p) => p.clone(),
             ExprNode::Negate(e) => format!("-{}", e.to_text_atom()),
-            ExprNode::Binary(op, a, b) => format!("{} {op} {}", a.to_text(), b.to_text_atom()),
+            ExprNode::Binary(op, a, b) => {
+                let additive = |o: char| o == '+' || o == '-';
+                let lhs = match &a.node {
+                    ExprNode::Binary(inner, ..) if additive(*inner) && !additive(*op) => {
+                        format!("({})", a.to_text())
+                    }
+                    _ => a.to_text(),
+                };
+                format!("{lhs} {op} {}", b.to_text_atom())
+            }
             ExprNode::Power(a, n) => match &a.node {
                 ExprNode::Number(_) | ExprNode::Parameter(_) => format!("{}^{n}", a.to_text()),
                 _ => format!("({})^{n}", a.to_text()),

@@ -363,6 +363,14 @@ impl<R: Registry> Plant<R> {
         input: &str,
         frequency_hz: &[f64],
     ) -> Result<FrequencyResponse> {
+        let points = frequency_hz.len();
+        if points > crate::freq::study::MAX_FREQUENCY_POINTS {
+            return Err(crate::freq::study::StudyError::TooManyFrequencies {
+                points,
+                max: crate::freq::study::MAX_FREQUENCY_POINTS,
+            }
+            .into());
+        }
         let response = LinearResponse::new(&self.checked_numeric()?)?;
         let channel = response.input(input)?;
         Ok(response.sweep(channel, frequency_hz)?)
@@ -376,6 +384,14 @@ impl<R: Registry> Plant<R> {
         frequency_hz: &[f64],
         options: &SweepOptions,
     ) -> Result<SweepResult> {
+        let points = frequency_hz.len();
+        if points > crate::freq::study::MAX_SWEEP_FREQUENCIES {
+            return Err(crate::freq::study::StudyError::TooManySweepFrequencies {
+                points,
+                max: crate::freq::study::MAX_SWEEP_FREQUENCIES,
+            }
+            .into());
+        }
         let values = self.params.values();
         let delays = sine_sweep::road_delays(&self.model, values)?;
         let (law, limits) = self.law(controller)?;

@@ -11,7 +11,7 @@
 //!   runs are the cartesian product of the ranges in the order given, the first range varying slowest
 //!   (nested loops): run r has the mixed-radix digits of r. A COUNT above [`runs::MATLAB_COUNT`] that
 //!   MATLAB would read as START:STEP:STOP (STOP > 0 and COUNT >= START + STOP, e.g. `0:500:5000`) is
-//!   refused with both unmistakable spellings: `START:LAST:POINTS` for MATLAB's meaning, or
+//!   refused with both unmistakable spellings: `START:LAST:n=POINTS` for MATLAB's meaning, or
 //!   `START:STOP:n=COUNT` for COUNT points (`n=COUNT` is always read as a count).
 //! - Random: each varied parameter uniform in [START, STOP], independently. Run r's value of the j-th
 //!   of d ranges is `START + u (STOP - START)` with u the (r d + j)-th number (0-based) of the

@@ -158,7 +158,13 @@ impl Range {
             return None;
         }
         let steps = ((stop - a) / step * (1.0 + 1e-12)).floor();
-        Some((steps as usize + 1, a + steps * step))
+        // More points than a study may have: still MATLAB's reading, with the count saturated.
+        let points = if steps < MAX_RUNS as f64 {
+            steps as usize + 1
+        } else {
+            MAX_RUNS.saturating_add(1)
+        };
+        Some((points, a + steps * step))
     }
 
     /// The i-th of the grid's points (COUNT = 1: START).
@@ -240,8 +246,8 @@ impl RunList {
                         text: r.text(),
                         reason: format!(
                             "the third number is a COUNT of points here (NAME=START:STOP:COUNT): this asks for \
-                             {c} runs from {} to {}, where MATLAB's START:STEP:STOP would mean {points} points from {} to {last} \
-                             in steps of {}; write `{}={}:{last}:{points}` for those {points} points, or `{}={}:{}:n={c}` \
+                             {c} points from {} to {}, where MATLAB's START:STEP:STOP would mean {points} points from {} to {last} \
+                             in steps of {}; write `{}={}:{last}:n={points}` for those {points} points, or `{}={}:{}:n={c}` \
                              for {c} points from {} to {}",
                             r.start,
                             r.stop,
@@ -428,17 +434,19 @@ mod tests {
     fn a_range_matlab_would_read_as_start_step_stop_is_refused_with_both_spellings() {
         // MATLAB's 0:500:5000 is 0, 500, ..., 5000 (11 points); here it would be 5000 runs over 0-500.
         let e = grid(&["csky=0:500:5000"]).unwrap_err().to_string();
-        assert!(e.contains("5000 runs from 0 to 500"), "{e}");
+        assert!(e.contains("5000 points from 0 to 500"), "{e}");
         assert!(e.contains("11 points from 0 to 5000"), "{e}");
         assert!(
-            e.contains("`csky=0:5000:11`") && e.contains("`csky=0:500:n=5000`"),
+            e.contains("`csky=0:5000:n=11`") && e.contains("`csky=0:500:n=5000`"),
             "{e}"
         );
         // A MATLAB range that stops short of its STOP: 0:300:1000 is 0, 300, 600, 900.
         let e = grid(&["ks=0:300:1000"]).unwrap_err().to_string();
-        assert!(e.contains("`ks=0:900:4`"), "{e}");
+        assert!(e.contains("`ks=0:900:n=4`"), "{e}");
         // Both suggested spellings are accepted and mean what they say.
-        let matlab = grid(&["csky=0:5000:11"]).unwrap();
+        let matlab = grid(&["csky=0:5000:n=11"]).unwrap();
+        // The suggested MATLAB spelling is accepted even where its own count would look like MATLAB's.
+        assert_eq!(grid(&["a=0:100:n=101"]).unwrap().len(), 101);
         let values: Vec<f64> = (0..11).map(|r| matlab.run_values(r)[0]).collect();
         let expected: Vec<f64> = (0..11).map(|i| 500.0 * i as f64).collect();
         assert_eq!(values, expected);

@@ -69,8 +69,7 @@ impl fmt::Display for RoadSpec {
     }
 }
 
-/// The settings each kind takes.
-/// `its settings are a, b` for a road with settings, `it takes no settings` for one without.
+/// `its settings are a, b` for a road with settings, ``--road KIND` takes no settings`` for one without.
 fn settings_list(kind: &str, keys: &[&str]) -> String {
     if keys.is_empty() {
         format!("`--road {kind}` takes no settings")
@@ -79,6 +78,7 @@ fn settings_list(kind: &str, keys: &[&str]) -> String {
     }
 }
 
+/// The settings each kind takes.
 fn keys_of(kind: &str) -> Option<(&'static str, &'static [&'static str])> {
     Some(match kind {
         "bump" => ("bump", &["height", "start", "length"]),

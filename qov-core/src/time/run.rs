@@ -152,7 +152,7 @@ pub fn check_timing(model: &Model, profile: &Profile, options: &Options) -> Resu
                 what,
                 dt,
                 length,
-                suggested: length / 10.0,
+                suggested: dividing_step(length / 10.0, duration),
             });
         }
     }

@@ -17,7 +17,7 @@ Runs (in parallel on every core; RAYON_NUM_THREADS=N uses N threads, e.g. a batc
   runs are the cartesian product of the ranges, the first --vary varying slowest. The third number
   is a count, not MATLAB's STOP: a COUNT above 10 that MATLAB would read as START:STEP:STOP
   (COUNT >= START + STOP, e.g. csky=0:500:5000) is an error showing both spellings:
-  csky=0:5000:11 (MATLAB's 0:500:5000, 11 points) or csky=0:500:n=5000 (5000 points from 0 to
+  csky=0:5000:n=11 (MATLAB's 0:500:5000, 11 points) or csky=0:500:n=5000 (5000 points from 0 to
   500); `n=COUNT` is always read as a count.
   Random: --samples N draws N runs, each varied parameter uniform in [START, STOP] (give
   NAME=START:STOP, no COUNT); run r's values are draws r*d .. r*d+d-1 of the SplitMix64 stream of

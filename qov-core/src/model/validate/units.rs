@@ -105,7 +105,7 @@ impl<'a> Validator<'a> {
         // The strictest use decides which values are allowed.
         let rank = |r: Role| match r {
             Role::Unused => 0,
-            Role::Length | Role::Delay => 1,
+            Role::Length | Role::Delay | Role::Factor => 1,
             Role::Damping => 2,
             _ => 3,
         };
