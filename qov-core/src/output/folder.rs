@@ -6,6 +6,10 @@ use std::fs;
 use std::io::{self, Write as _};
 use std::path::{Path, PathBuf};
 
+/// Files that file browsers write into any folder they show (Finder, Windows Explorer): replaced with
+/// the previous output, never a reason to refuse it.
+const DESKTOP_FILES: [&str; 3] = [".DS_Store", "Thumbs.db", "desktop.ini"];
+
 /// A file of an output folder: its name, and whether an existing file's first bytes are qov's.
 pub type OwnFile = (&'static str, fn(&[u8]) -> bool);
 
@@ -313,10 +317,17 @@ pub fn recover(target: &Path) -> Result<Vec<Note>, Error> {
         match kind {
             FolderLeftover::Partial => {
                 if stale(pid, Some(&path.join(PARTIAL_LOCK))) {
-                    fs::remove_dir_all(&path).map_err(Error::io(&path))?;
-                    notes.push(Note(format!(
-                        "removed `{shown}`, the unfinished output of an interrupted run"
-                    )));
+                    notes.push(Note(match fs::remove_dir_all(&path) {
+                        Ok(()) => {
+                            format!(
+                                "removed `{shown}`, the unfinished output of an interrupted run"
+                            )
+                        }
+                        Err(e) => format!(
+                            "could not remove `{shown}`, the unfinished output of an interrupted \
+                             run ({e}); remove it by hand"
+                        ),
+                    }));
                 }
             }
             FolderLeftover::Old | FolderLeftover::LegacyOld => {
@@ -331,10 +342,17 @@ pub fn recover(target: &Path) -> Result<Vec<Note>, Error> {
                         target.display()
                     )));
                 } else {
-                    fs::remove_dir_all(&path).map_err(Error::io(&path))?;
-                    notes.push(Note(format!(
-                        "removed `{shown}`, a replaced output an interrupted run had left"
-                    )));
+                    notes.push(Note(match fs::remove_dir_all(&path) {
+                        Ok(()) => {
+                            format!(
+                                "removed `{shown}`, a replaced output an interrupted run had left"
+                            )
+                        }
+                        Err(e) => format!(
+                            "could not remove `{shown}`, a replaced output an interrupted run had \
+                             left ({e}); remove it by hand"
+                        ),
+                    }));
                 }
             }
         }
@@ -383,6 +401,13 @@ fn check_owned(
             )));
             continue;
         }
+        if file_type.is_file() && DESKTOP_FILES.contains(&entry.as_str()) {
+            notes.push(Note(format!(
+                "removing `{}`, a file browser's index, with the previous output",
+                shown.join(entry).display()
+            )));
+            continue;
+        }
         let foreign = || Error::ForeignEntry {
             path: shown.to_path_buf(),
             entry: shown.join(entry),
@@ -406,9 +431,7 @@ fn check_owned(
                     return Err(foreign());
                 };
                 if !file_type.is_file() && !file_type.is_symlink() {
-                    return Err(Error::NotRegular {
-                        path: shown.join(entry),
-                    });
+                    return Err(foreign());
                 }
                 let path = target.join(entry);
                 let head = super::head(&path).map_err(Error::io(&shown.join(entry)))?;

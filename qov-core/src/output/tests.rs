@@ -314,3 +314,25 @@ fn without_an_atomic_exchange_the_old_folder_is_renamed_aside_and_removed() {
     folder::TWO_RENAMES.store(false, std::sync::atomic::Ordering::Relaxed);
     assert_eq!(s.names(), ["out"]);
 }
+
+#[test]
+fn a_file_browsers_index_does_not_make_a_folder_foreign() {
+    let s = Scratch::new("desktop");
+    let policy = Policy::default();
+    for (kind, name) in [(&MARKED, "marked"), (&FILES, "files")] {
+        let dir = s.join(name);
+        let mut f = FolderOutput::open(&dir, kind, &policy).unwrap();
+        f.write("a.csv", "time,1\n").unwrap();
+        f.commit().unwrap();
+        fs::write(dir.join(".DS_Store"), "index").unwrap();
+        let mut f = FolderOutput::open(&dir, kind, &policy).unwrap();
+        assert!(
+            f.take_notes().iter().any(|n| n.0.contains(".DS_Store")),
+            "{name}"
+        );
+        f.write("a.csv", "time,2\n").unwrap();
+        f.commit().unwrap();
+        assert_eq!(fs::read_to_string(dir.join("a.csv")).unwrap(), "time,2\n");
+        assert!(!dir.join(".DS_Store").exists());
+    }
+}
