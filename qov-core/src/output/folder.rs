@@ -430,8 +430,13 @@ fn check_owned(
                     }
                     return Err(foreign());
                 };
-                if !file_type.is_file() && !file_type.is_symlink() {
+                if file_type.is_dir() {
                     return Err(foreign());
+                }
+                if !file_type.is_file() && !file_type.is_symlink() {
+                    return Err(Error::NotRegular {
+                        path: shown.join(entry),
+                    });
                 }
                 let path = target.join(entry);
                 let head = super::head(&path).map_err(Error::io(&shown.join(entry)))?;
