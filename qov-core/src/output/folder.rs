@@ -290,16 +290,12 @@ fn exchange(_: &Path, _: &Path) -> io::Result<()> {
 /// whose process is gone; returns a note for each step.
 pub fn recover(target: &Path) -> Result<Vec<Note>, Error> {
     let mut notes = Vec::new();
-    let (Some(parent), Some(name)) = (target.parent(), target.file_name()) else {
+    let Some(name) = target.file_name() else {
         return Ok(notes);
     };
-    let parent = if parent.as_os_str().is_empty() {
-        Path::new(".")
-    } else {
-        parent
-    };
+    let parent = super::parent_of(target);
     let name = name.to_string_lossy();
-    let Ok(entries) = fs::read_dir(parent) else {
+    let Ok(entries) = fs::read_dir(&parent) else {
         return Ok(notes);
     };
     let mut found: Vec<(PathBuf, FolderLeftover, Option<u32>)> = entries
