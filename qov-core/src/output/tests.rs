@@ -60,12 +60,10 @@ fn write_file(path: &Path, text: &str, policy: &Policy) -> Result<Vec<Note>, Err
     Ok(notes)
 }
 
-/// The id of a process that has ended.
+/// A process id no process can have: above Linux's `PID_MAX_LIMIT` (2^22). Spawning a child to get a
+/// finished one's id would fork while another test holds a lock, and the child would hold it too.
 fn dead_pid() -> u32 {
-    let mut child = std::process::Command::new("true").spawn().unwrap();
-    let pid = child.id();
-    child.wait().unwrap();
-    pid
+    1 << 30
 }
 
 #[cfg(unix)]
