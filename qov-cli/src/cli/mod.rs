@@ -6,6 +6,7 @@
 mod args;
 mod check;
 mod codegen;
+mod compare;
 mod error;
 mod export;
 mod freq;
@@ -59,6 +60,8 @@ enum Command {
     Report(report::ReportArgs),
     /// Parameter studies over any parameters, in parallel, one CSV row per run.
     Sweep(sweep::SweepArgs),
+    /// Variants side by side: modes, bump metrics, transmissibility peaks and random-road RMS.
+    Compare(compare::CompareArgs),
     /// Simulate a model in the time domain: road input, controller, metrics.
     Sim(sim::SimArgs),
     /// Modal analysis: natural frequencies, damping ratios and mode shapes.
@@ -101,6 +104,7 @@ fn run(command: Command) -> Result<String, CliError> {
         Command::Sweep(args) => sweep::run(args),
         Command::Sim(args) => sim::run(args),
         Command::Modes(args) => modes::run(args),
+        Command::Compare(args) => compare::run(args),
         Command::Freq(args) => freq::run(args),
         Command::Export(args) => export::run(args),
         Command::Codegen { model } => codegen::run(&load::load(&model)?),

@@ -128,6 +128,24 @@ pub enum Error {
     /// A parameter sweep was refused or stopped.
     #[error(transparent)]
     Sweep(#[from] SweepStudyError),
+    /// A variant of a comparison is written wrong.
+    #[error(
+        "cannot read the variant `{spec}`: {reason}\n  (a variant is MODEL, MODEL:--set NAME=VALUE,NAME=VALUE or MODEL:PARAMETERS.toml)"
+    )]
+    Variant {
+        /// The variant as given.
+        spec: String,
+        /// What is wrong, and the fix.
+        reason: String,
+    },
+    /// One variant of a comparison was refused.
+    #[error("variant `{label}`: {source}")]
+    InVariant {
+        /// The variant's label.
+        label: String,
+        /// Why.
+        source: Box<Error>,
+    },
     /// A run's road and timing would show nothing of the road (it ends before the event, the step
     /// steps over it or does not divide the duration).
     #[error(transparent)]

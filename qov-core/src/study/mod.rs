@@ -66,6 +66,7 @@
 //! for byte.
 
 pub mod batch;
+pub mod compare;
 mod csv;
 mod driver;
 mod merge;

@@ -1,14 +1,16 @@
 //! The comparison of model sizes on one bump (the paper's section 5.3): the chassis and seat of each
 //! model, and what only the largest model shows (the passenger's body).
 
-use super::{BUMP_DURATION, Figure, Run, Series, Study, decimate, simulate, ys};
+use super::{BUMP_DURATION, DT, Figure, Series, Study, decimate, ys};
 use crate::model::Model;
-use crate::plant::Plant;
 use crate::plant::error::Result;
+use crate::plant::{Plant, Run};
+use crate::study::compare::{self, CompareOptions};
 use crate::system::engine::Registry;
-use crate::time::control::Law;
+use crate::time::controller_spec::ControllerSpec;
 use crate::time::metrics;
-use crate::time::road::{Bump, Profile};
+use crate::time::road_spec::RoadSpec;
+use crate::time::simulate::{Integrator, Options, Trajectory};
 
 /// The DOF the first actuator's upper end moves, by name.
 fn chassis(m: &Model) -> Option<String> {
@@ -23,28 +25,11 @@ fn seat(m: &Model) -> Option<String> {
     metrics::comfort_dof(m).map(|j| m.dofs[j].name.clone())
 }
 
-/// A displacement figure over time in mm, one curve per (label, points) and one CSV column per curve.
-fn figure(
-    head: Figure,
-    plot_times: &[f64],
-    curves: Vec<(String, Vec<(f64, f64)>)>,
-    column: impl Fn(&str) -> String,
-) -> Figure {
-    let mut f = head;
-    f.data.x = plot_times.to_vec();
-    for (label, points) in curves {
-        f.data.columns.push((column(&label), ys(&points)));
-        f.series.push(Series { label, points });
-    }
-    f
-}
-
 /// The built-in models `names` (smallest first) on the same bump, passive: a chassis and a seat figure,
 /// and the DOFs only the last model has, with its seat.
 pub(super) fn comparison<R: Registry>(
     study: &mut Study,
     names: &[&str],
-    bump: Bump,
     plot_times: &[f64],
 ) -> Result<()> {
     study.push_heading("2-, 3- and 7-DOF quarter models on the same bump (paper section 5.3)");
@@ -52,10 +37,21 @@ pub(super) fn comparison<R: Registry>(
         "The 3- and 2-DOF models lump the passenger (and seat) into one mass, so all three carry the same total \
          mass (paper-model.md); passive suspensions.",
     );
+    // The runs of `qov compare`'s time domain: the bump, passive, at the report's step.
+    let options = CompareOptions {
+        road: RoadSpec::bump(),
+        controller: ControllerSpec::passive(),
+        options: Options {
+            dt: DT,
+            duration: BUMP_DURATION,
+            integrator: Integrator::Rk4,
+        },
+        ..CompareOptions::default()
+    };
     let mut runs: Vec<(&str, Plant<R>, Run)> = Vec::new();
     for name in names {
         let plant = Plant::<R>::builtin(name)?;
-        let run = simulate(&plant, Profile::Bump(bump), Law::Passive, BUMP_DURATION)?;
+        let run = compare::run(&plant, &options)?;
         runs.push((name, plant, run));
     }
     let Some((_, largest, largest_run)) = runs.last() else {
@@ -64,24 +60,19 @@ pub(super) fn comparison<R: Registry>(
     let largest = largest.model();
     for (what, place) in [("chassis", chassis(largest)), ("seat", seat(largest))] {
         let Some(dof) = place else { continue };
-        let curves = runs
+        let trajectories: Vec<(&str, &Trajectory)> = runs
             .iter()
-            .filter_map(|(name, plant, run)| {
-                plant.model().dof_index(&dof).map(|j| {
-                    (
-                        name.to_string(),
-                        decimate(&run.trajectory.times, run.trajectory.state(2 * j), 1e3),
-                    )
-                })
-            })
+            .map(|(name, _, run)| (*name, run.trajectory()))
             .collect();
-        let head = Figure::over_time(
+        let kind = largest.dofs[largest.dof_index(&dof).unwrap_or(0)].kind;
+        let f = compare::displacement_figure(
+            &trajectories,
+            &dof,
+            kind,
             format!("comparison_{dof}"),
             format!("The {what} displacement {dof} of each model on the bump."),
             format!("{what} ({dof}) on the bump: 2/3/7-DOF models"),
-            format!("{dof} [mm]"),
         );
-        let f = figure(head, plot_times, curves, |n| format!("{dof}_{n}_mm"));
         study.blocks.push(f.into());
     }
     // The DOFs only the largest model has (the passenger's body, for the paper's models), and its seat.
@@ -90,33 +81,27 @@ pub(super) fn comparison<R: Registry>(
         .flat_map(|(_, p, _)| p.model().dofs.iter().map(|d| d.name.as_str()))
         .collect();
     let largest_seat = seat(largest);
-    let parts = largest
-        .dofs
-        .iter()
-        .enumerate()
-        .filter(|(_, d)| {
-            !smaller.contains(&d.name.as_str()) || Some(d.name.clone()) == largest_seat
-        })
-        .map(|(j, d)| {
-            (
-                format!("{} {}", d.name, largest.bodies[d.body].name),
-                decimate(
-                    &largest_run.trajectory.times,
-                    largest_run.trajectory.state(2 * j),
-                    1e3,
-                ),
-            )
-        })
-        .collect();
-    let head = Figure::over_time(
+    let trajectory = largest_run.trajectory();
+    let mut f = Figure::over_time(
         "comparison_body".into(),
         "Head, chest, stomach, pelvis and seat of the 7-DOF model on the bump (passive).".into(),
         "What only the 7-DOF model shows: the passenger's body".into(),
         "displacement [mm]".into(),
     );
-    let f = figure(head, plot_times, parts, |n| {
-        format!("{}_mm", n.split(' ').next().unwrap_or(n))
-    });
+    f.data.x = plot_times.to_vec();
+    for d in largest.dofs.iter().filter(|d| {
+        !smaller.contains(&d.name.as_str()) || Some(d.name.clone()) == largest_seat
+    }) {
+        let Some(j) = trajectory.state_names.iter().position(|s| *s == d.name) else {
+            continue;
+        };
+        let points = decimate(&trajectory.times, trajectory.state(j), 1e3);
+        f.data.columns.push((format!("{}_mm", d.name), ys(&points)));
+        f.series.push(Series {
+            label: format!("{} {}", d.name, largest.bodies[d.body].name),
+            points,
+        });
+    }
     study.blocks.push(f.into());
     Ok(())
 }

@@ -173,7 +173,7 @@ pub fn paper_study<R: Registry>(
     progress("gain study");
     let sprung = time_domain::gain_study(&mut study, plant, &bump_runs, bump, csky)?;
     progress("2/3/7-DOF comparison");
-    comparison::comparison::<R>(&mut study, options.comparison, bump, &bump_runs.plot_times)?;
+    comparison::comparison::<R>(&mut study, options.comparison, &bump_runs.plot_times)?;
     progress("frequency response");
     let places = frequency::transmissibility(&mut study, plant, csky, &sprung)?;
     progress("modes");
@@ -239,7 +239,12 @@ impl From<Figure> for Block {
 
 impl Figure {
     /// A time plot: the x axis is time in seconds, the CSV's x column `time_s`.
-    fn over_time(stem: String, caption: String, title: String, y_label: String) -> Self {
+    pub(crate) fn over_time(
+        stem: String,
+        caption: String,
+        title: String,
+        y_label: String,
+    ) -> Self {
         Figure {
             stem,
             caption,
