@@ -141,7 +141,10 @@ fn text(c: &Comparison) -> String {
     out.push_str(&t.render());
     let sections = [
         ("modes", "modes".to_string()),
-        ("bump", format!("time domain: {} ({})", c.road, c.controller)),
+        (
+            "bump",
+            format!("time domain: {} ({})", c.road, c.controller),
+        ),
         (
             "transmissibility",
             format!(
@@ -179,14 +182,17 @@ fn text(c: &Comparison) -> String {
         out.push_str(&t.render());
     }
     if c.shared_outputs.is_empty() {
-        out.push_str("\nnote: the variants share no output by name, so no transmissibility is compared\n");
+        out.push_str(
+            "\nnote: the variants share no output by name, so no transmissibility is compared\n",
+        );
     }
     out.trim_end().to_string()
 }
 
 /// A number for JSON: `null` when absent or not finite.
 fn number(v: Option<f64>) -> Value {
-    v.filter(|v| v.is_finite()).map_or(Value::Null, |v| json!(v))
+    v.filter(|v| v.is_finite())
+        .map_or(Value::Null, |v| json!(v))
 }
 
 /// The comparison as one JSON object.

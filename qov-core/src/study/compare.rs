@@ -207,7 +207,7 @@ pub fn compare<R: Registry>(
         });
     }
     let study = FrequencyStudy {
-        controllers: vec![options.controller.clone()],
+        controllers: vec![options.controller],
         frequencies: options.frequencies_hz.clone(),
         ..FrequencyStudy::default()
     };
@@ -249,9 +249,11 @@ pub fn compare<R: Registry>(
     }
     let first = &results[0];
     let shared_dofs = shared(first.dofs.iter(), &results, |r, n| r.dofs.contains(n));
-    let shared_outputs = shared(first.frequency.first().table.outputs.iter(), &results, |r, n| {
-        r.frequency.first().table.outputs.contains(n)
-    });
+    let shared_outputs = shared(
+        first.frequency.first().table.outputs.iter(),
+        &results,
+        |r, n| r.frequency.first().table.outputs.contains(n),
+    );
     let band = match (
         options.frequencies_hz.first(),
         options.frequencies_hz.last(),
@@ -349,7 +351,10 @@ fn rows(c: &Comparison) -> Vec<Row> {
     // The time-domain run: every shared output's peak and RMS, its accelerations where it has them.
     let first = &vs[0].run.metrics().metrics;
     for (name, _) in &first.0 {
-        if !vs.iter().all(|r| r.run.metrics().metrics.get(name).is_some()) {
+        if !vs
+            .iter()
+            .all(|r| r.run.metrics().metrics.get(name).is_some())
+        {
             continue;
         }
         let unit = unit_of(&vs[0], name);
@@ -366,7 +371,10 @@ fn rows(c: &Comparison) -> Vec<Row> {
             &unit,
             vs.iter().map(|r| get(r).map(|m| m.rms)),
         ));
-        if vs.iter().all(|r| get(r).and_then(|m| m.peak_acceleration).is_some()) {
+        if vs
+            .iter()
+            .all(|r| get(r).and_then(|m| m.peak_acceleration).is_some())
+        {
             let unit = format!("{unit}/s^2");
             out.push(row(
                 "bump",
@@ -520,11 +528,7 @@ pub fn displacement_figure(
 
 /// The time-domain run of one variant: `plant` on the options' road, controller and step.
 pub fn run<R: Registry>(plant: &Plant<R>, options: &CompareOptions) -> Result<Run> {
-    plant.simulate(
-        options.road.clone(),
-        options.controller.clone(),
-        options.options,
-    )
+    plant.simulate(options.road.clone(), options.controller, options.options)
 }
 
 /// A value with 4 significant digits, or `-`; ` (band edge)` when it is a peak at an end of the band.
@@ -660,10 +664,7 @@ impl Comparison {
                         .zip(&r.at_band_edge)
                         .map(|(v, e)| cell(*v, *e))
                         .collect();
-                    (
-                        format!("{} [{}]", r.quantity, r.unit),
-                        values.join(" | "),
-                    )
+                    (format!("{} [{}]", r.quantity, r.unit), values.join(" | "))
                 })
                 .collect(),
         }

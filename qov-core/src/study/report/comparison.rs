@@ -89,9 +89,11 @@ pub(super) fn comparison<R: Registry>(
         "displacement [mm]".into(),
     );
     f.data.x = plot_times.to_vec();
-    for d in largest.dofs.iter().filter(|d| {
-        !smaller.contains(&d.name.as_str()) || Some(d.name.clone()) == largest_seat
-    }) {
+    for d in largest
+        .dofs
+        .iter()
+        .filter(|d| !smaller.contains(&d.name.as_str()) || Some(d.name.clone()) == largest_seat)
+    {
         let Some(j) = trajectory.state_names.iter().position(|s| *s == d.name) else {
             continue;
         };

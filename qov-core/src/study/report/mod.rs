@@ -239,12 +239,7 @@ impl From<Figure> for Block {
 
 impl Figure {
     /// A time plot: the x axis is time in seconds, the CSV's x column `time_s`.
-    pub(crate) fn over_time(
-        stem: String,
-        caption: String,
-        title: String,
-        y_label: String,
-    ) -> Self {
+    pub(crate) fn over_time(stem: String, caption: String, title: String, y_label: String) -> Self {
         Figure {
             stem,
             caption,
