@@ -21,8 +21,8 @@ use crate::time::control::{Law, Limits, Suspension};
 use crate::time::controller_spec::ControllerSpec;
 use crate::time::metrics::Metrics;
 use crate::time::road_spec::RoadSpec;
-use crate::time::run::{Outcome, RunPlan, simulate_on};
-use crate::time::simulate::{Options, Trajectory};
+use crate::time::run::{Outcome, RunPlan, Summary, simulate_on, stream_on};
+use crate::time::simulate::{Options, RowSink, Trajectory};
 use error::{Error, Result};
 use std::marker::PhantomData;
 use std::path::Path;
@@ -331,6 +331,62 @@ impl<R: Registry> Plant<R> {
         })
     }
 
+    /// [`Plant::simulate`] without the trajectory: every metric reduced as the run goes, in memory
+    /// independent of the duration (the same numbers as [`Plant::simulate`]'s, to the bit).
+    ///
+    /// ```
+    /// use qov_core::time::controller_spec::ControllerSpec as Controller;
+    /// use qov_core::time::road_spec::RoadSpec as Road;
+    /// use qov_core::time::simulate::Options;
+    ///
+    /// let text = "model car\nparam ms = 400 kg\nparam mu = 40 kg\nparam ks = 20000 N/m\n\
+    ///             param cs = 1500 N*s/m\nparam kt = 180000 N/m\nmass body dof = zs mass = ms\n\
+    ///             mass wheel dof = zu mass = mu\nroad zr\nspring ks body -- wheel\n\
+    ///             damper cs body -- wheel\nspring kt wheel -- zr\n";
+    /// let plant: qov_core::Plant = qov_core::Plant::from_text("car.qov", text)?;
+    /// let summary = plant.simulate_summary(Road::bump(), Controller::passive(), Options::default())?;
+    /// let run = plant.simulate(Road::bump(), Controller::passive(), Options::default())?;
+    /// assert_eq!(summary.metrics(), run.metrics());
+    /// # Ok::<(), qov_core::Error>(())
+    /// ```
+    pub fn simulate_summary(
+        &self,
+        road: RoadSpec,
+        controller: ControllerSpec,
+        options: Options,
+    ) -> Result<RunSummary> {
+        let plan = self.run_plan(&road, &controller, options)?;
+        let (summary, engine) = self.stream_plan(&plan, &mut ())?;
+        Ok(RunSummary {
+            summary,
+            engine,
+            law: *plan.controller.law(),
+            limits: *plan.controller.limits(),
+            options,
+            road: plan.road.profile().describe(),
+        })
+    }
+
+    /// Runs a prepared plan on the plant's engine reducing every metric as it goes, and hands each row
+    /// to `sink` as it is produced (to write it out, say), keeping none; refuses a plan as
+    /// [`Plant::simulate_plan`] does.
+    pub fn stream_plan<S: RowSink>(
+        &self,
+        plan: &RunPlan<'_>,
+        sink: &mut S,
+    ) -> Result<(Summary, Engine)> {
+        crate::time::run::check(plan)?;
+        struct Work<'p, 'a, S>(&'p RunPlan<'a>, &'p mut S);
+        impl<S: RowSink> Visitor for Work<'_, '_, S> {
+            type Output = Result<Summary, crate::time::simulate::SimulateError>;
+            fn visit<M: StateSpace + Sync>(self, system: &M) -> Self::Output {
+                stream_on(system, self.0, self.1)
+            }
+        }
+        let (summary, engine) = self.on_engine(Work(plan, sink))?;
+        Ok((summary?, engine))
+    }
+
     /// Runs a prepared plan on the plant's engine, recording into `storage` (an earlier run's trajectory,
     /// whose memory is reused); refuses a plan whose run would show nothing of its road
     /// ([`crate::time::run::check`]).
@@ -520,6 +576,54 @@ impl Run {
     /// The whole outcome.
     pub fn into_outcome(self) -> Outcome {
         self.outcome
+    }
+}
+
+/// One simulation's metrics without its trajectory, and what produced them.
+#[derive(Debug, Clone)]
+pub struct RunSummary {
+    summary: Summary,
+    engine: Engine,
+    law: Law,
+    limits: Limits,
+    options: Options,
+    road: String,
+}
+
+impl RunSummary {
+    /// The metrics of every output, the suspension deflection, the tyres, comfort and the largest force.
+    pub fn metrics(&self) -> &Metrics {
+        &self.summary.metrics
+    }
+
+    /// The engine that ran it.
+    pub fn engine(&self) -> Engine {
+        self.engine
+    }
+
+    /// The control law and its limits, every gain resolved.
+    pub fn law(&self) -> (Law, Limits) {
+        (self.law, self.limits)
+    }
+
+    /// Step, duration and integrator.
+    pub fn options(&self) -> Options {
+        self.options
+    }
+
+    /// The road, described: `bump (height 0.03 m, ...)`.
+    pub fn road(&self) -> &str {
+        &self.road
+    }
+
+    /// Wall time of the run, s.
+    pub fn seconds(&self) -> f64 {
+        self.summary.seconds
+    }
+
+    /// The metrics and the wall time.
+    pub fn into_summary(self) -> Summary {
+        self.summary
     }
 }
 

@@ -30,8 +30,8 @@
 //! [`Reducer`] is an [`Observer`] that keeps only running sums, extremes and, for a few metrics, a small
 //! bounded state; no trajectory is stored. Its numbers are the same as [`crate::time::metrics::compute`]
 //! computes from a recorded [`crate::time::simulate::Trajectory`] of the same run: the same samples (every
-//! step, the initial and the final state), the same operations in the same order (so peak, max, min
-//! and RMS agree to the last bit, and the others to rounding). Metric names:
+//! step, the initial and the final state) through the same reduction, so they agree to the last bit.
+//! [`MetricsReducer`] is the same reduction giving every metric of a single run. Metric names:
 //!
 //! - `OUTPUT.STAT` for every output of the model (the DOF displacements, named by the DOF, then the
 //!   declared outputs), STAT one of `peak`, `max`, `min`, `peak_to_peak`, `rms`, `overshoot` and
@@ -84,7 +84,8 @@ pub use merge::merge_csv;
 pub use metrics::{
     ComfortStatistic, Quantity, Selection, Statistic, SuspensionStatistic, TyreStatistic, suggest,
 };
-pub use reducer::{Reducer, simulate};
+pub(crate) use reducer::Reduction;
+pub use reducer::{MetricsReducer, Reducer, simulate};
 pub use runs::{Design, MAX_RUNS, Range, RunList};
 pub use shard::Shard;
 

@@ -1,4 +1,7 @@
-//! The online reducer: an observer that reduces a run to the selected metrics as it goes.
+//! The online reducer: the metrics of a run reduced as it goes, one row at a time, with no trajectory
+//! stored. [`Reduction`] is the one implementation of the metric math: [`Reducer`] gives a study's
+//! selection of it, [`MetricsReducer`] every metric of a single run ([`Metrics`]), and
+//! [`crate::time::metrics::compute`] feeds it the rows of a recorded trajectory.
 
 use crate::model::{Model, Tyre};
 use crate::study::metrics::output_is_length;
@@ -9,12 +12,17 @@ use crate::study::{
     ComfortStatistic, Quantity, Selection, Statistic, SuspensionStatistic, TyreStatistic,
 };
 use crate::system::NumericSystem;
-use crate::system::state_space::{Input, StateSpace};
+use crate::system::state_space::StateSpace;
 use crate::time::control::Controller;
-use crate::time::iso2631::WeightingFilter;
-use crate::time::metrics::{SETTLING_BAND, static_gains};
+use crate::time::iso2631::{self, Evaluation, WK, WeightingFilter};
+use crate::time::metrics::{
+    self, Comfort, Context, DEFLECTION_LIMIT, DeflectionMetrics, Metrics, Named, OutputMetrics,
+    SETTLING_BAND, TyreLoad, static_gains,
+};
 use crate::time::road::{RoadInput, Transient};
-use crate::time::simulate::{Observer, Options, Sample, SimulateError, Simulation};
+use crate::time::simulate::{
+    Columns, Derive, Observer, Options, Row, RowSink, Sample, SimulateError, Simulation,
+};
 use std::collections::VecDeque;
 
 /// sum c * v[j] over the terms, from 0 in the terms' order (as the recorded metrics combine series).
@@ -64,7 +72,12 @@ impl Settling {
         }
     }
 
-    fn finish(&self, samples: usize, dt: f64) -> (Option<f64>, Option<f64>) {
+    /// Overshoot and settling time after `samples` samples `dt` apart, the last at `end`; neither for
+    /// a run that ended before the bump or step started.
+    fn finish(&self, samples: usize, dt: f64, end: f64) -> (Option<f64>, Option<f64>) {
+        if !(end > self.start) {
+            return (None, None);
+        }
         let (overshoot, last) = if self.length {
             (Some(self.beyond / self.height_abs), self.last_outside)
         } else {
@@ -146,22 +159,6 @@ enum Pick {
     Comfort(ComfortStatistic),
     Force,
     Tyre(Option<usize>, TyreStatistic),
-}
-
-/// An [`Observer`] that reduces a run to the selected metrics as it goes (see the module
-/// documentation); [`Reducer::finish`] gives them in the selection's order.
-#[derive(Debug, Clone)]
-pub struct Reducer<M: StateSpace> {
-    dt: f64,
-    samples: usize,
-    output: Option<M::Output>,
-    derivative: Option<M::State>,
-    outputs: Vec<OutputTrack>,
-    suspension: Option<SuspensionTrack>,
-    comfort: Option<ComfortTrack>,
-    force: Option<f64>,
-    tyres: Vec<TyreTrack>,
-    picks: Vec<Pick>,
 }
 
 /// The index in `outputs` of output `output`'s track, added if new, made ready for `statistic`:
@@ -294,6 +291,353 @@ impl ComfortTrack {
             mtvv: 0.0,
         }
     }
+
+    /// Weighs the acceleration `a` of the next sample (`dt` after the last) and adds it.
+    #[inline]
+    fn observe(&mut self, a: f64, dt: f64) {
+        let w = self.filter.process(a);
+        let sq = w * w;
+        self.sum_sq += sq;
+        self.sum_4 += w.powi(4);
+        self.peak = self.peak.max(w.abs());
+        if let Some((window, last)) = self.window.as_mut() {
+            self.running += sq;
+            last.push_back(sq);
+            if last.len() > *window
+                && let Some(old) = last.pop_front()
+            {
+                self.running -= old;
+            }
+            self.mtvv = self
+                .mtvv
+                .max((self.running.max(0.0) * dt / (*window as f64 * dt)).sqrt());
+        }
+    }
+}
+
+/// The running state of every tracked metric of one run, fed one [`Row`] at a time.
+#[derive(Debug, Clone)]
+pub(crate) struct Reduction {
+    dt: f64,
+    samples: usize,
+    /// The time of the last row, s.
+    end: f64,
+    outputs: Vec<OutputTrack>,
+    suspension: Option<SuspensionTrack>,
+    comfort: Option<ComfortTrack>,
+    force: Option<f64>,
+    tyres: Vec<TyreTrack>,
+}
+
+impl Reduction {
+    /// Nothing tracked yet, for rows `dt` apart.
+    fn empty(dt: f64) -> Self {
+        Reduction {
+            dt,
+            samples: 0,
+            end: f64::NEG_INFINITY,
+            outputs: Vec::new(),
+            suspension: None,
+            comfort: None,
+            force: None,
+            tyres: Vec::new(),
+        }
+    }
+
+    /// Every metric of [`Metrics`] of a run of `ctx`'s model with rows `dt` apart.
+    pub(crate) fn everything(ctx: &Context<'_>, dt: f64) -> Self {
+        let (model, values) = (ctx.model, ctx.values);
+        let transient = ctx.transient.filter(|t| t.height != 0.0);
+        let gains = static_gains(ctx.numeric);
+        let mut r = Reduction::empty(dt);
+        for i in 0..model.outputs.len() {
+            let gain = gains.as_ref().map(|g| g[i]);
+            track_output(
+                &mut r.outputs,
+                model,
+                values,
+                i,
+                Statistic::Overshoot,
+                || transient.zip(gain),
+            );
+            track_output(
+                &mut r.outputs,
+                model,
+                values,
+                i,
+                Statistic::PeakAcceleration,
+                || None,
+            );
+        }
+        if !model.actuators.is_empty() || model.output_index("suspension_deflection").is_some() {
+            r.suspension = Some(SuspensionTrack::new(model, values));
+        }
+        let dof = match ctx.comfort_dof {
+            Some(name) => model.dof_index(name),
+            None => metrics::comfort_dof(model),
+        };
+        r.comfort = dof
+            .filter(|&j| j < model.dof_count())
+            .map(|j| ComfortTrack::new(&WeightingFilter::new(&WK, dt), j, dt, true));
+        r.force = Some(0.0);
+        let mut tyres = TyreTracks::default();
+        for t in model.tyres() {
+            tyres.track(model, values, t.spring);
+        }
+        r.tyres = tyres.tracks;
+        r
+    }
+
+    /// Whether a row must carry the outputs.
+    fn needs_outputs(&self) -> bool {
+        self.outputs.iter().any(|t| t.value)
+            || self.suspension.as_ref().is_some_and(|s| s.output.is_some())
+    }
+
+    /// Whether a row must carry the DOF accelerations.
+    fn needs_accelerations(&self) -> bool {
+        self.comfort.is_some() || self.outputs.iter().any(|t| t.acceleration.is_some())
+    }
+
+    /// Adds one row (its accelerations and outputs present where [`Reduction::needs_accelerations`]
+    /// and [`Reduction::needs_outputs`] say).
+    #[inline]
+    pub(crate) fn observe(&mut self, row: &Row<'_>) {
+        self.samples += 1;
+        self.end = row.time;
+        let (x, dx, y) = (row.states, row.accelerations, row.outputs);
+        for t in &mut self.outputs {
+            if t.value {
+                let v = y[t.output];
+                t.max = t.max.max(v);
+                t.min = t.min.min(v);
+                t.sum_sq += v * v;
+                if let Some(st) = t.settling.as_mut() {
+                    st.observe(row.index, v);
+                }
+            }
+            if let Some(acc) = t.acceleration.as_mut() {
+                let a = combine(&acc.terms, |j| dx[j]);
+                acc.peak = acc.peak.max(a.abs());
+                acc.sum_sq += a * a;
+            }
+        }
+        if let Some(sus) = self.suspension.as_mut() {
+            for a in &sus.actuators {
+                let mut d = combine(&a.up, |j| x[2 * j]);
+                d -= combine(&a.low, |j| x[2 * j]);
+                // + 1 * w for a road at the upper end, + (-1) * w at the lower.
+                if let Some(r) = a.up_road {
+                    d += row.roads[r];
+                }
+                if let Some(r) = a.low_road {
+                    d -= row.roads[r];
+                }
+                sus.min = sus.min.min(d);
+                sus.max = sus.max.max(d);
+            }
+            if let Some(o) = sus.output {
+                sus.min = sus.min.min(y[o]);
+                sus.max = sus.max.max(y[o]);
+            }
+        }
+        if let Some(c) = self.comfort.as_mut() {
+            c.observe(dx[c.dof], self.dt);
+        }
+        if let Some(f) = self.force.as_mut() {
+            for u in row.controls {
+                *f = f.max(u.abs());
+            }
+        }
+        for t in &mut self.tyres {
+            let load = &t.load;
+            let z: f64 = load.terms.iter().map(|&(j, c)| c * x[2 * j]).sum();
+            let v: f64 = load.terms.iter().map(|&(j, c)| c * x[2 * j + 1]).sum();
+            let w = row.roads[load.road];
+            let wr = row.road_rates[load.road];
+            let d = load.stiffness * (w - z) + load.damping * (wr - v);
+            t.max_abs = t.max_abs.max(d.abs());
+            t.min = t.min.min(d);
+            t.sum_sq += d * d;
+            if t.lift_off.is_none() && load.static_load + d < 0.0 {
+                t.lift_off = Some(row.index);
+            }
+        }
+    }
+
+    /// The root mean square of values whose squares sum to `sum_sq` over every row.
+    fn rms(&self, sum_sq: f64) -> f64 {
+        if self.samples == 0 {
+            0.0
+        } else {
+            (sum_sq / self.samples as f64).sqrt()
+        }
+    }
+
+    /// Every statistic of an output's track.
+    fn output(&self, t: &OutputTrack) -> OutputMetrics {
+        let settle = t
+            .settling
+            .as_ref()
+            .map(|s| s.finish(self.samples, self.dt, self.end));
+        let acc = t.acceleration.as_ref();
+        OutputMetrics {
+            peak: t.max.abs().max(t.min.abs()),
+            max: t.max,
+            min: t.min,
+            peak_to_peak: t.max - t.min,
+            rms: self.rms(t.sum_sq),
+            overshoot: settle.and_then(|s| s.0),
+            settling_time: settle.and_then(|s| s.1),
+            peak_acceleration: acc.map(|a| a.peak),
+            rms_acceleration: acc.map(|a| self.rms(a.sum_sq)),
+        }
+    }
+
+    /// a_w, crest factor, MTVV and VDV of the comfort track.
+    fn comfort(&self, c: &ComfortTrack) -> [f64; 4] {
+        let a_w = self.rms(c.sum_sq);
+        let crest = if a_w > 0.0 { c.peak / a_w } else { 0.0 };
+        [a_w, crest, c.mtvv, (c.sum_4 * self.dt).powf(0.25)]
+    }
+
+    /// A tyre's values, with its RMS dynamic load, N.
+    fn tyre(&self, t: &TyreTrack) -> (TyreLoad, f64) {
+        let static_load = t.load.static_load;
+        let r = self.rms(t.sum_sq);
+        let load = TyreLoad {
+            static_load,
+            max_dynamic_load: t.max_abs,
+            max_load_ratio: t.max_abs / static_load,
+            rms_load_ratio: r / static_load,
+            min_total_load: static_load + t.min,
+            leaves_road: t.lift_off.is_some(),
+            lift_off_time: t.lift_off.map(|i| i as f64 * self.dt),
+        };
+        (load, r)
+    }
+
+    /// The values of `picks`, in their order (`None` where a metric is undefined for this run).
+    fn pick(&self, picks: &[Pick]) -> Vec<Option<f64>> {
+        picks
+            .iter()
+            .map(|pick| match *pick {
+                Pick::Output(k, statistic) => {
+                    let o = self.output(&self.outputs[k]);
+                    match statistic {
+                        Statistic::Peak => Some(o.peak),
+                        Statistic::Max => Some(o.max),
+                        Statistic::Min => Some(o.min),
+                        Statistic::PeakToPeak => Some(o.peak_to_peak),
+                        Statistic::Rms => Some(o.rms),
+                        Statistic::Overshoot => o.overshoot,
+                        Statistic::SettlingTime => o.settling_time,
+                        Statistic::PeakAcceleration => o.peak_acceleration,
+                        Statistic::RmsAcceleration => o.rms_acceleration,
+                    }
+                }
+                Pick::Suspension(s) => self.suspension.as_ref().map(|t| match s {
+                    SuspensionStatistic::Min => t.min,
+                    SuspensionStatistic::Max => t.max,
+                    SuspensionStatistic::Peak => t.min.abs().max(t.max.abs()),
+                    SuspensionStatistic::Range => t.max - t.min,
+                }),
+                Pick::Comfort(s) => self.comfort.as_ref().map(|c| {
+                    let [a_w, crest, mtvv, vdv] = self.comfort(c);
+                    match s {
+                        ComfortStatistic::AW => a_w,
+                        ComfortStatistic::CrestFactor => crest,
+                        ComfortStatistic::Mtvv => mtvv,
+                        ComfortStatistic::Vdv => vdv,
+                    }
+                }),
+                Pick::Force => self.force,
+                Pick::Tyre(k, s) => k.map(|k| {
+                    let (t, rms) = self.tyre(&self.tyres[k]);
+                    match s {
+                        TyreStatistic::StaticLoad => Some(t.static_load),
+                        TyreStatistic::MaxDynamicLoad => Some(t.max_dynamic_load),
+                        TyreStatistic::RmsDynamicLoad => Some(rms),
+                        TyreStatistic::MaxLoadRatio => Some(t.max_load_ratio),
+                        TyreStatistic::RmsLoadRatio => Some(t.rms_load_ratio),
+                        TyreStatistic::MinTotalLoad => Some(t.min_total_load),
+                        TyreStatistic::LiftOffTime => t.lift_off_time,
+                    }
+                })?,
+            })
+            .collect()
+    }
+
+    /// Every metric of a reduction made by [`Reduction::everything`] for `model`.
+    pub(crate) fn metrics(&self, model: &Model) -> Metrics {
+        let outputs = self
+            .outputs
+            .iter()
+            .map(|t| (model.outputs[t.output].name.clone(), self.output(t)))
+            .collect();
+        let suspension_deflection = self.suspension.as_ref().map(|s| {
+            let measured = if s.output.is_some() {
+                vec!["suspension_deflection".to_string()]
+            } else {
+                model
+                    .actuators
+                    .iter()
+                    .map(|a| format!("{} - {}", a.upper.name, a.lower.name))
+                    .collect()
+            };
+            DeflectionMetrics {
+                min: s.min,
+                max: s.max,
+                peak: s.min.abs().max(s.max.abs()),
+                limit: DEFLECTION_LIMIT,
+                within_limit: s.min >= -DEFLECTION_LIMIT && s.max <= DEFLECTION_LIMIT,
+                measured,
+            }
+        });
+        let iso2631 = self.comfort.as_ref().map(|c| {
+            let [a_w, crest_factor, mtvv, vdv] = self.comfort(c);
+            let comfort = iso2631::Comfort::of(a_w);
+            let category = comfort
+                .iter()
+                .map(|c| c.label())
+                .collect::<Vec<_>>()
+                .join(" / ");
+            Comfort {
+                location: model.dofs[c.dof].name.clone(),
+                evaluation: Evaluation {
+                    weighting: "Wk",
+                    a_w,
+                    crest_factor,
+                    basic_method_applies: crest_factor <= 9.0,
+                    mtvv,
+                    vdv,
+                    comfort,
+                    category,
+                    duration: self.dt * self.samples as f64,
+                },
+            }
+        });
+        let tyre_load = self
+            .tyres
+            .iter()
+            .map(|t| (model.elements[t.load.element].name.clone(), self.tyre(t).0))
+            .collect();
+        Metrics {
+            metrics: Named(outputs),
+            suspension_deflection,
+            iso2631,
+            max_force: self.force.unwrap_or(0.0),
+            tyre_load: Named(tyre_load),
+        }
+    }
+}
+
+/// An [`Observer`] that reduces a run to the selected metrics as it goes (see the module
+/// documentation); [`Reducer::finish`] gives them in the selection's order.
+pub struct Reducer<M: StateSpace> {
+    reduction: Reduction,
+    derive: Derive<M>,
+    picks: Vec<Pick>,
 }
 
 impl<M: StateSpace> Reducer<M> {
@@ -320,13 +664,13 @@ impl<M: StateSpace> Reducer<M> {
                 .as_ref()
                 .map(|g| g[i])
         };
-        let mut outputs: Vec<OutputTrack> = Vec::new();
+        let mut r = Reduction::empty(selection.dt());
         let mut picks = Vec::with_capacity(selection.len());
         let mut tyres = TyreTracks::default();
         for q in selection.quantities() {
             let pick = match q {
                 Quantity::Output { output, statistic } => {
-                    let k = track_output(&mut outputs, model, values, output, statistic, || {
+                    let k = track_output(&mut r.outputs, model, values, output, statistic, || {
                         transient.zip(gain(output))
                     });
                     Pick::Output(k, statistic)
@@ -340,197 +684,72 @@ impl<M: StateSpace> Reducer<M> {
             };
             picks.push(pick);
         }
-        let suspension = wants(&|q| matches!(q, Quantity::Suspension(_)))
+        r.tyres = tyres.tracks;
+        r.suspension = wants(&|q| matches!(q, Quantity::Suspension(_)))
             .then(|| SuspensionTrack::new(model, values));
         let mtvv = wants(&|q| q == Quantity::Comfort(ComfortStatistic::Mtvv));
-        let comfort = match (selection.filter(), selection.comfort_dof()) {
+        r.comfort = match (selection.filter(), selection.comfort_dof()) {
             (Some(f), Some(dof)) => Some(ComfortTrack::new(f, dof, selection.dt(), mtvv)),
             _ => None,
         };
-        let needs_output = outputs.iter().any(|t| t.value)
-            || suspension.as_ref().is_some_and(|s| s.output.is_some());
-        let needs_derivative =
-            comfort.is_some() || outputs.iter().any(|t| t.acceleration.is_some());
+        r.force = wants(&|q| q == Quantity::MaxForce).then_some(0.0);
+        let derive = Derive::new(system, r.needs_accelerations(), r.needs_outputs());
         Reducer {
-            dt: selection.dt(),
-            samples: 0,
-            output: needs_output.then(|| system.zero_output()),
-            derivative: needs_derivative.then(|| system.zero_state()),
-            outputs,
-            suspension,
-            comfort,
-            force: wants(&|q| q == Quantity::MaxForce).then_some(0.0),
-            tyres: tyres.tracks,
+            reduction: r,
+            derive,
             picks,
         }
     }
 
     /// The metrics, in the selection's order (`None` where a metric is undefined for this run).
     pub fn finish(self) -> Vec<Option<f64>> {
-        let n = self.samples;
-        let rms = |sum_sq: f64| {
-            if n == 0 {
-                0.0
-            } else {
-                (sum_sq / n as f64).sqrt()
-            }
-        };
-        self.picks
-            .iter()
-            .map(|pick| match *pick {
-                Pick::Output(k, statistic) => {
-                    let t = &self.outputs[k];
-                    let peak = t.max.abs().max(t.min.abs());
-                    let settle = t.settling.as_ref().map(|s| s.finish(n, self.dt));
-                    let acc = t.acceleration.as_ref();
-                    match statistic {
-                        Statistic::Peak => Some(peak),
-                        Statistic::Max => Some(t.max),
-                        Statistic::Min => Some(t.min),
-                        Statistic::PeakToPeak => Some(t.max - t.min),
-                        Statistic::Rms => Some(rms(t.sum_sq)),
-                        Statistic::Overshoot => settle.and_then(|s| s.0),
-                        Statistic::SettlingTime => settle.and_then(|s| s.1),
-                        Statistic::PeakAcceleration => acc.map(|a| a.peak),
-                        Statistic::RmsAcceleration => acc.map(|a| rms(a.sum_sq)),
-                    }
-                }
-                Pick::Suspension(s) => self.suspension.as_ref().map(|t| match s {
-                    SuspensionStatistic::Min => t.min,
-                    SuspensionStatistic::Max => t.max,
-                    SuspensionStatistic::Peak => t.min.abs().max(t.max.abs()),
-                    SuspensionStatistic::Range => t.max - t.min,
-                }),
-                Pick::Comfort(s) => self.comfort.as_ref().map(|c| {
-                    let a_w = if n == 0 {
-                        0.0
-                    } else {
-                        (c.sum_sq / n as f64).sqrt()
-                    };
-                    match s {
-                        ComfortStatistic::AW => a_w,
-                        ComfortStatistic::CrestFactor => {
-                            if a_w > 0.0 {
-                                c.peak / a_w
-                            } else {
-                                0.0
-                            }
-                        }
-                        ComfortStatistic::Mtvv => c.mtvv,
-                        ComfortStatistic::Vdv => (c.sum_4 * self.dt).powf(0.25),
-                    }
-                }),
-                Pick::Force => self.force,
-                Pick::Tyre(k, s) => k.and_then(|k| {
-                    let t = &self.tyres[k];
-                    let static_load = t.load.static_load;
-                    let r = rms(t.sum_sq);
-                    match s {
-                        TyreStatistic::StaticLoad => Some(static_load),
-                        TyreStatistic::MaxDynamicLoad => Some(t.max_abs),
-                        TyreStatistic::RmsDynamicLoad => Some(r),
-                        TyreStatistic::MaxLoadRatio => Some(t.max_abs / static_load),
-                        TyreStatistic::RmsLoadRatio => Some(r / static_load),
-                        TyreStatistic::MinTotalLoad => Some(static_load + t.min),
-                        TyreStatistic::LiftOffTime => t.lift_off.map(|i| i as f64 * self.dt),
-                    }
-                }),
-            })
-            .collect()
+        self.reduction.pick(&self.picks)
     }
 }
 
 impl<M: StateSpace> Observer<M> for Reducer<M> {
     #[inline]
     fn observe(&mut self, model: &M, s: &Sample<'_, M::State>) {
-        self.samples += 1;
-        let input = Input {
-            controls: s.controls,
-            roads: s.roads,
-            road_rates: s.road_rates,
-        };
-        let x = s.state.as_ref();
-        if let Some(dx) = self.derivative.as_mut() {
-            model.derivative(s.state, &input, dx);
+        let row = self.derive.row(model, s);
+        self.reduction.observe(&row);
+    }
+}
+
+/// An [`Observer`] that reduces a single run to every metric of [`Metrics`] as it goes, in memory
+/// independent of the run's length, and hands every row to a [`RowSink`] (`()` for none).
+pub struct MetricsReducer<'a, M: StateSpace, S: RowSink> {
+    model: &'a Model,
+    reduction: Reduction,
+    derive: Derive<M>,
+    sink: &'a mut S,
+}
+
+impl<'a, M: StateSpace, S: RowSink> MetricsReducer<'a, M, S> {
+    /// A reducer for one run of `system` (the model and parameter values of `ctx`) with steps of `dt`;
+    /// shows `sink` the columns first.
+    pub fn new(system: &M, ctx: &Context<'a>, dt: f64, sink: &'a mut S) -> Self {
+        sink.begin(&Columns::of(system));
+        MetricsReducer {
+            model: ctx.model,
+            reduction: Reduction::everything(ctx, dt),
+            // The sink sees whole rows.
+            derive: Derive::new(system, true, true),
+            sink,
         }
-        if let Some(y) = self.output.as_mut() {
-            model.outputs(s.state, &input, y);
-        }
-        let dx = self.derivative.as_ref().map(|d| d.as_ref());
-        let y = self.output.as_ref().map(|y| y.as_ref());
-        for t in &mut self.outputs {
-            if let (true, Some(y)) = (t.value, y) {
-                let v = y[t.output];
-                t.max = t.max.max(v);
-                t.min = t.min.min(v);
-                t.sum_sq += v * v;
-                if let Some(st) = t.settling.as_mut() {
-                    st.observe(s.index, v);
-                }
-            }
-            if let (Some(acc), Some(dx)) = (t.acceleration.as_mut(), dx) {
-                let a = combine(&acc.terms, |j| dx[2 * j + 1]);
-                acc.peak = acc.peak.max(a.abs());
-                acc.sum_sq += a * a;
-            }
-        }
-        if let Some(sus) = self.suspension.as_mut() {
-            for a in &sus.actuators {
-                let mut d = combine(&a.up, |j| x[2 * j]);
-                d -= combine(&a.low, |j| x[2 * j]);
-                // As the recorded metrics: + 1 * w for a road at the upper end, + (-1) * w at the lower.
-                if let Some(r) = a.up_road {
-                    d += s.roads[r];
-                }
-                if let Some(r) = a.low_road {
-                    d -= s.roads[r];
-                }
-                sus.min = sus.min.min(d);
-                sus.max = sus.max.max(d);
-            }
-            if let (Some(o), Some(y)) = (sus.output, y) {
-                sus.min = sus.min.min(y[o]);
-                sus.max = sus.max.max(y[o]);
-            }
-        }
-        if let (Some(c), Some(dx)) = (self.comfort.as_mut(), dx) {
-            let w = c.filter.process(dx[2 * c.dof + 1]);
-            let sq = w * w;
-            c.sum_sq += sq;
-            c.sum_4 += w.powi(4);
-            c.peak = c.peak.max(w.abs());
-            if let Some((window, last)) = c.window.as_mut() {
-                c.running += sq;
-                last.push_back(sq);
-                if last.len() > *window
-                    && let Some(old) = last.pop_front()
-                {
-                    c.running -= old;
-                }
-                c.mtvv = c
-                    .mtvv
-                    .max((c.running.max(0.0) * self.dt / (*window as f64 * self.dt)).sqrt());
-            }
-        }
-        if let Some(f) = self.force.as_mut() {
-            for u in s.controls {
-                *f = f.max(u.abs());
-            }
-        }
-        for t in &mut self.tyres {
-            let load = &t.load;
-            let z: f64 = load.terms.iter().map(|&(j, c)| c * x[2 * j]).sum();
-            let v: f64 = load.terms.iter().map(|&(j, c)| c * x[2 * j + 1]).sum();
-            let w = s.roads[load.road];
-            let wr = s.road_rates[load.road];
-            let d = load.stiffness * (w - z) + load.damping * (wr - v);
-            t.max_abs = t.max_abs.max(d.abs());
-            t.min = t.min.min(d);
-            t.sum_sq += d * d;
-            if t.lift_off.is_none() && load.static_load + d < 0.0 {
-                t.lift_off = Some(s.index);
-            }
-        }
+    }
+
+    /// Every metric of the run.
+    pub fn finish(self) -> Metrics {
+        self.reduction.metrics(self.model)
+    }
+}
+
+impl<M: StateSpace, S: RowSink> Observer<M> for MetricsReducer<'_, M, S> {
+    #[inline]
+    fn observe(&mut self, model: &M, s: &Sample<'_, M::State>) {
+        let row = self.derive.row(model, s);
+        self.reduction.observe(&row);
+        self.sink.row(&row);
     }
 }
 

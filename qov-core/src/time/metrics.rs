@@ -1,6 +1,7 @@
 //! Time-domain metrics of simulated outputs: peak, overshoot, settling time, RMS, ride and road holding.
 //!
-//! Definitions (all over the recorded run):
+//! Definitions (all over every sample of the run, the initial and the final state included; reduced
+//! on the fly by [`crate::study::MetricsReducer`], or from a recorded trajectory by [`compute`]):
 //!
 //! - `peak` is the largest absolute value, `peak_to_peak` max - min, `rms` the root mean square.
 //! - For a bump or step road of height h starting at t0, every output has a quasi-static reference
@@ -28,11 +29,11 @@
 //! - `iso2631` is the ISO 2631-1 Wk evaluation of the seat's vertical acceleration (the body named
 //!   `seat`; failing that the body the first actuator's upper end is on, the sprung mass).
 
-use crate::assembly::dense;
 use crate::lang::diagnostic::UnknownName;
-use crate::model::{DofKind, Kinematics, Measure, Model};
+use crate::model::{DofKind, Model};
+use crate::study::Reduction;
 use crate::system::NumericSystem;
-use crate::time::iso2631::{self, Evaluation, WK};
+use crate::time::iso2631::Evaluation;
 use crate::time::road::Transient;
 use crate::time::simulate::Trajectory;
 use serde::Serialize;
@@ -193,33 +194,6 @@ pub struct Context<'a> {
     pub comfort_dof: Option<&'a str>,
 }
 
-/// A place's displacement as (state index, coefficient) pairs, and whether it involves a road.
-fn displacement_terms(ctx: &Context<'_>, k: &Kinematics) -> (Vec<(usize, f64)>, Option<usize>) {
-    let lookup = |name: &str| {
-        ctx.model
-            .parameter_index(name)
-            .map_or(f64::NAN, |i| ctx.values[i])
-    };
-    (
-        k.dofs
-            .iter()
-            .map(|(j, c)| (*j, c.evaluate(&lookup)))
-            .collect(),
-        k.road,
-    )
-}
-
-fn is_length(model: &Model, k: &Kinematics) -> bool {
-    k.dofs
-        .iter()
-        .all(|(j, _)| model.dofs[*j].kind == DofKind::Heave)
-}
-
-fn rms(values: impl Iterator<Item = f64>) -> f64 {
-    let (sum, n) = values.fold((0.0, 0usize), |(s, n), v| (s + v * v, n + 1));
-    if n == 0 { 0.0 } else { (sum / n as f64).sqrt() }
-}
-
 /// Static gain of every output to a unit height on every road channel (None if A is singular).
 pub(crate) fn static_gains(numeric: &NumericSystem) -> Option<Vec<f64>> {
     let n = numeric.a.nrows();
@@ -232,70 +206,6 @@ pub(crate) fn static_gains(numeric: &NumericSystem) -> Option<Vec<f64>> {
     };
     let y = &numeric.c * x + &numeric.dw * w;
     Some(y.iter().copied().collect())
-}
-
-fn output_metrics(
-    y: &[f64],
-    times: &[f64],
-    length: bool,
-    gain: Option<f64>,
-    transient: Option<Transient>,
-    acceleration: Option<Vec<f64>>,
-) -> OutputMetrics {
-    let max = y.iter().copied().fold(f64::NEG_INFINITY, f64::max);
-    let min = y.iter().copied().fold(f64::INFINITY, f64::min);
-    let peak = max.abs().max(min.abs());
-    let (mut overshoot, mut settling_time) = (None, None);
-    // A run that ends before the bump or step starts has neither (`null`, not a number of it).
-    let reached = |tr: &Transient| times.last().is_some_and(|&end| end > tr.start);
-    if let (Some(tr), Some(g)) = (transient, gain)
-        && tr.height != 0.0
-        && reached(&tr)
-    {
-        let reference = g * tr.height;
-        let final_value = g * tr.final_height;
-        let sign = tr.height.signum();
-        if length {
-            let beyond = y
-                .iter()
-                .map(|v| sign * (v - reference))
-                .fold(f64::NEG_INFINITY, f64::max);
-            overshoot = Some(beyond / tr.height.abs());
-        }
-        let largest = y
-            .iter()
-            .map(|v| (v - final_value).abs())
-            .fold(0.0, f64::max);
-        let band = if length {
-            SETTLING_BAND * tr.height.abs()
-        } else {
-            SETTLING_BAND * largest
-        };
-        let last_outside = y.iter().rposition(|v| (v - final_value).abs() > band);
-        settling_time = match last_outside {
-            None => Some(0.0),
-            Some(i) if i + 1 == y.len() => None,
-            Some(i) => Some((times[i + 1] - tr.start).max(0.0)),
-        };
-    }
-    let (peak_acceleration, rms_acceleration) = match &acceleration {
-        Some(a) => (
-            Some(a.iter().fold(0.0f64, |m, v| m.max(v.abs()))),
-            Some(rms(a.iter().copied())),
-        ),
-        None => (None, None),
-    };
-    OutputMetrics {
-        peak,
-        max,
-        min,
-        peak_to_peak: max - min,
-        rms: rms(y.iter().copied()),
-        overshoot,
-        settling_time,
-        peak_acceleration,
-        rms_acceleration,
-    }
 }
 
 /// The DOF comfort is evaluated at (see the module documentation).
@@ -311,181 +221,13 @@ pub fn comfort_dof(model: &Model) -> Option<usize> {
     model.dofs.iter().position(|d| d.kind == DofKind::Heave)
 }
 
-/// Computes every metric of a recorded run.
+/// Computes every metric of a recorded run: its rows fed, in order, through the online reduction a
+/// run that records nothing uses ([`crate::study::MetricsReducer`]), so both give the same numbers.
+/// Settling and lift-off times count the rows `trajectory.interval` apart from the first.
 pub fn compute(ctx: &Context<'_>, trajectory: &Trajectory) -> Metrics {
-    let model = ctx.model;
-    let times = &trajectory.times;
-    let ns = trajectory.state_names.len();
-    let nd = ns / 2;
-    let gains = static_gains(ctx.numeric);
-    let dof_series = |j: usize| -> Vec<f64> { trajectory.state(2 * j).collect() };
-    let acc_series = |j: usize| -> Vec<f64> { trajectory.acceleration(j).collect() };
-    // Linear combination of DOF series.
-    let combine = |terms: &[(usize, f64)], series: &dyn Fn(usize) -> Vec<f64>| -> Vec<f64> {
-        let mut out = vec![0.0; times.len()];
-        for &(j, c) in terms {
-            for (o, v) in out.iter_mut().zip(series(j)) {
-                *o += c * v;
-            }
-        }
-        out
-    };
-    let kinematic = |measure: &Measure| -> Option<(Vec<(usize, f64)>, bool)> {
-        match measure {
-            Measure::Displacement(p) if p.kinematics.road.is_none() => Some((
-                displacement_terms(ctx, &p.kinematics).0,
-                is_length(model, &p.kinematics),
-            )),
-            Measure::Deflection(p, q)
-                if p.kinematics.road.is_none() && q.kinematics.road.is_none() =>
-            {
-                let mut terms = displacement_terms(ctx, &p.kinematics).0;
-                terms.extend(
-                    displacement_terms(ctx, &q.kinematics)
-                        .0
-                        .into_iter()
-                        .map(|(j, c)| (j, -c)),
-                );
-                Some((
-                    terms,
-                    is_length(model, &p.kinematics) && is_length(model, &q.kinematics),
-                ))
-            }
-            _ => None,
-        }
-    };
-
-    let mut metrics = Vec::new();
-    for (i, out) in model.outputs.iter().enumerate() {
-        let y: Vec<f64> = trajectory.output(i).collect();
-        let length = match &out.measure {
-            Measure::Displacement(p) => is_length(model, &p.kinematics),
-            Measure::Deflection(p, q) => {
-                is_length(model, &p.kinematics) && is_length(model, &q.kinematics)
-            }
-            _ => false,
-        };
-        let acceleration = kinematic(&out.measure).map(|(terms, _)| combine(&terms, &acc_series));
-        let gain = gains.as_ref().map(|g| g[i]);
-        metrics.push((
-            out.name.clone(),
-            output_metrics(&y, times, length, gain, ctx.transient, acceleration),
-        ));
+    let mut reduction = Reduction::everything(ctx, trajectory.interval);
+    for i in 0..trajectory.len() {
+        reduction.observe(&trajectory.row(i));
     }
-
-    // Suspension deflection.
-    let mut deflections: Vec<(String, Vec<f64>)> = Vec::new();
-    for a in &model.actuators {
-        let (up, up_road) = displacement_terms(ctx, &a.upper.kinematics);
-        let (low, low_road) = displacement_terms(ctx, &a.lower.kinematics);
-        let mut d = combine(&up, &dof_series);
-        for (v, l) in d.iter_mut().zip(combine(&low, &dof_series)) {
-            *v -= l;
-        }
-        for (road, sign) in [(up_road, 1.0), (low_road, -1.0)] {
-            if let Some(r) = road {
-                for (v, w) in d.iter_mut().zip(trajectory.road(r)) {
-                    *v += sign * w;
-                }
-            }
-        }
-        deflections.push((format!("{} - {}", a.upper.name, a.lower.name), d));
-    }
-    if deflections.is_empty()
-        && let Some(y) = trajectory.output_by_name("suspension_deflection")
-    {
-        deflections.push(("suspension_deflection".into(), y));
-    }
-    let suspension_deflection = (!deflections.is_empty()).then(|| {
-        let all = deflections.iter().flat_map(|(_, d)| d.iter().copied());
-        let (min, max) = all.fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), v| {
-            (lo.min(v), hi.max(v))
-        });
-        DeflectionMetrics {
-            min,
-            max,
-            peak: min.abs().max(max.abs()),
-            limit: DEFLECTION_LIMIT,
-            within_limit: min >= -DEFLECTION_LIMIT && max <= DEFLECTION_LIMIT,
-            measured: deflections.iter().map(|(n, _)| n.clone()).collect(),
-        }
-    });
-
-    // Comfort.
-    let comfort_index = match ctx.comfort_dof {
-        Some(name) => model.dof_index(name),
-        None => comfort_dof(model),
-    };
-    let iso2631 = comfort_index.filter(|&j| j < nd).map(|j| Comfort {
-        location: model.dofs[j].name.clone(),
-        evaluation: iso2631::evaluate(&WK, "Wk", &acc_series(j), trajectory.interval),
-    });
-
-    let max_force = trajectory
-        .controls
-        .iter()
-        .fold(0.0f64, |m, v| m.max(v.abs()));
-
-    Metrics {
-        metrics: Named(metrics),
-        suspension_deflection,
-        iso2631,
-        max_force,
-        tyre_load: Named(tyre_loads(ctx, trajectory)),
-    }
-}
-
-/// Static tyre loads and dynamic load series of every spring to a road.
-fn tyre_loads(ctx: &Context<'_>, trajectory: &Trajectory) -> Vec<(String, TyreLoad)> {
-    let model = ctx.model;
-    let n = model.dof_count();
-    let second = dense::assemble(model, ctx.values);
-    // Static deflection under gravity: K q = -g m on the heave DOFs.
-    let mut weight = nalgebra::DVector::zeros(n);
-    for (j, d) in model.dofs.iter().enumerate() {
-        if d.kind == DofKind::Heave {
-            weight[j] = -GRAVITY * ctx.values[d.inertia];
-        }
-    }
-    let Some(q_static) = second.stiffness.clone().lu().solve(&weight) else {
-        return Vec::new();
-    };
-    let mut out = Vec::new();
-    for tyre in model.tyres() {
-        let (e, road) = (&model.elements[tyre.spring], tyre.road);
-        let k = e.coefficient.value(ctx.values);
-        let (terms, _) = displacement_terms(ctx, &tyre.body.kinematics);
-        let z_static: f64 = terms.iter().map(|&(j, c)| c * q_static[j]).sum();
-        let static_load = -k * z_static;
-        // A damper alongside adds c (v_road - v_body).
-        let damping = tyre.damping(model, ctx.values);
-        let ns = trajectory.state_names.len();
-        let nr = trajectory.road_names.len();
-        let dynamic: Vec<f64> = (0..trajectory.len())
-            .map(|s| {
-                let x = &trajectory.states[s * ns..(s + 1) * ns];
-                let z: f64 = terms.iter().map(|&(j, c)| c * x[2 * j]).sum();
-                let v: f64 = terms.iter().map(|&(j, c)| c * x[2 * j + 1]).sum();
-                let w = trajectory.roads[s * nr + road];
-                let wr = trajectory.road_rates[s * nr + road];
-                k * (w - z) + damping * (wr - v)
-            })
-            .collect();
-        let max_dynamic_load = dynamic.iter().fold(0.0f64, |m, v| m.max(v.abs()));
-        let min_dynamic = dynamic.iter().copied().fold(f64::INFINITY, f64::min);
-        let lift_off = dynamic.iter().position(|d| static_load + d < 0.0);
-        out.push((
-            e.name.clone(),
-            TyreLoad {
-                static_load,
-                max_dynamic_load,
-                max_load_ratio: max_dynamic_load / static_load,
-                rms_load_ratio: rms(dynamic.iter().copied()) / static_load,
-                min_total_load: static_load + min_dynamic,
-                leaves_road: lift_off.is_some(),
-                lift_off_time: lift_off.map(|i| trajectory.times[i]),
-            },
-        ));
-    }
-    out
+    reduction.metrics(ctx.model)
 }

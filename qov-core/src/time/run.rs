@@ -1,13 +1,16 @@
-//! One whole time-domain run: a simulation recorded from start to end, then its metrics. Generic over
+//! One whole time-domain run and its metrics: recorded from start to end and measured from the record
+//! ([`simulate_on`]), or measured as it goes with every row handed on and none kept ([`stream_on`], in
+//! memory independent of the run's length). Both give the same numbers, to the bit. Generic over
 //! [`StateSpace`], so generated types and the run-time evaluator give the same numbers.
 
 use crate::model::Model;
+use crate::study::MetricsReducer;
 use crate::system::state_space::StateSpace;
 use crate::time::control::Suspension;
 use crate::time::metrics::{self, Context, Metrics};
 use crate::time::road::{Profile, RoadInput};
 use crate::time::simulate::{
-    Observer, Options, Recorder, Sample, SimulateError, Simulation, Trajectory,
+    Observer, Options, Recorder, RowSink, Sample, SimulateError, Simulation, Trajectory,
 };
 use std::time::Instant;
 
@@ -258,21 +261,53 @@ pub fn simulate_on<M: StateSpace>(
     let derive_seconds = recorder.derive_seconds;
     let trajectory = recorder.inner.finish();
     let numeric = system.numeric();
-    let metrics = metrics::compute(
-        &Context {
-            model: plan.model,
-            values: &plan.values,
-            numeric: &numeric,
-            transient: plan.road.profile().transient(),
-            comfort_dof: plan.comfort_at,
-        },
-        &trajectory,
-    );
+    let metrics = metrics::compute(&context(plan, &numeric), &trajectory);
     Ok(Outcome {
         metrics,
         trajectory,
         seconds,
         derive_seconds,
+    })
+}
+
+/// What a run that keeps no trajectory produced.
+#[derive(Debug, Clone)]
+pub struct Summary {
+    /// The metrics of every output, the deflection, the tyres, comfort and the force.
+    pub metrics: Metrics,
+    /// Wall time of the run, s (the metrics reduced, and the rows handed on, as it goes).
+    pub seconds: f64,
+}
+
+/// The metrics context of `plan` on a system with numeric matrices `numeric`.
+fn context<'a>(plan: &'a RunPlan<'_>, numeric: &'a crate::system::NumericSystem) -> Context<'a> {
+    Context {
+        model: plan.model,
+        values: &plan.values,
+        numeric,
+        transient: plan.road.profile().transient(),
+        comfort_dof: plan.comfort_at,
+    }
+}
+
+/// Runs `plan` on `system` reducing every metric as it goes, and hands each row (the initial state,
+/// every step, the final state, with its accelerations and outputs) to `sink` as it is produced; keeps
+/// nothing of the trajectory, so its memory does not grow with the run's length.
+pub fn stream_on<M: StateSpace, S: RowSink>(
+    system: &M,
+    plan: &RunPlan<'_>,
+    sink: &mut S,
+) -> Result<Summary, SimulateError> {
+    let mut sim = Simulation::new(system, &plan.road, plan.controller.clone(), plan.options)?;
+    let numeric = system.numeric();
+    let ctx = context(plan, &numeric);
+    let mut reducer = MetricsReducer::new(system, &ctx, plan.options.dt, sink);
+    let start = Instant::now();
+    sim.run(&mut reducer)?;
+    let metrics = reducer.finish();
+    Ok(Summary {
+        metrics,
+        seconds: start.elapsed().as_secs_f64(),
     })
 }
 

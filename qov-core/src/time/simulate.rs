@@ -643,10 +643,155 @@ impl Trajectory {
         Self::column(&self.roads, self.road_names.len(), j)
     }
 
+    /// The names of the columns.
+    pub fn columns(&self) -> Columns {
+        Columns {
+            state_names: self.state_names.clone(),
+            road_names: self.road_names.clone(),
+            control_names: self.control_names.clone(),
+            output_names: self.output_names.clone(),
+        }
+    }
+
+    /// Sample `i` (`i < len()`) as a row; its index is `i`, its time the recorded one.
+    pub fn row(&self, i: usize) -> Row<'_> {
+        let (ns, nr, nc, no) = (
+            self.state_names.len(),
+            self.road_names.len(),
+            self.control_names.len(),
+            self.output_names.len(),
+        );
+        let nd = ns / 2;
+        Row {
+            index: i,
+            time: self.times[i],
+            roads: &self.roads[i * nr..(i + 1) * nr],
+            road_rates: &self.road_rates[i * nr..(i + 1) * nr],
+            states: &self.states[i * ns..(i + 1) * ns],
+            accelerations: &self.accelerations[i * nd..(i + 1) * nd],
+            controls: &self.controls[i * nc..(i + 1) * nc],
+            outputs: &self.outputs[i * no..(i + 1) * no],
+        }
+    }
+
     /// The series of output `name`, if there is one.
     pub fn output_by_name(&self, name: &str) -> Option<Vec<f64>> {
         let j = self.output_names.iter().position(|n| n == name)?;
         Some(self.output(j).collect())
+    }
+}
+
+/// The names of a trajectory's columns: states, road channels, actuators and outputs.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct Columns {
+    /// State names.
+    pub state_names: Vec<String>,
+    /// Road channel names.
+    pub road_names: Vec<String>,
+    /// Actuator names.
+    pub control_names: Vec<String>,
+    /// Output names.
+    pub output_names: Vec<String>,
+}
+
+impl Columns {
+    /// The columns of `model`'s runs.
+    pub fn of<M: StateSpace>(model: &M) -> Self {
+        Columns {
+            state_names: model.state_names(),
+            road_names: model.road_names(),
+            control_names: model.control_names(),
+            output_names: model.output_names(),
+        }
+    }
+}
+
+/// One sample with what is derived from it: a row of a [`Trajectory`], recorded or not.
+#[derive(Debug, Clone, Copy)]
+pub struct Row<'a> {
+    /// Step index (0 is the initial state).
+    pub index: usize,
+    /// Time, s.
+    pub time: f64,
+    /// Road heights, m.
+    pub roads: &'a [f64],
+    /// Road velocities, m/s.
+    pub road_rates: &'a [f64],
+    /// The state.
+    pub states: &'a [f64],
+    /// The DOF accelerations, the derivative of each velocity state (empty where not derived).
+    pub accelerations: &'a [f64],
+    /// Actuator forces, N.
+    pub controls: &'a [f64],
+    /// The outputs (empty where not derived).
+    pub outputs: &'a [f64],
+}
+
+/// Sees every row of a run as it is produced (`()` ignores them), e.g. to write it out.
+pub trait RowSink {
+    /// Called once before the first row, with the names of the columns.
+    fn begin(&mut self, _columns: &Columns) {}
+
+    /// Called for every sample, in order.
+    fn row(&mut self, row: &Row<'_>);
+}
+
+impl RowSink for () {
+    #[inline]
+    fn row(&mut self, _row: &Row<'_>) {}
+}
+
+/// What a run's samples need derived: the model's derivative (for the accelerations) and outputs, each
+/// evaluated only when asked for, into buffers made once.
+pub(crate) struct Derive<M: StateSpace> {
+    derivative: Option<M::State>,
+    output: Option<M::Output>,
+    accelerations: Vec<f64>,
+}
+
+impl<M: StateSpace> Derive<M> {
+    /// Buffers for `model`'s accelerations (when `accelerations`) and outputs (when `outputs`).
+    pub(crate) fn new(model: &M, accelerations: bool, outputs: bool) -> Self {
+        let derivative = accelerations.then(|| model.zero_state());
+        let n = derivative.as_ref().map_or(0, |d| d.as_ref().len() / 2);
+        Derive {
+            derivative,
+            output: outputs.then(|| model.zero_output()),
+            accelerations: vec![0.0; n],
+        }
+    }
+
+    /// The row of sample `s`: its accelerations and outputs evaluated as [`Recorder`] derives them.
+    #[inline]
+    pub(crate) fn row<'a>(&'a mut self, model: &M, s: &Sample<'a, M::State>) -> Row<'a> {
+        let input = Input {
+            controls: s.controls,
+            roads: s.roads,
+            road_rates: s.road_rates,
+        };
+        if let Some(dx) = self.derivative.as_mut() {
+            model.derivative(s.state, &input, dx);
+            for (a, pair) in self
+                .accelerations
+                .iter_mut()
+                .zip(dx.as_ref().chunks_exact(2))
+            {
+                *a = pair[1];
+            }
+        }
+        if let Some(y) = self.output.as_mut() {
+            model.outputs(s.state, &input, y);
+        }
+        Row {
+            index: s.index,
+            time: s.time,
+            roads: s.roads,
+            road_rates: s.road_rates,
+            states: s.state.as_ref(),
+            accelerations: &self.accelerations,
+            controls: s.controls,
+            outputs: self.output.as_ref().map_or(&[], |y| y.as_ref()),
+        }
     }
 }
 

@@ -1,14 +1,19 @@
 //! `qov sim MODEL`: a time-domain run with a road input and a controller, and its metrics.
 //!
 //! Built-in models run on the types `qov::model!` generated for them; any other `.qov` file runs on the
-//! run-time evaluator ([`qov::Plant::simulate_plan`] chooses). Both give the same numbers.
+//! run-time evaluator ([`qov::Plant::stream_plan`] chooses). Both give the same numbers.
+//!
+//! A run keeps no trajectory: its metrics are reduced as it goes and `--out`'s rows are written as they
+//! are produced, so memory does not grow with the duration. Only `--timing` records the whole run
+//! first (the recorded run is what it times); the numbers and files are the same either way.
 
 use super::error::CliError;
 use super::load::{self, Loaded};
 use qov::core::time::control::{Law, Limits, SkyhookVariant, Suspension};
 use qov::core::time::controller_spec::ControllerKind as Kind;
-use qov::core::time::run::{Outcome, RunPlan};
-use qov::core::time::simulate::{SimulateError, Trajectory};
+use qov::core::time::metrics::Metrics;
+use qov::core::time::run::{Outcome, RunPlan, Summary};
+use qov::core::time::simulate::{RowSink, SimulateError, Trajectory};
 use qov::{Controller, Engine, Model, ParameterSet, Road};
 use serde_json::{Value, json};
 use std::path::Path;
@@ -19,7 +24,7 @@ mod render;
 
 pub use args::*;
 pub(crate) use qov::core::time::control::describe;
-use render::{describe_json, text_report, write_csv};
+use render::{CsvRows, describe_json, text_report, write_csv};
 
 /// The model's defaults, then `--params` (model parameters at the top level or in `[parameters]`,
 /// controller settings in `[controller]`; every error as `file:line:column: message`), then `--set`.
@@ -133,13 +138,55 @@ pub(crate) fn run_model_into(
     storage: Trajectory,
 ) -> Result<(Outcome, Engine), CliError> {
     let plant = loaded.clone().with_parameters(params.clone())?;
-    plant.simulate_plan(plan, storage).map_err(|e| match e {
+    plant.simulate_plan(plan, storage).map_err(run_error)
+}
+
+/// Runs `plan` on the model's engine reducing the metrics as it goes, each row handed to `sink`.
+pub(crate) fn stream_model<S: RowSink>(
+    loaded: &Loaded,
+    params: &ParameterSet,
+    plan: &Plan<'_>,
+    sink: &mut S,
+) -> Result<(Summary, Engine), CliError> {
+    let plant = loaded.clone().with_parameters(params.clone())?;
+    plant.stream_plan(plan, sink).map_err(run_error)
+}
+
+/// A run's error, a parameter's named after the flags that set it.
+fn run_error(e: qov::Error) -> CliError {
+    match e {
         qov::Error::Parameter(source) => CliError::Set {
             text: "--set/--params".into(),
             source,
         },
         other => other.into(),
-    })
+    }
+}
+
+/// How a run's samples are kept.
+enum Kept {
+    /// The whole trajectory, in memory.
+    Recorded(Trajectory),
+    /// None: `--out`'s rows, if any, went to the file as they came.
+    Streamed(Option<std::io::Result<out::CsvFile>>),
+}
+
+/// The recorded run, `repeat` times (each repeat recording into the previous run's memory, as a
+/// program simulating run after run would), with (run seconds, of which deriving) of every run.
+fn recorded(
+    loaded: &Loaded,
+    params: &ParameterSet,
+    plan: &Plan<'_>,
+    repeat: usize,
+) -> Result<(Outcome, Engine, Vec<(f64, f64)>), CliError> {
+    let (mut outcome, engine) = run_model(loaded, params, plan)?;
+    let mut runs = vec![(outcome.seconds, outcome.derive_seconds)];
+    for _ in 1..repeat {
+        let storage = std::mem::take(&mut outcome.trajectory);
+        outcome = run_model_into(loaded, params, plan, storage)?.0;
+        runs.push((outcome.seconds, outcome.derive_seconds));
+    }
+    Ok((outcome, engine, runs))
 }
 
 /// Runs `qov sim`.
@@ -172,7 +219,7 @@ pub fn run(args: SimArgs) -> Result<String, CliError> {
         }
     }
     // An unwritable folder is an error before the run.
-    let out = out::open(&args)?;
+    let mut out = out::open(&args)?;
     let values = params.values().to_vec();
     let road = road_spec(&args)?.input(model, &values, args.run.duration)?;
     let (law, limits, controller_json) =
@@ -188,17 +235,29 @@ pub fn run(args: SimArgs) -> Result<String, CliError> {
         options,
         comfort_at: args.comfort_at.as_deref(),
     };
-    let (mut outcome, engine) = run_model(&loaded, &params, &plan)?;
-    // (run seconds, of which deriving) of every run, the first one's first. The repeats record into
-    // the previous run's memory, as a program simulating run after run would.
-    // (--repeat above 1 requires --timing.)
-    let mut runs = vec![(outcome.seconds, outcome.derive_seconds)];
-    for _ in 1..args.measure.repeat {
-        let storage = std::mem::take(&mut outcome.trajectory);
-        outcome = run_model_into(&loaded, &params, &plan, storage)?.0;
-        runs.push((outcome.seconds, outcome.derive_seconds));
-    }
     let steps = options.steps();
+    // What the run keeps, decided once: the whole trajectory only to time the recorded run
+    // (`--timing`); otherwise nothing, the metrics reduced and `--out`'s rows written as they come.
+    let record = args.measure.timing;
+    let (metrics, engine, kept, mut runs): (Metrics, Engine, Kept, Vec<(f64, f64)>) = if record {
+        let (outcome, engine, runs) = recorded(&loaded, &params, &plan, args.measure.repeat)?;
+        let kept = Kept::Recorded(outcome.trajectory);
+        (outcome.metrics, engine, kept, runs)
+    } else {
+        let (summary, engine, csv) = match out.as_mut() {
+            Some(files) => {
+                let mut rows = CsvRows::new(files.timeseries()?, model, args.csv_every, steps);
+                let (summary, engine) = stream_model(&loaded, &params, &plan, &mut rows)?;
+                (summary, engine, Some(rows.finish()))
+            }
+            None => {
+                let (summary, engine) = stream_model(&loaded, &params, &plan, &mut ())?;
+                (summary, engine, None)
+            }
+        };
+        let runs = vec![(summary.seconds, 0.0)];
+        (summary.metrics, engine, Kept::Streamed(csv), runs)
+    };
     let mut value = json!({
         "model": model.name,
         "engine": engine.name(),
@@ -209,10 +268,13 @@ pub fn run(args: SimArgs) -> Result<String, CliError> {
         "road": plan.road.profile().describe(),
         "controller": controller_json,
     });
-    let Value::Object(metrics) = serde_json::to_value(&outcome.metrics)? else {
+    let Value::Object(metrics_json) = serde_json::to_value(&metrics)? else {
         unreachable!("metrics serialise to an object")
     };
-    value.as_object_mut().expect("an object").extend(metrics);
+    value
+        .as_object_mut()
+        .expect("an object")
+        .extend(metrics_json);
     if args.measure.timing {
         let first = runs[0];
         runs.sort_by(|a, b| a.0.total_cmp(&b.0));
@@ -232,11 +294,14 @@ pub fn run(args: SimArgs) -> Result<String, CliError> {
         });
     }
     let json_text = super::json::to_string(&value)?;
-    if let Some(files) = out {
-        files.finish(
-            |w| write_csv(w, model, &outcome.trajectory, args.csv_every),
-            &json_text,
-        )?;
+    match (out, kept) {
+        (Some(mut files), Kept::Recorded(trajectory)) => {
+            let mut w = files.timeseries()?;
+            let csv = write_csv(&mut w, model, &trajectory, args.csv_every).map(|()| w);
+            files.finish(csv, &json_text)?;
+        }
+        (Some(files), Kept::Streamed(Some(csv))) => files.finish(csv, &json_text)?,
+        _ => {}
     }
     Ok(match args.format {
         Format::Json => json_text,
@@ -251,7 +316,7 @@ pub fn run(args: SimArgs) -> Result<String, CliError> {
                 options.dt,
                 steps as f64 * options.dt
             );
-            text_report(&header, &outcome.metrics)
+            text_report(&header, &metrics)
         }
     })
 }

@@ -56,11 +56,21 @@ pub(super) fn open(args: &SimArgs) -> Result<Option<OutFiles>, CliError> {
     Ok(Some(OutFiles { folder }))
 }
 
+/// `timeseries.csv` being written into the folder.
+pub(super) type CsvFile = std::io::BufWriter<std::fs::File>;
+
 impl OutFiles {
-    /// Writes both files and swaps the folder in.
+    /// Creates `timeseries.csv` in the folder being written, for the rows to go into as they come.
+    pub(super) fn timeseries(&mut self) -> Result<CsvFile, CliError> {
+        let file = self.folder.create(TIMESERIES_FILE).map_err(output_error)?;
+        Ok(std::io::BufWriter::new(file))
+    }
+
+    /// Ends `timeseries.csv` (`csv`: its writer, or the error writing it), writes `metrics.json` and
+    /// swaps the folder in.
     pub(super) fn finish(
         mut self,
-        csv: impl FnOnce(&mut dyn std::io::Write) -> std::io::Result<()>,
+        csv: std::io::Result<CsvFile>,
         json: &str,
     ) -> Result<(), CliError> {
         let shown = self.folder.path().join(TIMESERIES_FILE);
@@ -68,9 +78,7 @@ impl OutFiles {
             path: shown.display().to_string(),
             source,
         };
-        let file = self.folder.create(TIMESERIES_FILE).map_err(output_error)?;
-        let mut w = std::io::BufWriter::new(file);
-        csv(&mut w).map_err(fail)?;
+        let mut w = csv.map_err(fail)?;
         w.flush().map_err(fail)?;
         drop(w);
         self.folder

@@ -4,7 +4,7 @@ use crate::cli::table::{Align, TextTable};
 use qov::Model;
 use qov::core::time::control::{Law, Limits};
 use qov::core::time::metrics::Metrics;
-use qov::core::time::simulate::Trajectory;
+use qov::core::time::simulate::{Columns, Row, RowSink, Trajectory};
 use serde_json::{Value, json};
 use std::fmt::Write as _;
 
@@ -35,47 +35,98 @@ pub(super) fn describe_json(law: Law, limits: Limits) -> Value {
     description
 }
 
-/// The CSV: time, roads, states, DOF accelerations, actuator forces, then the declared outputs.
+/// The CSV of a recorded run: time, roads, states, DOF accelerations, actuator forces, then the
+/// declared outputs; every `every`-th row and the last.
 pub(super) fn write_csv(
     w: &mut dyn std::io::Write,
     model: &Model,
     t: &Trajectory,
     every: usize,
 ) -> std::io::Result<()> {
-    let nd = model.dof_count();
-    let declared = nd..t.output_names.len();
-    let mut header: Vec<String> = vec!["time".into()];
-    header.extend(t.road_names.iter().cloned());
-    header.extend(t.state_names.iter().cloned());
-    header.extend(model.dofs.iter().map(|d| format!("{}_ddot", d.name)));
-    header.extend(t.control_names.iter().cloned());
-    header.extend(t.output_names[declared.clone()].iter().cloned());
-    writeln!(w, "{}", header.join(","))?;
-    let (nr, ns, nc, no) = (
-        t.road_names.len(),
-        t.state_names.len(),
-        t.control_names.len(),
-        t.output_names.len(),
-    );
-    let mut line = String::new();
-    let last = t.len().saturating_sub(1);
-    for i in (0..t.len()).filter(|i| i % every.max(1) == 0 || *i == last) {
-        line.clear();
-        let _ = write!(line, "{}", t.times[i]);
-        let rows = [
-            &t.roads[i * nr..(i + 1) * nr],
-            &t.states[i * ns..(i + 1) * ns],
-            &t.accelerations[i * nd..(i + 1) * nd],
-            &t.controls[i * nc..(i + 1) * nc],
-            &t.outputs[i * no + nd..(i + 1) * no],
-        ];
-        for v in rows.iter().flat_map(|r| r.iter()) {
-            let _ = write!(line, ",{v}");
-        }
-        line.push('\n');
-        w.write_all(line.as_bytes())?;
+    let mut rows = CsvRows::new(w, model, every, t.len().saturating_sub(1));
+    rows.begin(&t.columns());
+    for i in 0..t.len() {
+        rows.row(&t.row(i));
     }
-    Ok(())
+    rows.finish().map(|_| ())
+}
+
+/// The CSV written row by row as a run produces them (the same bytes as [`write_csv`] of its
+/// recorded trajectory): every `every`-th row and the last. A failed write stops the writing; the
+/// error is given by [`CsvRows::finish`].
+pub(super) struct CsvRows<W: std::io::Write> {
+    w: W,
+    dofs: Vec<String>,
+    every: usize,
+    last: usize,
+    line: String,
+    error: Option<std::io::Error>,
+}
+
+impl<W: std::io::Write> CsvRows<W> {
+    /// Rows of `model`'s run into `w`, the last one being sample `last`.
+    pub(super) fn new(w: W, model: &Model, every: usize, last: usize) -> Self {
+        CsvRows {
+            w,
+            dofs: model.dofs.iter().map(|d| d.name.clone()).collect(),
+            every: every.max(1),
+            last,
+            line: String::new(),
+            error: None,
+        }
+    }
+
+    fn write_line(&mut self) {
+        if self.error.is_none()
+            && let Err(e) = self.w.write_all(self.line.as_bytes())
+        {
+            self.error = Some(e);
+        }
+    }
+
+    /// The writer, or the first error writing to it.
+    pub(super) fn finish(self) -> std::io::Result<W> {
+        match self.error {
+            Some(e) => Err(e),
+            None => Ok(self.w),
+        }
+    }
+}
+
+impl<W: std::io::Write> RowSink for CsvRows<W> {
+    fn begin(&mut self, c: &Columns) {
+        let nd = self.dofs.len();
+        let mut header: Vec<String> = vec!["time".into()];
+        header.extend(c.road_names.iter().cloned());
+        header.extend(c.state_names.iter().cloned());
+        header.extend(self.dofs.iter().map(|d| format!("{d}_ddot")));
+        header.extend(c.control_names.iter().cloned());
+        header.extend(c.output_names[nd..].iter().cloned());
+        self.line = header.join(",");
+        self.line.push('\n');
+        self.write_line();
+    }
+
+    fn row(&mut self, row: &Row<'_>) {
+        if !(row.index % self.every == 0 || row.index == self.last) || self.error.is_some() {
+            return;
+        }
+        let nd = self.dofs.len();
+        self.line.clear();
+        let _ = write!(self.line, "{}", row.time);
+        let parts = [
+            row.roads,
+            row.states,
+            &row.accelerations[..nd],
+            row.controls,
+            &row.outputs[nd..],
+        ];
+        for v in parts.iter().flat_map(|r| r.iter()) {
+            let _ = write!(self.line, ",{v}");
+        }
+        self.line.push('\n');
+        self.write_line();
+    }
 }
 
 fn opt(v: Option<f64>, unit: &str) -> String {
