@@ -167,10 +167,11 @@ fn an_expanding_lever_arm_is_refused_in_well_under_a_second() {
 
 #[test]
 fn a_simulation_too_large_to_record_is_refused_before_it_allocates() {
+    // Only a recorded run is held to the limit: `--timing` records the whole run to time it.
     let err = refused(
         SECONDS_20,
         &[],
-        &["sim", "quarter-2dof", "--duration", "10000"],
+        &["sim", "quarter-2dof", "--duration", "10000", "--timing"],
     );
     assert!(
         err.contains(
@@ -183,7 +184,7 @@ fn a_simulation_too_large_to_record_is_refused_before_it_allocates() {
     let err = refused(
         SECONDS_20,
         &[("QOV_MAX_MEMORY", "1MiB")],
-        &["sim", "quarter-2dof", "--duration", "1"],
+        &["sim", "quarter-2dof", "--duration", "1", "--timing"],
     );
     assert!(
         err.contains("needs 1.3 MiB, more than the limit of 1.0 MiB"),
@@ -192,13 +193,13 @@ fn a_simulation_too_large_to_record_is_refused_before_it_allocates() {
     let (o, _) = qov_within(
         SECONDS_20,
         &[("QOV_MAX_MEMORY", "2MiB")],
-        &["sim", "quarter-2dof", "--duration", "1"],
+        &["sim", "quarter-2dof", "--duration", "1", "--timing"],
     );
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let err = refused(
         SECONDS_20,
         &[("QOV_MAX_MEMORY", "lots")],
-        &["sim", "quarter-2dof", "--duration", "1"],
+        &["sim", "quarter-2dof", "--duration", "1", "--timing"],
     );
     assert!(err.contains("QOV_MAX_MEMORY=`lots` is not a size"), "{err}");
 }
