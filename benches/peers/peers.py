@@ -10,7 +10,9 @@ as ONE markdown table of medians and ratios with the machine it ran on (CPU mode
 2. The same with classical skyhook, csky = 5000 Ns/m: `qov sim` (RK4, force held over each step, every
    sample recorded) against a numpy RK4 loop of the same algorithm (states recorded into a preallocated
    array) and `scipy.integrate.solve_ivp` (RK45, max_step = dt, output on the same grid, the controller in
-   the right-hand side). ns per step.
+   the right-hand side), and numba's `@njit` of the numpy loop (the same algorithm compiled, the state
+   recorded into a preallocated array; timed after a first call that compiles it, whose time is given).
+   ns per step.
 3. Linear transmissibility, 2000 log-spaced frequencies 0.1-100 Hz, every output (15) to the road:
    `qov freq --points 2000 --timing` against python-control's `frequency_response`. ns per frequency.
 4. The controller-in-the-loop skyhook sine sweep, 400 log-spaced frequencies 0.1-20 Hz: `qov freq
@@ -19,7 +21,10 @@ as ONE markdown table of medians and ratios with the machine it ran on (CPU mode
 5. A 10 000-run sweep (csky x ksp, 100 x 100, 1 s at dt = 1e-3, skyhook): run-steps per second, from
    `qov sweep ... --timing` (one JSON line on stderr, the median of 5 commands) or, where the binary has
    no --timing, the whole command's wall time (said so in the row); then the same in f32
-   (`--precision f32`).
+   (`--precision f32`). Beside the f64 row the same work in numba (`@njit(parallel=True)`, `prange` over
+   the runs on every core) and in JAX (one `jax.jit` program over all the runs as arrays, `jax.lax.scan`
+   over the samples, f64 on the CPU), both computing qov's default metrics (fast.py says how), timed after
+   their compile (given beside), median of 5 calls.
 
 qov's times are the command's own timing of the work (`--timing`), not process start-up or model loading:
 each command repeats its work 5 times in one process (`--repeat`, the later calls recording into the
@@ -30,8 +35,11 @@ its first call, which pays for the fresh memory a new process touches. The qov s
 also give the step loop alone (`loop_ns_per_step`, without the end-of-run pass that derives accelerations
 and outputs). The skyhook peers record only the state, so that row's ratio is taken on the step loop,
 which records the state at every step too, with the ratio of the whole run (outputs derived) beside it;
-lsim and forced_response return the outputs, so the passive row's ratio is the whole run's. After the
-table, the checks that the tools computed the same thing.
+lsim and forced_response return the outputs, so the passive row's ratio is the whole run's. The last
+column gives, per work, qov's ratio against the strongest (fastest) peer of that work. After the table,
+the checks that the tools computed the same thing; the compiled peers' checks against qov have stated
+tolerances, and the script exits with status 1 (after printing the table) if one of them fails. A peer
+that cannot be imported (numba, JAX) has its rows say so and is skipped.
 """
 
 import json
@@ -49,6 +57,8 @@ import numpy as np
 import scipy
 from scipy import signal
 from scipy.integrate import solve_ivp
+
+import fast
 
 QOV = sys.argv[1] if len(sys.argv) > 1 else "target/release/qov"
 DT, DURATION, CSKY = 1e-4, 10.0, 5000.0
@@ -131,10 +141,28 @@ SIM = ["sim", "quarter-7dof", "--road", "bump", "--duration", str(DURATION), "--
        "json", "--timing", "--repeat", str(REPEAT)]
 ROWS = []
 CHECKS = []
+# The compiled peers' agreement checks that failed (the script exits with status 1 after the table).
+FAILED = []
 
 
-def row(work, qov_text, peer, peer_text, ratio, target):
-    ROWS.append((work, qov_text, peer, peer_text, ratio, target))
+def row(work, qov_text, peer, peer_text, ratio, target, value=None):
+    """A row of the table; `value` is qov's ratio against this peer as a number (the peer's time over
+    qov's, or qov's rate over the peer's), from which the last column picks the strongest peer."""
+    ROWS.append((work, qov_text, peer, peer_text, ratio, target, value))
+
+
+def check(text, difference, tolerance):
+    """A compiled peer's agreement with qov: `difference` within `tolerance`, said in the check."""
+    ok = difference <= tolerance
+    CHECKS.append(f"{text}: {difference:.1e} (tolerance {tolerance:.0e}) {'ok' if ok else 'FAILED'}")
+    if not ok:
+        FAILED.append(text)
+
+
+def skipped(peer, error):
+    """A compiled peer that cannot be imported: said on stderr and in the checks."""
+    print(f"peers.py: skipping the {peer} rows: {error}", file=sys.stderr)
+    CHECKS.append(f"{peer}: skipped ({error})")
 
 
 def bump_input():
@@ -158,7 +186,7 @@ def passive():
     q_text = f"{q_ns:.0f} ns/step{loop}{cold}"
     for peer, seconds in [("scipy.signal.lsim", t_lsim), ("python-control forced_response", t_fr)]:
         ns = seconds * 1e9 / STEPS
-        row(work, q_text, peer, f"{ns:,.0f} ns/step", f"{ns / q_ns:,.0f}x", ">= 50x")
+        row(work, q_text, peer, f"{ns:,.0f} ns/step", f"{ns / q_ns:,.0f}x", ">= 50x", ns / q_ns)
     zsp = OUTPUTS.index("zsp")
     CHECKS.append(f"passive zsp peak: qov {q['metrics']['zsp']['peak']:.8f} m, lsim "
                   f"{np.abs(y_lsim[:, zsp]).max():.8f} m, forced_response "
@@ -183,10 +211,34 @@ def skyhook_rows():
     for peer, seconds, target in [("numpy RK4 loop", t_np, ">= 300x"),
                                   ("scipy solve_ivp RK45, max_step = dt", t_fixed, ">= 1000x")]:
         ns = seconds * 1e9 / STEPS
-        row(work, q_text, peer, f"{ns:,.0f} ns/step", f"{ns / like:,.0f}x ({ns / q_ns:,.0f}x)", target)
+        row(work, q_text, peer, f"{ns:,.0f} ns/step", f"{ns / like:,.0f}x ({ns / q_ns:,.0f}x)", target,
+            ns / like)
+    numba_rk4_row(work, q_text, like, q_ns, q_peak, x_np)
     CHECKS.append(f"skyhook zsp peak: qov {q_peak:.8f} m, numpy {np.abs(x_np[:, ZSP]).max():.8f} m, "
                   f"solve_ivp {np.abs(s_fixed.y[ZSP]).max():.8f} m ({s_fixed.nfev} f-evals; its controller "
                   f"switches continuously, qov's and numpy's once per step)")
+
+
+def numba_rk4_row(work, q_text, like, q_ns, q_peak, x_np):
+    """The numpy loop's algorithm compiled by numba's @njit: timed after the call that compiles it."""
+    peer = "numba @njit RK4 loop"
+    if fast.numba is None:
+        row(work, q_text, peer, "skipped: numba cannot be imported", "", "")
+        skipped("numba", fast.NUMBA_ERROR)
+        return
+    args = (A, BU, BW, CSKY, DT)
+    start = time.perf_counter()
+    fast.numba_rk4(*args, 10, VS, VU, H, T0, T)
+    compile_s = time.perf_counter() - start
+    t_nb, x_nb = timed(lambda: fast.numba_rk4(*args, STEPS, VS, VU, H, T0, T), 5)
+    ns = t_nb * 1e9 / STEPS
+    row(work, q_text, f"{peer} (numba {fast.numba.__version__}; compile {compile_s:.1f} s, excluded)",
+        f"{ns:,.0f} ns/step", f"{ns / like:,.1f}x ({ns / q_ns:,.1f}x)", "", ns / like)
+    peak = np.abs(x_nb[:, ZSP]).max()
+    check(f"skyhook zsp peak, numba {peak:.10f} m against qov {q_peak:.10f} m, relative difference",
+          abs(peak - q_peak) / abs(q_peak), 1e-8)
+    check("skyhook states, numba against the numpy loop, largest difference relative to the largest |state|",
+          float(np.max(np.abs(x_nb - x_np)) / np.max(np.abs(x_np))), 1e-12)
 
 
 C = np.array(ss["C"])
@@ -213,7 +265,7 @@ def linear_response():
     cold = f" (first call {q_first:.0f})" if q_first is not None else ""
     row(f"linear transmissibility, 2000 frequencies, {len(OUTPUTS)} outputs", f"{q_ns:.0f} ns/frequency{cold}",
         f"python-control {control.__version__} frequency_response", f"{pc_ns:,.0f} ns/frequency",
-        f"{pc_ns / q_ns:,.0f}x", ">= 50x")
+        f"{pc_ns / q_ns:,.0f}x", ">= 50x", pc_ns / q_ns)
     CHECKS.append(f"transmissibility: largest relative difference of |zsp/zr| to python-control {worst:.1e}")
 
 
@@ -304,7 +356,7 @@ def sine_sweep():
     row("400-point skyhook sine sweep (controller in the loop)",
         f"{q['seconds']:.2f} s on {q['threads']} threads ({q['steps'] / 1e6:.1f} M steps)",
         f"the same algorithm as a numpy loop ({len(subset)} frequencies x {len(grid) // len(subset)})",
-        f"{py_400:,.0f} s", f"{py_400 / q['seconds']:,.0f}x", "")
+        f"{py_400:,.0f} s", f"{py_400 / q['seconds']:,.0f}x", "", py_400 / q["seconds"])
     CHECKS.append(f"sine sweep: python {py:.1f} s on {len(subset)} frequencies ({py_steps / 1e6:.2f} M steps); "
                   f"largest relative difference of |zsp/zr| to qov on them {worst:.1e}")
 
@@ -343,6 +395,95 @@ def sweep(precision="f64"):
     if precision != "f64":
         what += f", `--precision {precision}`"
     row(what, text, "", "", "", ">= 1e8 run-steps/s")
+    if precision == "f64":
+        rate = r["run_steps_per_second"] if runs else 10_000 * 1000 / wall
+        compiled_sweeps(what, f"{rate:.2e} run-steps/s", rate, args[args.index("--out") + 1])
+    else:
+        SWEEP_F32.append((what, r["run_steps_per_second"]))
+
+
+# The f32 sweep row's work and qov's rate, for its ratio against the strongest (f64) peer.
+SWEEP_F32 = []
+# The sweep peers' rates, by name.
+SWEEP_PEERS = {}
+
+
+def sweep_problem(csv_path):
+    """The sweep qov ran (its runs' csky and ksp from its CSV) as arrays for the compiled peers, and
+    qov's metrics in fast.METRICS' order."""
+    with open(csv_path) as f:
+        lines = [line.strip() for line in f if line.strip() and not line.startswith("#")]
+    header = lines[0].split(",")
+    data = np.array([[float(v) if v else math.nan for v in line.split(",")] for line in lines[1:]])
+    col = {name: k for k, name in enumerate(header)}
+    tyre = [name for name in header if name.endswith(".rms_dynamic_load")]
+    names = fast.METRICS[:4] + tyre + fast.METRICS[5:]
+    q_metrics = data[:, [col[name] for name in names]]
+    # A is affine in ksp (one spring between the chassis and the wheel): A0 + ksp dA, from `qov ss`.
+    a_at = {k: np.array(qov("ss", "quarter-7dof", "--set", f"ksp={k}", "--format", "json")["A"])
+            for k in (15000.0, 20000.0, 30000.0)}
+    dA = (a_at[30000.0] - a_at[15000.0]) / 15000.0
+    A0 = a_at[15000.0] - 15000.0 * dA
+    affine = float(np.max(np.abs(A0 + 20000.0 * dA - a_at[20000.0])) / np.max(np.abs(a_at[20000.0])))
+    if affine > 1e-12:
+        raise SystemExit(f"peers.py: A is not affine in ksp ({affine:.1e}); the sweep peers assume it is")
+    problem = fast.Problem(A0, dA, BU, BW, C, DW, OUTPUTS, states, data[:, col["csky"]], data[:, col["ksp"]],
+                           steps=1000, dt=1e-3, h=H, t0=T0, T=T)
+    return problem, q_metrics, names
+
+
+def agreement(peer, metrics, q_metrics, names, tolerance=1e-8):
+    """The largest difference of any run's metric to qov's, relative to the metric's largest magnitude
+    over the runs."""
+    worst, which = 0.0, names[0]
+    for k, name in enumerate(names):
+        scale = np.max(np.abs(q_metrics[:, k]))
+        d = float(np.max(np.abs(metrics[:, k] - q_metrics[:, k])) / scale)
+        if not d <= worst:
+            worst, which = d, name
+    check(f"sweep, {peer} against qov's CSV, every run's {len(names)} metrics ({', '.join(names)}): the largest "
+          f"difference relative to the metric's largest magnitude over the runs (at {which})", worst, tolerance)
+
+
+def compiled_sweeps(what, q_text, q_rate, csv_path):
+    """The sweep in numba (prange over the runs) and JAX (one jitted program over all of them)."""
+    if fast.numba is None and fast.jax is None:
+        problem = None
+    else:
+        problem, q_metrics, names = sweep_problem(csv_path)
+    run_steps = None if problem is None else len(problem.csky) * problem.steps
+    peer = "numba @njit(parallel=True), prange over the runs"
+    if fast.numba is None:
+        row(what, q_text, peer, "skipped: numba cannot be imported", "", "")
+        skipped("numba", fast.NUMBA_ERROR)
+    else:
+        start = time.perf_counter()
+        fast.numba_sweep(problem, runs=2)
+        compile_s = time.perf_counter() - start
+        seconds, metrics = timed(lambda: fast.numba_sweep(problem), 5)
+        rate = run_steps / seconds
+        SWEEP_PEERS["numba"] = rate
+        row(what, q_text, f"{peer} (numba {fast.numba.__version__}, {fast.numba.get_num_threads()} threads; "
+            f"compile {compile_s:.1f} s, excluded)", f"{rate:.2e} run-steps/s ({seconds:.3f} s)",
+            f"{q_rate / rate:,.1f}x", "", q_rate / rate)
+        agreement("numba", metrics, q_metrics, names)
+    peer = "JAX jit + lax.scan, the runs as arrays, f64 CPU"
+    if fast.jax is None:
+        row(what, q_text, peer, "skipped: jax cannot be imported", "", "")
+        skipped("jax", fast.JAX_ERROR)
+    else:
+        start = time.perf_counter()
+        compiled, jargs = fast.jax_sweep(problem)
+        compile_s = time.perf_counter() - start
+        seconds, metrics = timed(lambda: compiled(*jargs).block_until_ready(), 5)
+        rate = run_steps / seconds
+        SWEEP_PEERS["jax"] = rate
+        import jaxlib
+
+        row(what, q_text, f"{peer} (jax {fast.jax.__version__}, jaxlib {jaxlib.__version__}; compile "
+            f"{compile_s:.1f} s, excluded)", f"{rate:.2e} run-steps/s ({seconds:.3f} s)",
+            f"{q_rate / rate:,.1f}x", "", q_rate / rate)
+        agreement("JAX", np.asarray(metrics).T, q_metrics, names)
 
 
 def machine():
@@ -356,14 +497,41 @@ def machine():
     return f"{model}, {cores} cores (logical, /proc/cpuinfo)"
 
 
+def versions():
+    text = f"numpy {np.__version__}, scipy {scipy.__version__}, python-control {control.__version__}"
+    if fast.numba is not None:
+        text += f", numba {fast.numba.__version__}"
+    if fast.jax is not None:
+        import jaxlib
+
+        text += f", jax {fast.jax.__version__} (jaxlib {jaxlib.__version__})"
+    return text + f", Python {sys.version.split()[0]}"
+
+
+def strongest():
+    """Per work: qov's ratio against its strongest peer (the smallest ratio) and that peer's name."""
+    best = {}
+    for work, _, peer, _, _, _, value in ROWS:
+        if value is not None and (work not in best or value < best[work][0]):
+            best[work] = (value, peer.split(" (")[0])
+    for work, rate in SWEEP_F32:
+        # The peers run in f64: qov's f32 rate against the strongest f64 peer.
+        if SWEEP_PEERS:
+            name, peer_rate = max(SWEEP_PEERS.items(), key=lambda kv: kv[1])
+            best[work] = (rate / peer_rate, f"{name}, in f64")
+    return best
+
+
 def print_table():
-    print(f"Machine: {machine()}; numpy {np.__version__}, scipy {scipy.__version__}, python-control "
-          f"{control.__version__}, Python {sys.version.split()[0]}.")
+    print(f"Machine: {machine()}; {versions()}.")
     print()
-    print("| work | qov | peer | peer's time | ratio | target |")
-    print("|---|---|---|---|---|---|")
+    best = strongest()
+    print("| work | qov | peer | peer's time | ratio | target | against the strongest peer |")
+    print("|---|---|---|---|---|---|---|")
     for r in ROWS:
-        print("| " + " | ".join(r) + " |")
+        b = best.get(r[0])
+        text = f"{b[0]:,.1f}x ({b[1]})" if b else ""
+        print("| " + " | ".join(r[:6]) + f" | {text} |")
     print()
     for c in CHECKS:
         print(f"- {c}")
@@ -377,3 +545,6 @@ if __name__ == "__main__":
     sweep()
     sweep("f32")
     print_table()
+    if FAILED:
+        print(f"peers.py: {len(FAILED)} agreement check(s) failed: " + "; ".join(FAILED), file=sys.stderr)
+        sys.exit(1)
