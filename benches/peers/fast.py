@@ -288,10 +288,12 @@ def numba_sweep(p, runs=None):
 
 # ------------------------------------------------------------------------------------------------ JAX
 
-def jax_sweep(p):
-    """The sweep as one jitted JAX program over all the runs (lanes last: state (n, runs), each run's
-    step map (n, n + 4, runs)), lax.scan over the samples. Returns (compiled, args): compiled(*args) gives
-    the (7, runs) metrics; the compile is done here (`jit(...).lower(...).compile()`)."""
+def jax_sweep(p, chunk=None):
+    """The sweep as one jitted JAX program over all the runs (state (runs, n), each run's step map
+    (runs, n, n + 4), applied by a batched einsum), lax.scan over the samples; with `chunk`, `lax.map`
+    over blocks of that many runs, each scanned on its own (its step maps stay in cache: measured here
+    4-5 times faster than the 10 000 runs scanned at once). Returns (compiled, args): compiled(*args)
+    gives the (7, runs) metrics; the compile is done here (`jit(...).lower(...).compile()`)."""
     n = p.A0.shape[0]
     steps = p.steps
     phi, g0, g1, fc, fd = p.wk
@@ -303,7 +305,7 @@ def jax_sweep(p):
     vs, vu, vseat = p.vs, p.vu, p.vseat
     bu, bw, dt = p.bu, p.bw, p.dt
 
-    def program(A0, dA, ksp, csky, w0s, wms, wes, cdef, ddef, ctyre, dtyre, phid, g0, g1, fc, fd):
+    def block(A0, dA, ksp, csky, w0s, wms, wes, cdef, ddef, ctyre, dtyre, phid, g0, g1, fc, fd):
         A = A0[None] + ksp[:, None, None] * dA[None]  # (runs, n, n)
         m = n + 4
         X = jnp.zeros((n, m)).at[:, :n].set(jnp.eye(n))
@@ -315,19 +317,19 @@ def jax_sweep(p):
         k2 = A @ (X + 0.5 * dt * k1) + inputs(n + 2)
         k3 = A @ (X + 0.5 * dt * k2) + inputs(n + 2)
         k4 = A @ (X + dt * k3) + inputs(n + 3)
-        S = jnp.transpose(X + dt / 6.0 * (k1 + 2.0 * k2 + 2.0 * k3 + k4), (1, 2, 0))  # (n, m, runs)
-        P, su, s0, s1, s2 = S[:, :n, :], S[:, n, :], S[:, n + 1, :], S[:, n + 2, :], S[:, n + 3, :]
-        acc_row = jnp.transpose(A[:, vs, :])  # (n, runs)
-        seat_row = jnp.transpose(A[:, vseat, :])
+        S = X + dt / 6.0 * (k1 + 2.0 * k2 + 2.0 * k3 + k4)  # (runs, n, n + 4)
+        P, su, s0, s1, s2 = S[:, :, :n], S[:, :, n], S[:, :, n + 1], S[:, :, n + 2], S[:, :, n + 3]
+        acc_row, seat_row = A[:, vs, :], A[:, vseat, :]  # (runs, n)
         runs = csky.shape[0]
+        phit = phid.T
 
         def probes(x, w):
-            v, vw = x[vs], x[vu]
+            v, vw = x[:, vs], x[:, vu]
             u = jnp.where(v * (v - vw) > 0.0, csky * v, 0.0)
-            acc = jnp.sum(acc_row * x, axis=0) + bu[vs] * u + bw[vs] * w
-            seat = jnp.sum(seat_row * x, axis=0) + bu[vseat] * u + bw[vseat] * w
-            defl = cdef @ x + ddef * w
-            tyre = ctyre @ x + dtyre * w
+            acc = jnp.sum(acc_row * x, axis=1) + bu[vs] * u + bw[vs] * w
+            seat = jnp.sum(seat_row * x, axis=1) + bu[vseat] * u + bw[vseat] * w
+            defl = x @ cdef + ddef * w
+            tyre = x @ ctyre + dtyre * w
             return u, acc, seat, defl, tyre
 
         def observe(stats, u, acc, defl, tyre, y):
@@ -336,38 +338,49 @@ def jax_sweep(p):
                     jnp.maximum(dmax, defl), ss_tyre + tyre * tyre, ss_w + y * y, jnp.maximum(fmax, jnp.abs(u)))
 
         def advance(x, u, w, wm, we):
-            return jnp.sum(P * x[None, :, :], axis=1) + su * u + s0 * w + s1 * wm + s2 * we
+            return jnp.einsum("rij,rj->ri", P, x) + su * u[:, None] + s0 * w + s1 * wm + s2 * we
+
+        def wk(sf, a_prev, seat):
+            sf = sf @ phit + g0[None, :] * a_prev[:, None] + g1[None, :] * seat[:, None]
+            return sf, sf @ fc + fd * seat
 
         # Sample 0: the filter's feedthrough alone, then the first step.
-        x = jnp.zeros((n, runs))
+        x = jnp.zeros((runs, n))
         zero = jnp.zeros(runs)
         stats = (zero, zero, jnp.full(runs, jnp.inf), jnp.full(runs, -jnp.inf), zero, zero, zero)
         u, acc, seat, defl, tyre = probes(x, w0s[0])
         stats = observe(stats, u, acc, defl, tyre, fd * seat)
-        sf = jnp.zeros((nf, runs))
+        sf = jnp.zeros((runs, nf))
         x = advance(x, u, w0s[0], wms[0], wes[0])
 
         def sample(carry, road):
             x, sf, a_prev, stats = carry
             w, wm, we = road
             u, acc, seat, defl, tyre = probes(x, w)
-            sf = phid @ sf + g0[:, None] * a_prev[None, :] + g1[:, None] * seat[None, :]
-            y = fc @ sf + fd * seat
+            sf, y = wk(sf, a_prev, seat)
             stats = observe(stats, u, acc, defl, tyre, y)
             return (advance(x, u, w, wm, we), sf, seat, stats), None
 
         # Samples 1..steps-1 step on; the last sample only observes.
         (x, sf, a_prev, stats), _ = jax.lax.scan(sample, (x, sf, seat, stats),
                                                  (w0s[1:steps], wms[1:steps], wes[1:steps]))
-        w = w0s[steps]
-        u, acc, seat, defl, tyre = probes(x, w)
-        sf = phid @ sf + g0[:, None] * a_prev[None, :] + g1[:, None] * seat[None, :]
-        stats = observe(stats, u, acc, defl, tyre, fc @ sf + fd * seat)
+        u, acc, seat, defl, tyre = probes(x, w0s[steps])
+        sf, y = wk(sf, a_prev, seat)
+        stats = observe(stats, u, acc, defl, tyre, y)
         peak, ss_acc, dmin, dmax, ss_tyre, ss_w, fmax = stats
         samples = steps + 1.0
         return jnp.stack([peak, jnp.sqrt(ss_acc / samples), dmin, dmax, jnp.sqrt(ss_tyre / samples),
                           jnp.sqrt(ss_w / samples), fmax])
 
+    def program(A0, dA, ksp, csky, *rest):
+        if chunk is None:
+            return block(A0, dA, ksp, csky, *rest)
+        blocks = jax.lax.map(lambda kc: block(A0, dA, kc[0], kc[1], *rest),
+                             (ksp.reshape(-1, chunk), csky.reshape(-1, chunk)))  # (blocks, 7, chunk)
+        return jnp.transpose(blocks, (1, 0, 2)).reshape(7, -1)
+
+    if chunk is not None and len(p.csky) % chunk:
+        raise ValueError(f"{len(p.csky)} runs are not a multiple of the chunk {chunk}")
     w0s, wms, wes = p.road
     args = tuple(jnp.asarray(a) for a in (p.A0, p.dA, p.ksp, p.csky, w0s, wms, wes, p.cdef, p.ddef, p.ctyre,
                                           p.dtyre, phi_dense, g0, g1, fc, fd))

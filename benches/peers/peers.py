@@ -467,13 +467,14 @@ def compiled_sweeps(what, q_text, q_rate, csv_path):
             f"compile {compile_s:.1f} s, excluded)", f"{rate:.2e} run-steps/s ({seconds:.3f} s)",
             f"{q_rate / rate:,.1f}x", "", q_rate / rate)
         agreement("numba", metrics, q_metrics, names)
-    peer = "JAX jit + lax.scan, the runs as arrays, f64 CPU"
+    peer = "JAX jit + lax.scan, the runs as batched matrices (lax.map over blocks of 250), f64 CPU"
     if fast.jax is None:
         row(what, q_text, peer, "skipped: jax cannot be imported", "", "")
         skipped("jax", fast.JAX_ERROR)
     else:
         start = time.perf_counter()
-        compiled, jargs = fast.jax_sweep(problem)
+        chunk = 250 if len(problem.csky) % 250 == 0 else None
+        compiled, jargs = fast.jax_sweep(problem, chunk)
         compile_s = time.perf_counter() - start
         seconds, metrics = timed(lambda: compiled(*jargs).block_until_ready(), 5)
         rate = run_steps / seconds
