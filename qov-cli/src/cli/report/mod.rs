@@ -12,7 +12,7 @@ mod plot;
 
 use super::error::CliError;
 use super::load;
-use html::Page;
+use html::{Header, Page, ParameterLine, SummaryLine};
 use output::Staged;
 use plot::{Chart, Series};
 use qov::core::study::report::{Block, Figure, Study, StudyOptions, Table};
@@ -87,10 +87,13 @@ impl Report<'_> {
             Block::Paragraph(text) => self.page.paragraph(text),
             Block::Figure(f) => self.figure(f)?,
             Block::Table(t) => self.table(t)?,
-            Block::Data(d) => self
-                .staged
-                .write(&format!("{}.csv", d.stem), output::columns_csv(&d.data))
-                .map_err(invalid)?,
+            Block::Data(d) => {
+                let name = format!("{}.csv", d.stem);
+                self.staged
+                    .write(&name, output::columns_csv(&d.data))
+                    .map_err(invalid)?;
+                self.page.file(&name);
+            }
         }
         Ok(())
     }
@@ -102,7 +105,9 @@ impl Report<'_> {
         self.staged
             .write(&csv_name, output::columns_csv(&f.data))
             .map_err(invalid)?;
-        self.page.figure(&f.stem, &f.caption, &csv_name);
+        let svg = std::fs::read_to_string(self.staged.dir().join(format!("{}.svg", f.stem)));
+        let size = svg.ok().and_then(|svg| html::svg_size(&svg));
+        self.page.figure(&f.stem, &f.caption, &csv_name, size);
         Ok(())
     }
 
@@ -112,8 +117,7 @@ impl Report<'_> {
         self.staged
             .write(&name, output::table_csv(&t.header, &t.rows))
             .map_err(invalid)?;
-        self.page.table(&t.header, &t.rows);
-        self.page.paragraph(&format!("(table data: {name})"));
+        self.page.table(&t.stem, &t.header, &t.rows, &name);
         Ok(())
     }
 }
@@ -139,6 +143,72 @@ fn summary(title: &str, study: &Study, target: &std::path::Path, seconds: f64) -
     out
 }
 
+/// The environment variable that fixes the page's date (seconds since 1970-01-01 00:00 UTC), for
+/// reproducible output; see <https://reproducible-builds.org/specs/source-date-epoch/>.
+const SOURCE_DATE_EPOCH: &str = "SOURCE_DATE_EPOCH";
+
+/// When the report is made, as its page shows it: `SOURCE_DATE_EPOCH` when set, else the system clock.
+fn made_at() -> Result<String, CliError> {
+    let seconds = match std::env::var(SOURCE_DATE_EPOCH) {
+        Ok(text) if !text.trim().is_empty() => text.trim().parse::<u64>().map_err(|_| {
+            CliError::Invalid(format!(
+                "{SOURCE_DATE_EPOCH} must be a whole number of seconds since 1970-01-01 00:00 UTC \
+                 (as `date +%s` prints), not `{text}`"
+            ))
+        })?,
+        Err(std::env::VarError::NotUnicode(text)) => {
+            return Err(CliError::Invalid(format!(
+                "{SOURCE_DATE_EPOCH} must be a whole number of seconds since 1970-01-01 00:00 UTC, not `{}`",
+                text.to_string_lossy()
+            )));
+        }
+        _ => std::time::SystemTime::now()
+            .duration_since(std::time::UNIX_EPOCH)
+            .map_err(|_| {
+                CliError::Invalid(format!(
+                    "the system clock is before 1970: set {SOURCE_DATE_EPOCH} to date the report"
+                ))
+            })?
+            .as_secs(),
+    };
+    Ok(html::utc_date(seconds))
+}
+
+/// The page's header from the study.
+fn header(study: &Study, title: &str, model_arg: &str, date: String) -> Header {
+    Header {
+        title: title.to_string(),
+        model: study.model.clone(),
+        intro: study.intro.clone(),
+        controller: study.controller.clone(),
+        parameters: study
+            .parameters
+            .iter()
+            .map(|p| ParameterLine {
+                name: p.name.clone(),
+                value: p.value.to_string(),
+                unit: p.unit.clone(),
+                description: p.description.clone(),
+            })
+            .collect(),
+        version: env!("CARGO_PKG_VERSION").to_string(),
+        date,
+        command: format!("qov report {model_arg}"),
+    }
+}
+
+/// The summary lines with the titles of their sections, as the page shows them.
+fn summary_lines(study: &Study) -> Vec<SummaryLine> {
+    study
+        .summary_by_section()
+        .map(|(section, (label, value))| SummaryLine {
+            section: section.map(str::to_string),
+            label: label.clone(),
+            value: value.clone(),
+        })
+        .collect()
+}
+
 /// Runs `qov report`.
 pub fn run(args: ReportArgs) -> Result<String, CliError> {
     let start = std::time::Instant::now();
@@ -147,6 +217,7 @@ pub fn run(args: ReportArgs) -> Result<String, CliError> {
         "`qov report` writes a folder (figures, tables, index.html)",
         None,
     )?;
+    let made = made_at()?;
     let loaded = load::load(&args.model)?;
     // An unwritable output folder fails here, before any work.
     let policy = args.force.policy([Path::new(&args.model)]);
@@ -163,10 +234,6 @@ pub fn run(args: ReportArgs) -> Result<String, CliError> {
         staged: &staged,
         page: Page::default(),
     };
-    r.page.paragraph(&format!(
-        "{} Generated by `qov report {}`.",
-        study.intro, args.model
-    ));
     for block in &study.blocks {
         r.block(block)?;
     }
@@ -174,7 +241,13 @@ pub fn run(args: ReportArgs) -> Result<String, CliError> {
     bar.inc(1);
     let title = format!("qov report: {}", study.model);
     staged
-        .write("index.html", r.page.finish(&title))
+        .write(
+            "index.html",
+            r.page.finish(
+                &header(&study, &title, &args.model, made),
+                &summary_lines(&study),
+            ),
+        )
         .map_err(invalid)?;
     bar.finish_and_clear();
     let target = staged.commit().map_err(invalid)?;

@@ -64,11 +64,32 @@ fn shown_outputs(model: &Model) -> Vec<String> {
     names
 }
 
-/// The largest point of a curve (the first of equals), `(0, 0)` for none above zero.
-fn peak(v: &[(f64, f64)]) -> (f64, f64) {
-    v.iter()
-        .copied()
-        .fold((0.0, 0.0), |m, p| if p.1 > m.1 { p } else { m })
+/// What a peak cell says when the peak sits at the first or last frequency of its band: the curve still
+/// rises there and the true maximum may lie outside (as `qov freq` marks it).
+pub const BAND_EDGE: &str = "(band edge)";
+
+/// The largest point of a curve (the first of equals), `(0, 0)` for none above zero, and whether it is
+/// the curve's first or last point.
+fn peak(v: &[(f64, f64)]) -> ((f64, f64), bool) {
+    let mut best: Option<usize> = None;
+    for (i, p) in v.iter().enumerate() {
+        if p.1 > best.map_or(0.0, |b| v[b].1) {
+            best = Some(i);
+        }
+    }
+    match best {
+        Some(i) => (v[i], i == 0 || i + 1 == v.len()),
+        None => ((0.0, 0.0), false),
+    }
+}
+
+/// ` (band edge)` when `edge`, else nothing.
+fn edge_mark(edge: bool) -> String {
+    if edge {
+        format!(" {BAND_EDGE}")
+    } else {
+        String::new()
+    }
 }
 
 /// The transmissibility figures and their peaks, the criteria, and the peaks table; `sprung_name` is
@@ -160,8 +181,8 @@ fn output_figure(study: &mut Study, c: &Curves, name: &str, csky: f64) -> Option
             columns: vec![(format!("{name}_skyhook_sweep"), ys(&sky))],
         },
     }));
-    let (pf, pv) = peak(&mag);
-    let (sf, sv) = peak(&sky);
+    let ((pf, pv), passive_edge) = peak(&mag);
+    let ((sf, sv), sky_edge) = peak(&sky);
     let figure = Figure {
         stem: format!("transmissibility_{name}"),
         caption: format!(
@@ -197,6 +218,12 @@ fn output_figure(study: &mut Study, c: &Curves, name: &str, csky: f64) -> Option
             format!("{sv:.3}"),
             format!("{sf:.2}"),
             percent(sv, pv),
+            match (passive_edge, sky_edge) {
+                (true, true) => "passive, skyhook".into(),
+                (true, false) => "passive".into(),
+                (false, true) => "skyhook".into(),
+                (false, false) => "-".into(),
+            },
         ]
     })
 }
@@ -233,15 +260,41 @@ fn places(model: &Model) -> Named {
     }
 }
 
-/// The largest value at frequencies in `[lo, hi]` (the first of equals) and its frequency.
-fn band_peak(f: &[f64], v: &[f64], lo: f64, hi: f64) -> (f64, f64) {
-    f.iter()
-        .zip(v)
-        .filter(|(f, _)| **f >= lo && **f <= hi)
-        .fold(
-            (f64::NAN, 0.0),
-            |m, (f, v)| if *v > m.1 { (*f, *v) } else { m },
-        )
+/// A peak over a band of samples.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct BandPeak {
+    /// Where, Hz (NaN when no sample in the band is above zero).
+    frequency: f64,
+    /// The largest value (zero when none is above zero).
+    value: f64,
+    /// Whether it is the first or last sample inside the band.
+    at_edge: bool,
+}
+
+/// The largest value at frequencies in `[lo, hi]` (the first of equals), its frequency, and whether it is
+/// the band's first or last sample.
+fn band_peak(f: &[f64], v: &[f64], lo: f64, hi: f64) -> BandPeak {
+    let inside: Vec<usize> = (0..f.len().min(v.len()))
+        .filter(|&i| f[i] >= lo && f[i] <= hi)
+        .collect();
+    let mut best: Option<usize> = None;
+    for &i in &inside {
+        if v[i] > best.map_or(0.0, |b| v[b]) {
+            best = Some(i);
+        }
+    }
+    match best {
+        Some(i) => BandPeak {
+            frequency: f[i],
+            value: v[i],
+            at_edge: inside.first() == Some(&i) || inside.last() == Some(&i),
+        },
+        None => BandPeak {
+            frequency: f64::NAN,
+            value: 0.0,
+            at_edge: false,
+        },
+    }
 }
 
 /// One criterion of section 3.3: a label, the output, a band, the limit, and the scale and unit of the
@@ -268,8 +321,8 @@ impl Criterion<'_> {
             .collect();
         let sk = c.sweep.amplitude(name)?;
         let (lo, hi) = self.band;
-        let (pf, pv) = band_peak(&c.frequencies, &p, lo, hi);
-        let (sf, sv) = band_peak(&c.sweep_frequencies, sk, lo, hi);
+        let passive = band_peak(&c.frequencies, &p, lo, hi);
+        let sky = band_peak(&c.sweep_frequencies, sk, lo, hi);
         let (limit, scale) = (self.limit, self.scale);
         let verdict = |v: f64| if v * scale <= limit { "pass" } else { "fail" };
         let unit = if self.unit.is_empty() {
@@ -277,14 +330,22 @@ impl Criterion<'_> {
         } else {
             format!(" {}", self.unit)
         };
+        let cell = |p: &BandPeak| {
+            format!(
+                "{:.3}{unit} at {:.2} Hz{}",
+                p.value * scale,
+                p.frequency,
+                edge_mark(p.at_edge)
+            )
+        };
         Some(vec![
             self.label.clone(),
-            format!("{:.3}{unit} at {pf:.2} Hz", pv * scale),
-            verdict(pv).to_string(),
-            format!("{:.3}{unit} at {sf:.2} Hz", sv * scale),
-            verdict(sv).to_string(),
+            cell(&passive),
+            verdict(passive.value).to_string(),
+            cell(&sky),
+            verdict(sky.value).to_string(),
             format!("{limit}{unit}"),
-            percent(sv, pv),
+            percent(sky.value, passive.value),
         ])
     }
 }
@@ -320,9 +381,11 @@ fn criteria(study: &mut Study, c: &Curves, sprung_name: &str, places: &Named) {
     ];
     let rows: Vec<Vec<String>> = criteria.iter().filter_map(|k| k.row(c)).collect();
     study.push_heading("The paper's criteria (section 3.3)");
-    study.push_paragraph(
-        "Passive from the linear response, skyhook from the sine sweep; a peak must stay at or below its limit.",
-    );
+    study.push_paragraph(format!(
+        "Passive from the linear response, skyhook from the sine sweep; a peak must stay at or below its limit. \
+         A peak marked {BAND_EDGE} is at the first or last frequency of its band: the curve still rises there, \
+         so the true maximum may lie outside the frequencies computed."
+    ));
     for row in &rows {
         study.push_summary(
             row[0].clone(),
@@ -347,7 +410,8 @@ fn criteria(study: &mut Study, c: &Curves, sprung_name: &str, places: &Named) {
 /// The peaks of every curve in a table, and those of the chassis, the wheel and the head in the summary.
 fn peaks_table(study: &mut Study, peaks: Vec<Vec<String>>, sprung_name: &str, places: &Named) {
     study.push_paragraph(
-        "Transmissibility peaks, passive (linear, 400 frequencies) against skyhook (sine sweep):",
+        "Transmissibility peaks, passive (linear, 400 frequencies) against skyhook (sine sweep); \
+         \"at band edge\" names the curves whose peak is their first or last frequency:",
     );
     let header = [
         "output",
@@ -356,6 +420,7 @@ fn peaks_table(study: &mut Study, peaks: Vec<Vec<String>>, sprung_name: &str, pl
         "skyhook peak",
         "at [Hz]",
         "change",
+        "at band edge",
     ];
     let shown = |name: &str| {
         name == sprung_name
@@ -363,13 +428,55 @@ fn peaks_table(study: &mut Study, peaks: Vec<Vec<String>>, sprung_name: &str, pl
             || Some(name) == places.head.as_deref()
     };
     for row in peaks.iter().filter(|row| shown(&row[0])) {
+        let edge = |which: &str| edge_mark(row[6].split(", ").any(|w| w == which));
         study.push_summary(
             format!("|{}/zr| peak", row[0]),
             format!(
-                "passive {} at {} Hz, skyhook {} at {} Hz ({})",
-                row[1], row[2], row[3], row[4], row[5]
+                "passive {} at {} Hz{}, skyhook {} at {} Hz{} ({})",
+                row[1],
+                row[2],
+                edge("passive"),
+                row[3],
+                row[4],
+                edge("skyhook"),
+                row[5]
             ),
         );
     }
     study.push_table("transmissibility_peaks", &header, peaks);
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_band_peak_at_the_first_or_last_sample_inside_the_band_is_at_its_edge() {
+        let f = [0.5, 1.0, 2.0, 4.0, 8.0];
+        // Falling from the first sample: the peak is the band's first frequency.
+        let p = band_peak(&f, &[0.9, 0.8, 0.5, 0.2, 0.1], 0.0, 4.0);
+        assert_eq!((p.frequency, p.value, p.at_edge), (0.5, 0.9, true));
+        // Rising to the band's last sample (4 Hz), though the curve goes on rising outside the band.
+        let p = band_peak(&f, &[0.1, 0.2, 0.3, 0.4, 0.5], 0.0, 4.0);
+        assert_eq!((p.frequency, p.value, p.at_edge), (4.0, 0.4, true));
+        // A peak inside the band; the first of equals.
+        let p = band_peak(&f, &[0.1, 0.7, 0.7, 0.2, 0.1], 0.0, 4.0);
+        assert_eq!((p.frequency, p.value, p.at_edge), (1.0, 0.7, false));
+        // No sample above zero in the band.
+        let p = band_peak(&f, &[0.0; 5], 1.5, 3.0);
+        assert!(p.frequency.is_nan() && p.value == 0.0 && !p.at_edge);
+    }
+
+    #[test]
+    fn a_curve_peak_at_its_first_or_last_point_is_at_its_edge() {
+        assert_eq!(peak(&[(0.5, 2.0), (1.0, 1.0)]), ((0.5, 2.0), true));
+        assert_eq!(peak(&[(0.5, 1.0), (1.0, 3.0)]), ((1.0, 3.0), true));
+        assert_eq!(
+            peak(&[(0.5, 1.0), (1.0, 3.0), (2.0, 1.0)]),
+            ((1.0, 3.0), false)
+        );
+        assert_eq!(peak(&[]), ((0.0, 0.0), false));
+        assert_eq!(edge_mark(true), " (band edge)");
+        assert_eq!(edge_mark(false), "");
+    }
 }

@@ -10,6 +10,8 @@ mod frequency;
 mod modes;
 mod time_domain;
 
+pub use frequency::BAND_EDGE;
+
 use crate::model::{DofKind, Model};
 use crate::plant::Plant;
 use crate::plant::error::{Error, Result};
@@ -52,6 +54,25 @@ pub struct Study {
     pub blocks: Vec<Block>,
     /// (label, value) lines of the key numbers, in order.
     pub summary: Vec<(String, String)>,
+    /// For each line of `summary`, the index in `blocks` of the heading of the section it comes from.
+    pub summary_sections: Vec<Option<usize>>,
+    /// The model's parameters at the values the study used, in the model's order.
+    pub parameters: Vec<Parameter>,
+    /// The controllers compared (one line).
+    pub controller: String,
+}
+
+/// A parameter of the model at the value the study used.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Parameter {
+    /// Its symbol.
+    pub name: String,
+    /// The value used (SI).
+    pub value: f64,
+    /// The unit as the model writes it.
+    pub unit: String,
+    /// What it is, if the model says.
+    pub description: Option<String>,
 }
 
 /// One piece of the study, in reading order.
@@ -166,6 +187,21 @@ pub fn paper_study<R: Registry>(
         ),
         blocks: Vec::new(),
         summary: Vec::new(),
+        summary_sections: Vec::new(),
+        parameters: model
+            .parameters
+            .iter()
+            .map(|p| Parameter {
+                name: p.name.clone(),
+                value: plant.parameters().get(&p.name).unwrap_or(p.value),
+                unit: p.unit_text.clone(),
+                description: p.description.clone(),
+            })
+            .collect(),
+        controller: format!(
+            "skyhook {csky} Ns/m ({} variant) against passive (the model's own dampers)",
+            SkyhookVariant::default().name()
+        ),
     };
     progress("road bump");
     let bump = Bump::default();
@@ -202,6 +238,27 @@ impl Study {
 
     fn push_summary(&mut self, label: impl Into<String>, value: impl Into<String>) {
         self.summary.push((label.into(), value.into()));
+        let section = self
+            .blocks
+            .iter()
+            .rposition(|b| matches!(b, Block::Heading(_)));
+        self.summary_sections.push(section);
+    }
+
+    /// The title of the section each summary line comes from, beside the line.
+    pub fn summary_by_section(&self) -> impl Iterator<Item = (Option<&str>, &(String, String))> {
+        self.summary.iter().enumerate().map(|(i, line)| {
+            let title = self
+                .summary_sections
+                .get(i)
+                .copied()
+                .flatten()
+                .and_then(|b| match self.blocks.get(b) {
+                    Some(Block::Heading(t)) => Some(t.as_str()),
+                    _ => None,
+                });
+            (title, line)
+        })
     }
 
     /// Every figure of the study, in reading order.
