@@ -13,6 +13,7 @@ mod json;
 mod list;
 mod load;
 mod modes;
+mod plot;
 mod report;
 mod show;
 mod sim;

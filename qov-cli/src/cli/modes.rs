@@ -1,7 +1,9 @@
-//! `qov modes MODEL`: natural frequencies, damping ratios and mode shapes from the eigenvalues of A.
+//! `qov modes MODEL`: natural frequencies, damping ratios and mode shapes from the eigenvalues of A;
+//! `--plot FILE.svg|FILE.png` draws the shapes (`cli::plot`).
 
 use super::error::CliError;
 use super::load;
+use super::plot::{PlotFile, figures};
 use qov::core::freq::modal::{self, Modes};
 use qov::{NumericSystem, ParameterSet};
 use serde_json::{Value, json};
@@ -26,6 +28,13 @@ pub struct ModesArgs {
     pub format: Format,
     #[command(flatten)]
     pub parameters: crate::cli::args::ParameterArgs,
+    /// Draw the mode shapes into FILE.svg or FILE.png (twice the size in pixels): a bar chart per mode,
+    /// a bar per DOF, its frequency and damping ratio in the title. Written whole or not at all; an
+    /// existing file is replaced only if qov drew it (or with --force).
+    #[arg(long, value_name = "FILE")]
+    pub plot: Option<std::path::PathBuf>,
+    #[command(flatten)]
+    pub force: crate::cli::args::ForceArg,
 }
 
 /// Runs `qov modes`.
@@ -42,8 +51,22 @@ pub fn run(args: ModesArgs) -> Result<String, CliError> {
             loaded.model().name
         ))
     };
+    let plot = match &args.plot {
+        Some(path) => {
+            let inputs = [
+                Some(std::path::Path::new(&args.model)),
+                args.parameters.params.as_deref(),
+            ];
+            let policy = args.force.policy(inputs.into_iter().flatten());
+            Some(PlotFile::open(path, &policy, "--plot")?)
+        }
+        None => None,
+    };
     let numeric = NumericSystem::checked(loaded.symbolic(), &params).map_err(|e| refused(&e))?;
     let modes = modal::analyse(&numeric).map_err(|e| refused(&e))?;
+    if let Some(file) = plot {
+        file.write(&figures::modes(&loaded.model().name, &modes))?;
+    }
     Ok(match args.format {
         Format::Json => super::json::to_string(&json_value(&loaded.model().name, &params, &modes))?,
         Format::Text => text(&loaded.model().name, &modes),

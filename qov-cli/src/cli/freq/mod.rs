@@ -18,6 +18,8 @@
 //!   first controller's; `controllers` (only with several) holds each one's by name.
 //! - `--rms` (`qov_core::freq::spectral`) integrates |H(jw)|^2 times the ISO 8608 road PSD at the speed, the road
 //!   channels' delays as phases, for the linear model only.
+//! - `--plot FILE.svg|FILE.png` draws the response as a Bode plot (`cli::plot`): magnitude (`--db` in
+//!   decibels) over phase per output, on a log frequency axis.
 
 mod files;
 mod render;
@@ -25,6 +27,7 @@ mod rms;
 
 use super::error::CliError;
 use super::load;
+use super::plot;
 use super::sim::{self, ControllerKind};
 use files::{CSV_FILE, JSON_FILE, prepare_out, write_files};
 use qov::Error;
@@ -151,6 +154,23 @@ pub struct FreqArgs {
     /// if it holds nothing but these files (or with --force). Not `-`.
     #[arg(long, value_name = "DIR")]
     pub out: Option<PathBuf>,
+    /// Draw a Bode plot into FILE.svg or FILE.png (twice the size in pixels): per output its magnitude
+    /// over its phase on a log frequency axis, each controller a curve, a peak at an end of the range
+    /// marked. Written whole or not at all; an existing file is replaced only if qov drew it (or with
+    /// --force).
+    #[arg(long, value_name = "FILE", conflicts_with = "rms")]
+    pub plot: Option<PathBuf>,
+    /// The outputs to plot, comma-separated (default: every output).
+    #[arg(
+        long,
+        value_name = "NAME,...",
+        value_delimiter = ',',
+        requires = "plot"
+    )]
+    pub plot_outputs: Vec<String>,
+    /// Plot the magnitude in decibels, 20 log10 |H| (default: the plain ratio).
+    #[arg(long, requires = "plot")]
+    pub db: bool,
     #[command(flatten)]
     pub force: crate::cli::args::ForceArg,
     /// Output format.
@@ -192,6 +212,17 @@ pub fn run(args: FreqArgs) -> Result<String, CliError> {
         .map(|r| parse_ratio(r))
         .collect::<Result<Vec<_>, _>>()?;
     let out = prepare_out(&args)?;
+    let plot = match &args.plot {
+        Some(path) => {
+            let inputs = [
+                Some(std::path::Path::new(&args.model)),
+                args.parameters.params.as_deref(),
+            ];
+            let policy = args.force.policy(inputs.into_iter().flatten());
+            Some(plot::PlotFile::open(path, &policy, "--plot")?)
+        }
+        None => None,
+    };
 
     let loaded = load::load(&args.model)?;
     let (params, file) = sim::parameters(
@@ -238,6 +269,11 @@ pub fn run(args: FreqArgs) -> Result<String, CliError> {
         b.finish_and_clear();
     }
     let study = study.map_err(study_error)?;
+    if let Some(file) = plot {
+        let outputs =
+            plot::figures::study_outputs(&study, &args.plot_outputs).map_err(CliError::Invalid)?;
+        file.write(&plot::figures::bode(&study, &outputs, args.db))?;
+    }
     // The settings as `qov sim` describes them (the laws resolved as the study resolved them).
     let settings = kinds
         .iter()

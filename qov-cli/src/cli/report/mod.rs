@@ -3,18 +3,17 @@
 //! Road bump in the time domain (Figure 3), transmissibility (Figure 4), the skyhook gain study, the
 //! 2/3/7-DOF comparison, the modes, the section 3.3 criteria and the ISO 2631 comfort on an ISO 8608
 //! road. The library computes the study ([`qov::core::study::report`]); this module draws its figures as
-//! SVG and PNG with the numbers of each in a CSV beside it, writes one `index.html` and prints a summary
-//! on stdout. The folder is written whole or not at all.
+//! SVG and PNG (through `cli::plot`, as every picture qov draws) with the numbers of each in a CSV beside
+//! it, writes one `index.html` and prints a summary on stdout. The folder is written whole or not at all.
 
 mod html;
 mod output;
-mod plot;
 
 use super::error::CliError;
 use super::load;
 use html::Page;
 use output::Staged;
-use plot::{Chart, Series};
+use crate::cli::plot::{self, Format};
 use qov::core::study::report::{Block, Figure, Study, StudyOptions, Table};
 use std::fmt::Write as _;
 use std::io::IsTerminal;
@@ -55,24 +54,6 @@ fn progress_bar() -> indicatif::ProgressBar {
     b
 }
 
-/// The chart of a figure, borrowing its curves.
-fn chart(f: &Figure) -> Chart<'_> {
-    Chart {
-        title: f.title.clone(),
-        x_label: f.x_label.clone(),
-        y_label: f.y_label.clone(),
-        log_x: f.log_x,
-        series: f
-            .series
-            .iter()
-            .map(|s| Series {
-                label: s.label.clone(),
-                points: &s.points,
-            })
-            .collect(),
-    }
-}
-
 /// The report being written: the staged folder and the page.
 struct Report<'a> {
     staged: &'a Staged,
@@ -97,7 +78,17 @@ impl Report<'_> {
 
     /// The figure's SVG, PNG and CSV, and the figure on the page.
     fn figure(&mut self, f: &Figure) -> Result<(), CliError> {
-        plot::write(self.staged.dir(), &f.stem, &chart(f)).map_err(invalid)?;
+        let figure = plot::figures::report(f);
+        for (format, ext) in [(Format::Svg, "svg"), (Format::Png, "png")] {
+            let name = format!("{}.{ext}", f.stem);
+            let picture = plot::render(&figure, format).map_err(|e| {
+                invalid(format!(
+                    "cannot draw `{}`: {e}",
+                    self.staged.dir().join(&name).display()
+                ))
+            })?;
+            self.staged.write(&name, picture.bytes).map_err(invalid)?;
+        }
         let csv_name = format!("{}.csv", f.stem);
         self.staged
             .write(&csv_name, output::columns_csv(&f.data))

@@ -121,6 +121,19 @@ pub struct SimArgs {
     pub out: Option<PathBuf>,
     #[command(flatten)]
     pub force: crate::cli::args::ForceArg,
+    /// Draw the run into FILE.svg or FILE.png (twice the size in pixels): each of --plot-outputs over
+    /// time, one panel each; with a controller, the passive run beside it. Written whole or not at all;
+    /// an existing file is replaced only if qov drew it (or with --force).
+    #[arg(long, value_name = "FILE")]
+    pub plot: Option<PathBuf>,
+    /// The outputs or DOFs to plot, comma-separated (default: every DOF's displacement).
+    #[arg(
+        long,
+        value_name = "NAME,...",
+        value_delimiter = ',',
+        requires = "plot"
+    )]
+    pub plot_outputs: Vec<String>,
     /// Write every Nth step to the CSV (metrics always use every step).
     #[arg(long, value_name = "N", default_value_t = 1)]
     pub csv_every: usize,

@@ -173,6 +173,7 @@ pub fn run(args: SimArgs) -> Result<String, CliError> {
     }
     // An unwritable folder is an error before the run.
     let out = out::open(&args)?;
+    let plot = super::plot::SimPlot::open(&args, model)?;
     let values = params.values().to_vec();
     let road = road_spec(&args)?.input(model, &values, args.run.duration)?;
     let (law, limits, controller_json) =
@@ -237,6 +238,9 @@ pub fn run(args: SimArgs) -> Result<String, CliError> {
             |w| write_csv(w, model, &outcome.trajectory, args.csv_every),
             &json_text,
         )?;
+    }
+    if let Some(plot) = plot {
+        plot.finish(&loaded, &params, &plan, &outcome.trajectory)?;
     }
     Ok(match args.format {
         Format::Json => json_text,
