@@ -49,12 +49,12 @@ pub fn signals(model: &Model, names: &[String]) -> Result<Vec<Signal>, String> {
         } else if let Some(j) = model.dof_index(name) {
             Signal::Dof(j)
         } else {
-            let known: Vec<&str> = model
-                .outputs
-                .iter()
-                .map(|o| o.name.as_str())
-                .chain(model.dofs.iter().map(|d| d.name.as_str()))
-                .collect();
+            let mut known: Vec<&str> = model.outputs.iter().map(|o| o.name.as_str()).collect();
+            for d in &model.dofs {
+                if !known.contains(&d.name.as_str()) {
+                    known.push(&d.name);
+                }
+            }
             return Err(unknown(
                 "--plot-outputs",
                 &format!("an output or a DOF of `{}`", model.name),

@@ -276,6 +276,97 @@ impl PlotFile {
 mod tests {
     use super::*;
 
+    /// The decoded RGB pixels, width, height and the `qov:layout` rectangles of a PNG qov drew.
+    fn decode(bytes: &[u8]) -> (Vec<u8>, u32, u32, Vec<(String, [f64; 4])>) {
+        let mut reader = png::Decoder::new(bytes).read_info().unwrap();
+        let mut buf = vec![0; reader.output_buffer_size()];
+        let info = reader.next_frame(&mut buf).unwrap();
+        let texts = &reader.info().uncompressed_latin1_text;
+        assert!(texts.iter().any(|t| t.keyword == "Software" && t.text == "qov"));
+        let layout = texts.iter().find(|t| t.keyword == LAYOUT_KEYWORD).unwrap();
+        let rects = layout
+            .text
+            .lines()
+            .map(|l| {
+                let mut w = l.split(' ');
+                let name = w.next().unwrap().to_string();
+                let v: Vec<f64> = w.map(|x| x.parse().unwrap()).collect();
+                (name, [v[0], v[1], v[2], v[3]])
+            })
+            .collect();
+        (buf, info.width, info.height, rects)
+    }
+
+    #[test]
+    fn lines_beyond_a_fixed_range_stay_inside_the_axes() {
+        // A sine of amplitude 5 on a y axis of -1..1, and a spike train: most of it lies outside.
+        let sine: Vec<(f64, f64)> = (0..2000)
+            .map(|i| (i as f64 * 0.005, 5.0 * (i as f64 * 0.05).sin()))
+            .collect();
+        let spikes: Vec<(f64, f64)> = (0..2000)
+            .map(|i| (i as f64 * 0.005, if i % 97 == 0 { 40.0 } else { -0.2 }))
+            .collect();
+        let panel = |range| Panel {
+            title: "clipped".into(),
+            x: Axis::linear("time [s]"),
+            y: Axis {
+                label: "z [m]".into(),
+                scale: Scale::Linear,
+                range,
+            },
+            content: Content::Lines(vec![
+                Series {
+                    label: "sine".into(),
+                    points: Cow::Borrowed(&sine),
+                    style: Style::Cycle(0),
+                },
+                Series {
+                    label: "spikes".into(),
+                    points: Cow::Borrowed(&spikes),
+                    style: Style::Cycle(1),
+                },
+            ]),
+            marks: Vec::new(),
+        };
+        let figure = Figure {
+            title: "clipping".into(),
+            panels: vec![panel(Some((-1.0, 1.0))), panel(Some((-1.0, 1.0)))],
+            columns: 2,
+        };
+        let png = render(&figure, Format::Png).unwrap();
+        let (pixels, w, h, rects) = decode(&png.bytes);
+        assert_eq!((w, h), (figure.size().0 * 2, figure.size().1 * 2));
+        assert_eq!(rects.iter().filter(|r| r.0 == "axes").count(), 2);
+        let colours = [draw::PALETTE[0], draw::PALETTE[1]];
+        let (mut inside, mut outside) = (0, Vec::new());
+        for y in 0..h {
+            for x in 0..w {
+                let i = ((y * w + x) * 3) as usize;
+                let c = (pixels[i], pixels[i + 1], pixels[i + 2]);
+                if !colours.iter().any(|p| (p.0, p.1, p.2) == c) {
+                    continue;
+                }
+                let (fx, fy) = (f64::from(x) + 0.5, f64::from(y) + 0.5);
+                if rects
+                    .iter()
+                    .any(|(_, r)| fx >= r[0] && fx <= r[2] && fy >= r[1] && fy <= r[3])
+                {
+                    inside += 1;
+                } else {
+                    outside.push((x, y));
+                }
+            }
+        }
+        assert!(inside > 5_000, "only {inside} pixels of the lines' colours");
+        assert!(outside.is_empty(), "{} outside, e.g. {:?}", outside.len(), &outside[..outside.len().min(5)]);
+        // The SVG of the same figure starts with the signature and is one document.
+        let svg = String::from_utf8(render(&figure, Format::Svg).unwrap().bytes).unwrap();
+        assert!(svg.starts_with(SVG_SIGNATURE));
+        assert!(svg.trim_end().ends_with("</svg>"));
+        let (fw, fh) = figure.size();
+        assert!(svg.contains(&format!("width=\"{fw}\" height=\"{fh}\"")), "{}", &svg[..300]);
+    }
+
     #[test]
     fn the_format_comes_from_the_extension() {
         assert_eq!(Format::of(Path::new("a/b.svg")), Ok(Format::Svg));

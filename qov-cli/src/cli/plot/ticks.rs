@@ -149,7 +149,8 @@ mod tests {
     #[test]
     fn log_ticks_over_many_decades_label_only_the_decades() {
         let t = log(1e-3, 1e4);
-        assert_eq!(labels(&t), ["1e-3", "0.01", "0.1", "1", "10", "100", "1000", "1e4"]);
+        assert_eq!(labels(&t), ["0.001", "0.01", "0.1", "1", "10", "100", "1000", "10000"]);
+        assert_eq!(labels(&log(1e-5, 1e7))[0], "1e-5");
     }
 
     #[test]
@@ -164,7 +165,7 @@ mod tests {
         assert_eq!(labels(&linear(0.0, 5.0, 6)), ["0", "1", "2", "3", "4", "5"]);
         assert_eq!(
             labels(&linear(-0.0213, 0.0335, 6)),
-            ["-0.020", "-0.010", "0", "0.010", "0.020", "0.030"]
+            ["-0.02", "-0.01", "0", "0.01", "0.02", "0.03"]
         );
         assert_eq!(labels(&linear(-3.0e-4, 2.1e-4, 5)), ["-3e-4", "-2e-4", "-1e-4", "0", "1e-4", "2e-4"]);
         assert_eq!(labels(&linear(-180.0, 0.0, 4)), ["-150", "-100", "-50", "0"]);
