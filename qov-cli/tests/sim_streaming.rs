@@ -188,7 +188,10 @@ fn memory_does_not_grow_with_the_duration() {
     let (ok, err, long) = run("200", false, &small);
     assert!(ok, "{err}");
     let (ok, err, _) = run("200", true, &small);
-    assert!(!ok && err.contains("more than the limit of 1.0 MiB"), "{err}");
+    assert!(
+        !ok && err.contains("more than the limit of 1.0 MiB"),
+        "{err}"
+    );
     let (ok, err, short) = run("20", false, &[]);
     assert!(ok, "{err}");
     let (ok, err, recorded) = run("200", true, &[]);

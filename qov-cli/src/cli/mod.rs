@@ -14,6 +14,7 @@ mod json;
 mod list;
 mod load;
 mod modes;
+mod plot;
 mod report;
 mod show;
 mod sim;

@@ -667,6 +667,9 @@ impl Comparison {
                     (format!("{} [{}]", r.quantity, r.unit), values.join(" | "))
                 })
                 .collect(),
+            summary_sections: Vec::new(),
+            parameters: Vec::new(),
+            controller: self.controller.clone(),
         }
     }
 

@@ -220,6 +220,7 @@ pub fn run(args: SimArgs) -> Result<String, CliError> {
     }
     // An unwritable folder is an error before the run.
     let mut out = out::open(&args)?;
+    let plot = super::plot::SimPlot::open(&args, model)?;
     let values = params.values().to_vec();
     let road = road_spec(&args)?.input(model, &values, args.run.duration)?;
     let (law, limits, controller_json) =
@@ -237,8 +238,9 @@ pub fn run(args: SimArgs) -> Result<String, CliError> {
     };
     let steps = options.steps();
     // What the run keeps, decided once: the whole trajectory only to time the recorded run
-    // (`--timing`); otherwise nothing, the metrics reduced and `--out`'s rows written as they come.
-    let record = args.measure.timing;
+    // (`--timing`) or to draw it (`--plot`); otherwise nothing, the metrics reduced and `--out`'s
+    // rows written as they come.
+    let record = args.measure.timing || plot.is_some();
     let (metrics, engine, kept, mut runs): (Metrics, Engine, Kept, Vec<(f64, f64)>) = if record {
         let (outcome, engine, runs) = recorded(&loaded, &params, &plan, args.measure.repeat)?;
         let kept = Kept::Recorded(outcome.trajectory);
@@ -294,15 +296,24 @@ pub fn run(args: SimArgs) -> Result<String, CliError> {
         });
     }
     let json_text = super::json::to_string(&value)?;
-    match (out, kept) {
+    if let (Some(plot), Kept::Recorded(trajectory)) = (plot, &kept) {
+        plot.finish(&loaded, &params, &plan, trajectory)?;
+    }
+    match (out, &kept) {
         (Some(mut files), Kept::Recorded(trajectory)) => {
             let mut w = files.timeseries()?;
-            let csv = write_csv(&mut w, model, &trajectory, args.csv_every).map(|()| w);
+            let csv = write_csv(&mut w, model, trajectory, args.csv_every).map(|()| w);
             files.finish(csv, &json_text)?;
         }
-        (Some(files), Kept::Streamed(Some(csv))) => files.finish(csv, &json_text)?,
+        (Some(files), Kept::Streamed(_)) => {
+            let Kept::Streamed(Some(csv)) = kept else {
+                unreachable!("a streamed run with --out has its rows")
+            };
+            files.finish(csv, &json_text)?;
+        }
         _ => {}
     }
+
     Ok(match args.format {
         Format::Json => json_text,
         Format::Text => {
