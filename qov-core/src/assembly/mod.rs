@@ -3,6 +3,7 @@
 
 pub mod dense;
 pub mod equations;
+mod nodes;
 mod symbolic;
 
 pub use symbolic::*;

@@ -4,6 +4,7 @@
 //! This is the single source of truth for a model's equations: the run-time evaluator and the
 //! compile-time code generator both start from the [`SymbolicSystem`] built here.
 
+use super::nodes::{Layout, Reduced, invert_blocks};
 use crate::model::ir::ElementKind;
 use crate::model::{Kinematics, Measure, Model, Place};
 use crate::symbolic::{Poly, SymExpr};
@@ -40,6 +41,17 @@ impl SymMatrix {
     /// The entry at (row, col).
     pub fn get(&self, row: usize, col: usize) -> &SymExpr {
         &self.entries[row * self.cols + col]
+    }
+
+    /// The submatrix of the rows `rows` and columns `cols`, in their order.
+    pub fn block(&self, rows: &[usize], cols: &[usize]) -> SymMatrix {
+        let mut out = SymMatrix::zeros(rows.len(), cols.len());
+        for (i, &r) in rows.iter().enumerate() {
+            for (j, &c) in cols.iter().enumerate() {
+                out.set(i, j, self.get(r, c).clone());
+            }
+        }
+        out
     }
 
     /// Sets the entry at (row, col).
@@ -173,6 +185,20 @@ pub enum AssembleError {
         /// The limit.
         max: usize,
     },
+    /// Too many nodes are joined to each other by springs or by dampers to solve for them exactly.
+    #[error(
+        "{count} nodes ({nodes}) are joined to each other by {elements}; qov solves for groups of at most {max} exactly"
+    )]
+    NodeBlockTooLarge {
+        /// The group's size.
+        count: usize,
+        /// The nodes in it.
+        nodes: String,
+        /// `springs` or `dampers`.
+        elements: &'static str,
+        /// The limit.
+        max: usize,
+    },
     /// The exact matrices need more polynomial arithmetic than one assembly may do.
     #[error(
         "the model's exact equations need more than {limit} products of terms (entries coupled through inerters, or lever arms with many terms, multiply out); give the lever arms fewer terms, or couple fewer DOFs through inerters"
@@ -183,8 +209,12 @@ pub enum AssembleError {
     },
 }
 
-fn coefficients(k: &Kinematics, n: usize) -> Vec<Poly> {
-    k.dense(n)
+/// A place's coefficients over the model's coordinates: its DOFs', then its node's.
+pub(super) fn coefficients(k: &Kinematics, model: &Model) -> Vec<Poly> {
+    let nd = model.dof_count();
+    (0..model.coordinate_count())
+        .map(|c| k.coordinate(c, nd))
+        .collect()
 }
 
 /// Builds the symbolic system of a validated model, within [`crate::symbolic::MAX_TERM_PRODUCTS`].
@@ -195,10 +225,22 @@ pub fn assemble(model: &Model) -> Result<SymbolicSystem, AssembleError> {
 
 fn exact(model: &Model) -> Result<SymbolicSystem, AssembleError> {
     let second = SecondOrder::of(model);
-    // M^-1 by blocks of inerter-coupled DOFs: adjugate over determinant.
-    let inverse = invert_mass(model, &second.mass)?;
-    let first = FirstOrder::of(model, &second, &inverse);
-    let outputs = OutputMatrices::of(model, &first);
+    let layout = Layout::of(model);
+    // Elastic nodes eliminated from K, viscous nodes' velocities solved for and substituted.
+    let reduced = Reduced::of(model, &second, &layout)?;
+    // M^-1 over the second-order coordinates, by blocks of inerter-coupled ones: adjugate over determinant.
+    let members = &layout.second_order;
+    let mass_block = second.mass.block(members, members);
+    let inverse = invert_blocks(&mass_block, &|k| {
+        model.coordinate_name(members[k]).to_string()
+    })
+    .map_err(|(count, dofs)| AssembleError::CoupledBlockTooLarge {
+        count,
+        dofs,
+        max: MAX_COUPLED_BLOCK,
+    })?;
+    let first = FirstOrder::of(model, &reduced, &layout, &inverse);
+    let outputs = OutputMatrices::of(model, &first, &reduced, &layout);
     let SecondOrder {
         mass,
         damping,
@@ -228,22 +270,23 @@ fn exact(model: &Model) -> Result<SymbolicSystem, AssembleError> {
     })
 }
 
-/// Newton's second law of every DOF: `M q'' + C q' + K q = Kw w + Cw w' + G u`.
-struct SecondOrder {
-    mass: SymMatrix,
-    damping: SymMatrix,
-    stiffness: SymMatrix,
-    /// Kw, DOFs x roads.
-    road_stiffness: SymMatrix,
-    /// Cw, DOFs x roads.
-    road_damping: SymMatrix,
-    /// G, DOFs x actuators.
-    actuator: SymMatrix,
+/// Newton's second law of every coordinate (DOFs, then nodes, whose mass is 0):
+/// `M q'' + C q' + K q = Kw w + Cw w' + G u`.
+pub(super) struct SecondOrder {
+    pub(super) mass: SymMatrix,
+    pub(super) damping: SymMatrix,
+    pub(super) stiffness: SymMatrix,
+    /// Kw, coordinates x roads.
+    pub(super) road_stiffness: SymMatrix,
+    /// Cw, coordinates x roads.
+    pub(super) road_damping: SymMatrix,
+    /// G, coordinates x actuators.
+    pub(super) actuator: SymMatrix,
 }
 
 impl SecondOrder {
     fn of(model: &Model) -> Self {
-        let n = model.dof_count();
+        let n = model.coordinate_count();
         let nr = model.roads.len();
         let na = model.actuators.len();
         let sym = |i: usize| Poly::symbol(&model.parameters[i].name);
@@ -258,8 +301,8 @@ impl SecondOrder {
         }
         for e in &model.elements {
             let k = &e.coefficient.expr;
-            let ga = coefficients(&e.from.kinematics, n);
-            let gb = coefficients(&e.to.kinematics, n);
+            let ga = coefficients(&e.from.kinematics, model);
+            let gb = coefficients(&e.to.kinematics, model);
             let d: Vec<Poly> = ga.iter().zip(&gb).map(|(a, b)| a.sub(b)).collect();
             let (matrix, mut road_matrix) = match e.kind {
                 ElementKind::Spring => (&mut stiffness, Some(&mut road_stiffness)),
@@ -287,8 +330,8 @@ impl SecondOrder {
             }
         }
         for (a, act) in model.actuators.iter().enumerate() {
-            let gu = coefficients(&act.upper.kinematics, n);
-            let gl = coefficients(&act.lower.kinematics, n);
+            let gu = coefficients(&act.upper.kinematics, model);
+            let gl = coefficients(&act.lower.kinematics, model);
             for i in 0..n {
                 actuator.add_to(i, a, &SymExpr::from_poly(gl[i].sub(&gu[i])));
             }
@@ -304,47 +347,74 @@ impl SecondOrder {
     }
 }
 
-/// The first-order form with states (q1, q1', q2, q2', ...): A, Bu, Bw, Bw_rate.
-struct FirstOrder {
-    a: SymMatrix,
-    bu: SymMatrix,
-    bw: SymMatrix,
-    bw_rate: SymMatrix,
+/// The first-order form over the states of [`Model::state_layout`]: A, Bu, Bw, Bw_rate.
+pub(super) struct FirstOrder {
+    pub(super) a: SymMatrix,
+    pub(super) bu: SymMatrix,
+    pub(super) bw: SymMatrix,
+    pub(super) bw_rate: SymMatrix,
 }
 
 impl FirstOrder {
-    fn of(model: &Model, second: &SecondOrder, inverse: &SymMatrix) -> Self {
-        let n = model.dof_count();
+    fn of(model: &Model, r: &Reduced, layout: &Layout, inverse: &SymMatrix) -> Self {
+        let nc = model.coordinate_count();
         let nr = model.roads.len();
         let na = model.actuators.len();
-        let ns = 2 * n;
+        let ns = layout.states;
+        let second = &layout.second_order;
         let mut a = SymMatrix::zeros(ns, ns);
         let mut bu = SymMatrix::zeros(ns, na);
         let mut bw = SymMatrix::zeros(ns, nr);
         let mut bw_rate = SymMatrix::zeros(ns, nr);
+        // Row i of M^-1 (over the second-order coordinates) times column j of `source`.
         let product = |source: &SymMatrix, i: usize, j: usize| {
             let mut sum = SymExpr::zero();
-            for k in 0..n {
-                let (minv, s) = (inverse.get(i, k), source.get(k, j));
+            for (k, &ck) in second.iter().enumerate() {
+                let (minv, s) = (inverse.get(i, k), source.get(ck, j));
                 if !minv.is_zero() && !s.is_zero() {
                     sum = sum.add(&minv.mul(s));
                 }
             }
             sum
         };
-        for i in 0..n {
-            let row = 2 * i + 1;
-            a.set(2 * i, 2 * i + 1, SymExpr::one());
-            for j in 0..n {
-                a.set(row, 2 * j, product(&second.stiffness, i, j).neg());
-                a.set(row, 2 * j + 1, product(&second.damping, i, j).neg());
+        for (i, &c) in second.iter().enumerate() {
+            let row = layout.velocity[c].expect("a second-order coordinate has a velocity state");
+            if let Some(d) = layout.displacement[c] {
+                a.set(d, row, SymExpr::one());
+            }
+            for j in 0..nc {
+                if let Some(col) = layout.displacement[j] {
+                    a.set(row, col, product(&r.stiffness, i, j).neg());
+                }
+                if let Some(col) = layout.velocity[j] {
+                    a.set(row, col, product(&r.damping, i, j).neg());
+                }
             }
             for j in 0..na {
-                bu.set(row, j, product(&second.actuator, i, j));
+                bu.set(row, j, product(&r.actuator, i, j));
             }
             for j in 0..nr {
-                bw.set(row, j, product(&second.road_stiffness, i, j));
-                bw_rate.set(row, j, product(&second.road_damping, i, j));
+                bw.set(row, j, product(&r.road_stiffness, i, j));
+                bw_rate.set(row, j, product(&r.road_damping, i, j));
+            }
+        }
+        for v in &r.viscous {
+            let row =
+                layout.displacement[v.coordinate].expect("a viscous node has a displacement state");
+            for j in 0..nc {
+                if let Some(col) = layout.displacement[j] {
+                    a.set(row, col, v.displacement[j].clone());
+                }
+                if let Some(col) = layout.velocity[j] {
+                    a.set(row, col, v.velocity[j].clone());
+                }
+            }
+            for j in 0..na {
+                bu.set(row, j, v.actuator[j].clone());
+            }
+            for j in 0..nr {
+                bw.set(row, j, v.road[j].clone());
+                bw_rate.set(row, j, v.road_rate[j].clone());
             }
         }
         FirstOrder { a, bu, bw, bw_rate }
@@ -360,18 +430,19 @@ struct OutputMatrices {
 }
 
 impl OutputMatrices {
-    fn of(model: &Model, first: &FirstOrder) -> Self {
-        let n = model.dof_count();
+    fn of(model: &Model, first: &FirstOrder, reduced: &Reduced, layout: &Layout) -> Self {
         let nr = model.roads.len();
         let na = model.actuators.len();
-        let ns = 2 * n;
+        let ns = layout.states;
         let no = model.outputs.len();
         let mut c = SymMatrix::zeros(no, ns);
         let mut du = SymMatrix::zeros(no, na);
         let mut dw = SymMatrix::zeros(no, nr);
         let mut dw_rate = SymMatrix::zeros(no, nr);
         let rows = Rows {
-            n,
+            model,
+            layout,
+            reduced,
             a: &first.a,
             bu: &first.bu,
             bw: &first.bw,
@@ -420,108 +491,6 @@ impl OutputMatrices {
     }
 }
 
-/// Inverts M block by block; single DOFs give 1/m, inerter-coupled blocks adj(M)/det(M).
-fn invert_mass(model: &Model, mass: &SymMatrix) -> Result<SymMatrix, AssembleError> {
-    let n = mass.rows();
-    let mut block = vec![usize::MAX; n];
-    let mut blocks: Vec<Vec<usize>> = Vec::new();
-    for start in 0..n {
-        if block[start] != usize::MAX {
-            continue;
-        }
-        let id = blocks.len();
-        let mut members = vec![start];
-        block[start] = id;
-        let mut k = 0;
-        while k < members.len() {
-            let i = members[k];
-            for (j, b) in block.iter_mut().enumerate() {
-                if *b == usize::MAX && !mass.get(i, j).is_zero() {
-                    *b = id;
-                    members.push(j);
-                }
-            }
-            k += 1;
-        }
-        members.sort_unstable();
-        blocks.push(members);
-    }
-    let mut inverse = SymMatrix::zeros(n, n);
-    for members in blocks {
-        if members.len() > MAX_COUPLED_BLOCK {
-            return Err(AssembleError::CoupledBlockTooLarge {
-                count: members.len(),
-                dofs: members
-                    .iter()
-                    .map(|&j| model.dofs[j].name.as_str())
-                    .collect::<Vec<_>>()
-                    .join(", "),
-                max: MAX_COUPLED_BLOCK,
-            });
-        }
-        let sub: Vec<Vec<Poly>> = members
-            .iter()
-            .map(|&i| {
-                members
-                    .iter()
-                    .map(|&j| mass.get(i, j).numerator().clone())
-                    .collect()
-            })
-            .collect();
-        let det = determinant(&sub);
-        let m = members.len();
-        for (bi, &i) in members.iter().enumerate() {
-            for (bj, &j) in members.iter().enumerate() {
-                // inverse[i][j] = cofactor[j][i] / det
-                let minor: Vec<Vec<Poly>> = (0..m)
-                    .filter(|&r| r != bj)
-                    .map(|r| {
-                        (0..m)
-                            .filter(|&c| c != bi)
-                            .map(|c| sub[r][c].clone())
-                            .collect()
-                    })
-                    .collect();
-                let mut cof = determinant(&minor);
-                if (bi + bj) % 2 == 1 {
-                    cof = cof.neg();
-                }
-                inverse.set(i, j, SymExpr::ratio(cof, det.clone()));
-            }
-        }
-    }
-    Ok(inverse)
-}
-
-/// Determinant by Laplace expansion along the first row (blocks are small).
-fn determinant(m: &[Vec<Poly>]) -> Poly {
-    match m.len() {
-        0 => Poly::one(),
-        1 => m[0][0].clone(),
-        n => {
-            let mut det = Poly::zero();
-            for c in 0..n {
-                if m[0][c].is_zero() {
-                    continue;
-                }
-                let minor: Vec<Vec<Poly>> = m[1..]
-                    .iter()
-                    .map(|row| {
-                        row.iter()
-                            .enumerate()
-                            .filter(|(j, _)| *j != c)
-                            .map(|(_, p)| p.clone())
-                            .collect()
-                    })
-                    .collect();
-                let t = m[0][c].mul(&determinant(&minor));
-                det = if c % 2 == 0 { det.add(&t) } else { det.sub(&t) };
-            }
-            det
-        }
-    }
-}
-
 /// One output row: y = c x + du u + dw w + dw_rate w'.
 struct OutRow {
     c: Vec<SymExpr>,
@@ -566,7 +535,9 @@ impl OutRow {
 }
 
 struct Rows<'a> {
-    n: usize,
+    model: &'a Model,
+    layout: &'a Layout,
+    reduced: &'a Reduced,
     a: &'a SymMatrix,
     bu: &'a SymMatrix,
     bw: &'a SymMatrix,
@@ -575,16 +546,57 @@ struct Rows<'a> {
 
 impl Rows<'_> {
     fn empty(&self) -> OutRow {
-        OutRow::zero(2 * self.n, self.bu.cols(), self.bw.cols())
+        OutRow::zero(self.layout.states, self.bu.cols(), self.bw.cols())
+    }
+
+    /// Adds state row `row` of the first-order form (A, Bu, Bw, Bw_rate) to `r`.
+    fn add_state_row(&self, r: &mut OutRow, row: usize) {
+        for (target, source) in [
+            (&mut r.c, self.a),
+            (&mut r.du, self.bu),
+            (&mut r.dw, self.bw),
+            (&mut r.dw_rate, self.bw_rate),
+        ] {
+            for (col, t) in target.iter_mut().enumerate() {
+                let s = source.get(row, col);
+                if !s.is_zero() {
+                    *t = t.add(s);
+                }
+            }
+        }
+    }
+
+    /// The coordinate of a place's node, if it is one.
+    fn node(&self, p: &Place) -> Option<usize> {
+        p.kinematics.node.map(|i| self.model.dof_count() + i)
     }
 
     fn displacement(&self, p: &Place) -> OutRow {
         let mut r = self.empty();
         for (j, g) in &p.kinematics.dofs {
-            r.c[2 * j] = r.c[2 * j].add(&SymExpr::from_poly(g.clone()));
+            let s = self.layout.displacement[*j].expect("a DOF has a displacement state");
+            r.c[s] = r.c[s].add(&SymExpr::from_poly(g.clone()));
         }
         if let Some(w) = p.kinematics.road {
             r.dw[w] = SymExpr::one();
+        }
+        if let Some(c) = self.node(p) {
+            if let Some(s) = self.layout.displacement[c] {
+                r.c[s] = r.c[s].add(&SymExpr::one());
+            } else if let Some(e) = self.reduced.elastic.iter().find(|e| e.coordinate == c) {
+                // An elastic node's displacement, from its force balance.
+                for (j, g) in e.displacement.iter().enumerate() {
+                    if let (Some(s), false) = (self.layout.displacement[j], g.is_zero()) {
+                        r.c[s] = r.c[s].add(g);
+                    }
+                }
+                for (j, g) in e.road.iter().enumerate() {
+                    r.dw[j] = r.dw[j].add(g);
+                }
+                for (j, g) in e.actuator.iter().enumerate() {
+                    r.du[j] = r.du[j].add(g);
+                }
+            }
         }
         r
     }
@@ -592,10 +604,20 @@ impl Rows<'_> {
     fn velocity(&self, p: &Place) -> OutRow {
         let mut r = self.empty();
         for (j, g) in &p.kinematics.dofs {
-            r.c[2 * j + 1] = r.c[2 * j + 1].add(&SymExpr::from_poly(g.clone()));
+            let s = self.layout.velocity[*j].expect("a DOF has a velocity state");
+            r.c[s] = r.c[s].add(&SymExpr::from_poly(g.clone()));
         }
         if let Some(w) = p.kinematics.road {
             r.dw_rate[w] = SymExpr::one();
+        }
+        if let Some(c) = self.node(p) {
+            if let Some(s) = self.layout.velocity[c] {
+                r.c[s] = r.c[s].add(&SymExpr::one());
+            } else if let Some(s) = self.layout.displacement[c] {
+                // A viscous node's velocity is the right-hand side of its state's equation. (An elastic
+                // node has no damper, so no element asks for its velocity.)
+                self.add_state_row(&mut r, s);
+            }
         }
         r
     }
@@ -605,7 +627,7 @@ impl Rows<'_> {
         let mut r = self.empty();
         for (j, g) in &p.kinematics.dofs {
             let g = SymExpr::from_poly(g.clone());
-            let row = 2 * j + 1;
+            let row = self.layout.velocity[*j].expect("a DOF has a velocity state");
             for (target, source) in [
                 (&mut r.c, self.a),
                 (&mut r.du, self.bu),
@@ -619,6 +641,10 @@ impl Rows<'_> {
                     }
                 }
             }
+        }
+        // Only an inertial node has an inerter, so only its acceleration is asked for.
+        if let Some(row) = self.node(p).and_then(|c| self.layout.velocity[c]) {
+            self.add_state_row(&mut r, row);
         }
         r
     }

@@ -11,8 +11,8 @@ use crate::model::units::{ACCEPTED_UNITS, parse_unit};
 
 /// The statement keywords, for hints.
 pub const KEYWORDS: &[&str] = &[
-    "model", "param", "mass", "rigid", "point", "road", "spring", "damper", "inerter", "actuator",
-    "output",
+    "model", "param", "mass", "rigid", "point", "node", "road", "spring", "damper", "inerter",
+    "actuator", "output",
 ];
 
 /// The output kinds, for hints.
@@ -145,6 +145,7 @@ impl Parser {
             "mass" => self.body(start, false),
             "rigid" => self.body(start, true),
             "point" => self.point(start),
+            "node" => self.node(start),
             "road" => self.road(start),
             "spring" => self.element(start, ElementKind::Spring),
             "damper" => self.element(start, ElementKind::Damper),
@@ -486,6 +487,33 @@ impl Parser {
             body,
             x: get("x"),
             y: get("y"),
+            description,
+            span,
+        });
+        Ok(())
+    }
+
+    fn node(&mut self, start: Span) -> PResult<()> {
+        let name = self.ident("the node's name")?;
+        if let TokenKind::Ident(word) = self.peek().kind.clone() {
+            let at = self.peek().span;
+            let mut e = Diagnostic::new(at, format!("a node takes no `{word}`"));
+            e = if word == "mass" || word == "dof" {
+                e.with_label("a node has no mass and no DOF of its own")
+                    .with_hint(format!(
+                        "write `node {}` alone; for a point with mass declare a body: `mass {} dof = z mass = m`",
+                        name.name, name.name
+                    ))
+            } else {
+                e.with_label("expected a description or the end of the line")
+                    .with_hint(format!("write `node {} \"description\"`", name.name))
+            };
+            return Err(e);
+        }
+        let description = self.description();
+        let span = self.span_from(start);
+        self.ir.nodes.push(Node {
+            name,
             description,
             span,
         });

@@ -40,6 +40,8 @@ pub struct ModelIr {
     pub bodies: Vec<Body>,
     /// Named points on rigid bodies.
     pub points: Vec<Point>,
+    /// Massless nodes between elements in series, in declaration order.
+    pub nodes: Vec<Node>,
     /// Prescribed-displacement inputs (road channels).
     pub roads: Vec<Road>,
     /// Springs, dampers and inerters.
@@ -142,6 +144,17 @@ pub struct Point {
     /// Leftward offset from the centre of mass, in m.
     pub y: Option<Expr>,
     /// What the point is.
+    pub description: Option<String>,
+    /// The whole declaration.
+    pub span: Span,
+}
+
+/// `node NAME`: a point with no mass where elements in series meet.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Node {
+    /// The node's name.
+    pub name: Ident,
+    /// What the node is.
     pub description: Option<String>,
     /// The whole declaration.
     pub span: Span,

@@ -21,6 +21,8 @@ pub struct Model {
     pub bodies: Vec<BodyInfo>,
     /// Degrees of freedom in state order (each body's heave, then pitch, then roll).
     pub dofs: Vec<Dof>,
+    /// Massless nodes, in declaration order; their states follow the DOFs' (see [`Model::state_names`]).
+    pub nodes: Vec<NodeInfo>,
     /// Road (prescribed displacement) inputs.
     pub roads: Vec<RoadInfo>,
     /// Springs, dampers, inerters.
@@ -137,6 +139,58 @@ pub struct Dof {
     pub inertia: usize,
 }
 
+/// How the equations treat a massless node, fixed by the kinds of element that meet at it.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum NodeOrder {
+    /// An inerter meets at it: a second-order coordinate, its inertia from the inerters. Its states are
+    /// its displacement and velocity, or its velocity alone when no spring meets at it (its displacement
+    /// then enters no force).
+    Inertial {
+        /// Whether a spring meets at it, so that its displacement is a state.
+        sprung: bool,
+    },
+    /// Dampers and springs meet at it, no inerter: one first-order state, its displacement.
+    Viscous,
+    /// Only springs meet at it: no state, eliminated exactly from the stiffness.
+    Elastic,
+}
+
+/// A massless node.
+#[derive(Debug, Clone, Serialize)]
+pub struct NodeInfo {
+    /// Its name.
+    pub name: String,
+    /// What it is.
+    pub description: Option<String>,
+    /// How the equations treat it.
+    pub order: NodeOrder,
+}
+
+impl NodeInfo {
+    /// Whether its displacement is a state.
+    pub fn has_displacement_state(&self) -> bool {
+        matches!(
+            self.order,
+            NodeOrder::Inertial { sprung: true } | NodeOrder::Viscous
+        )
+    }
+
+    /// Whether its velocity is a state.
+    pub fn has_velocity_state(&self) -> bool {
+        matches!(self.order, NodeOrder::Inertial { .. })
+    }
+}
+
+/// What one state of the state vector is.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum StateKind {
+    /// The displacement of coordinate `usize` (a DOF's index, or the DOF count plus a node's index).
+    Displacement(usize),
+    /// The velocity of coordinate `usize`.
+    Velocity(usize),
+}
+
 /// A road input channel.
 #[derive(Debug, Clone, Serialize)]
 pub struct RoadInfo {
@@ -162,13 +216,16 @@ pub enum Track {
     Right,
 }
 
-/// The vertical displacement of a place as a linear combination of DOFs and at most one road channel.
+/// The vertical displacement of a place as a linear combination of DOFs and at most one road channel,
+/// or a node's own displacement.
 #[derive(Debug, Clone, PartialEq, Default)]
 pub struct Kinematics {
     /// (DOF index, coefficient) pairs; coefficients are polynomials in lever-arm parameters.
     pub dofs: Vec<(usize, Poly)>,
     /// The road channel the place follows, if it is a road.
     pub road: Option<usize>,
+    /// The node the place is (index into [`Model::nodes`]), if it is one.
+    pub node: Option<usize>,
 }
 
 impl Kinematics {
@@ -186,9 +243,20 @@ impl Kinematics {
         (0..n).map(|j| self.coefficient(j)).collect()
     }
 
-    /// Whether the place moves with no DOF (ground or a road).
+    /// Whether the place moves with no DOF and is no node (ground or a road).
     pub fn is_fixed(&self) -> bool {
-        self.dofs.is_empty()
+        self.dofs.is_empty() && self.node.is_none()
+    }
+
+    /// The coefficient of coordinate `c`: a DOF's below `dofs`, a node's (`dofs` plus its index) above.
+    pub fn coordinate(&self, c: usize, dofs: usize) -> Poly {
+        if c < dofs {
+            self.coefficient(c)
+        } else if self.node == Some(c - dofs) {
+            Poly::one()
+        } else {
+            Poly::zero()
+        }
     }
 }
 
@@ -290,17 +358,90 @@ impl Model {
         self.dofs.len()
     }
 
-    /// Number of states (two per DOF).
-    pub fn state_count(&self) -> usize {
-        2 * self.dofs.len()
+    /// Number of coordinates: the DOFs, then the nodes.
+    pub fn coordinate_count(&self) -> usize {
+        self.dofs.len() + self.nodes.len()
     }
 
-    /// State names in order: `z1`, `z1_dot`, `z2`, ...
+    /// What each state is, in state order: every DOF's displacement and velocity, then each node's
+    /// states in declaration order (an inertial node's displacement, if sprung, and velocity; a viscous
+    /// node's displacement; an elastic node none).
+    pub fn state_layout(&self) -> Vec<StateKind> {
+        let n = self.dofs.len();
+        let mut out: Vec<StateKind> = (0..n)
+            .flat_map(|j| [StateKind::Displacement(j), StateKind::Velocity(j)])
+            .collect();
+        for (i, node) in self.nodes.iter().enumerate() {
+            if node.has_displacement_state() {
+                out.push(StateKind::Displacement(n + i));
+            }
+            if node.has_velocity_state() {
+                out.push(StateKind::Velocity(n + i));
+            }
+        }
+        out
+    }
+
+    /// Number of states: two per DOF, then one or two per inertial or viscous node.
+    pub fn state_count(&self) -> usize {
+        self.state_layout().len()
+    }
+
+    /// The name of coordinate `c`: a DOF's or a node's.
+    pub fn coordinate_name(&self, c: usize) -> &str {
+        match self.dofs.get(c) {
+            Some(d) => &d.name,
+            None => &self.nodes[c - self.dofs.len()].name,
+        }
+    }
+
+    /// State names in order: `z1`, `z1_dot`, `z2`, ..., then the nodes' (`top`, `top_dot`).
     pub fn state_names(&self) -> Vec<String> {
-        self.dofs
-            .iter()
-            .flat_map(|d| [d.name.clone(), format!("{}_dot", d.name)])
+        self.state_layout()
+            .into_iter()
+            .map(|s| match s {
+                StateKind::Displacement(c) => self.coordinate_name(c).to_string(),
+                StateKind::Velocity(c) => format!("{}_dot", self.coordinate_name(c)),
+            })
             .collect()
+    }
+
+    /// What each state is, in words, in state order: `displacement of DOF zs`, `displacement of node
+    /// top (first-order)`.
+    pub fn state_descriptions(&self) -> Vec<String> {
+        let n = self.dofs.len();
+        self.state_layout()
+            .into_iter()
+            .map(|s| match s {
+                StateKind::Displacement(c) if c < n => {
+                    format!("displacement of DOF {}", self.dofs[c].name)
+                }
+                StateKind::Velocity(c) if c < n => format!("velocity of DOF {}", self.dofs[c].name),
+                StateKind::Displacement(c) => {
+                    let node = &self.nodes[c - n];
+                    match node.order {
+                        NodeOrder::Viscous => {
+                            format!("displacement of node {} (first-order)", node.name)
+                        }
+                        _ => format!("displacement of node {}", node.name),
+                    }
+                }
+                StateKind::Velocity(c) => {
+                    let node = &self.nodes[c - n];
+                    match node.order {
+                        NodeOrder::Inertial { sprung: false } => {
+                            format!("velocity of node {} (first-order)", node.name)
+                        }
+                        _ => format!("velocity of node {}", node.name),
+                    }
+                }
+            })
+            .collect()
+    }
+
+    /// Index of a node by name.
+    pub fn node_index(&self, name: &str) -> Option<usize> {
+        self.nodes.iter().position(|d| d.name == name)
     }
 
     /// Index of a parameter by name.
@@ -329,7 +470,7 @@ impl Model {
     }
 
     /// The tyres, in element order: every spring with one end on a road and the other on a place that
-    /// moves with some DOF, with the dampers between the same two places.
+    /// moves with some DOF (not a node), with the dampers between the same two places.
     pub fn tyres(&self) -> Vec<Tyre<'_>> {
         let mut out = Vec::new();
         for (spring, e) in self.elements.iter().enumerate() {
@@ -341,7 +482,7 @@ impl Model {
                 (Some(r), None) => (&e.to, r),
                 _ => continue,
             };
-            if body.kinematics.is_fixed() {
+            if body.kinematics.is_fixed() || body.kinematics.node.is_some() {
                 continue;
             }
             let dampers = self

@@ -71,6 +71,17 @@ impl<'a> Validator<'a> {
         let mut out = Vec::new();
         for a in &self.ir.actuators {
             if let Some((upper, lower)) = self.ends(&a.upper, &a.lower, "actuator", a.span) {
+                if let Some(end) = [(&upper, &a.upper), (&lower, &a.lower)]
+                    .into_iter()
+                    .find_map(|(p, i)| p.kinematics.node.map(|_| i))
+                {
+                    self.error(
+                        Diagnostic::new(end.span, format!("actuator `{}` ends on node `{}`", a.name.name, end.name))
+                            .with_label("a node has no mass for the force to act on")
+                            .with_hint("attach the actuator to a body or a point on one; put the node's elements between them"),
+                    );
+                    continue;
+                }
                 out.push(ActuatorInfo {
                     name: a.name.name.clone(),
                     upper,

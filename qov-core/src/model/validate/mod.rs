@@ -3,6 +3,7 @@
 
 mod elements;
 mod names;
+mod nodes;
 mod outputs;
 mod places;
 mod topology;
@@ -40,14 +41,19 @@ pub fn validate(ir: &ModelIr, fallback_name: &str) -> Result<Model, Vec<Diagnost
     v.derived_parameters();
     v.bodies();
     v.points();
+    v.nodes();
     let roads = v.roads();
     let elements = v.elements();
     let actuators = v.actuators();
     let outputs = v.outputs(&elements, &actuators);
     v.signal_names();
     // Topology is judged only on a fully resolved model: a dropped element would make it look disconnected.
+    let mut nodes = Vec::new();
     if v.errors.is_empty() {
-        v.connectivity(&elements, &actuators);
+        nodes = v.node_orders(&elements);
+    }
+    if v.errors.is_empty() {
+        v.connectivity(&elements, &actuators, &nodes);
     }
     v.check_values();
     if ir.bodies.is_empty() {
@@ -86,6 +92,7 @@ pub fn validate(ir: &ModelIr, fallback_name: &str) -> Result<Model, Vec<Diagnost
                 kinematics: Kinematics {
                     dofs: vec![(j, Poly::one())],
                     road: None,
+                    node: None,
                 },
             }),
         })
@@ -114,6 +121,7 @@ pub fn validate(ir: &ModelIr, fallback_name: &str) -> Result<Model, Vec<Diagnost
             .collect(),
         bodies: v.bodies.clone(),
         dofs: v.dofs.clone(),
+        nodes,
         roads,
         elements,
         actuators,
@@ -131,6 +139,8 @@ enum PlaceRef {
     /// A pitch or roll DOF named directly.
     Rotation(usize),
     Point(Kinematics),
+    /// A massless node (index into the IR's nodes).
+    Node(usize),
 }
 
 struct Validator<'a> {

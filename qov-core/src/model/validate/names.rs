@@ -44,7 +44,7 @@ impl<'a> Validator<'a> {
                 .with_label(format!("this {what} reuses it"))
                 .with_note(first, "first used")
                 .with_hint(
-                    "bodies, DOFs, points and roads share one namespace: give each its own name",
+                    "bodies, DOFs, points, nodes and roads share one namespace: give each its own name",
                 ),
             );
             return;
@@ -69,7 +69,9 @@ impl<'a> Validator<'a> {
                     .chain([GROUND])
                     .collect::<Vec<_>>(),
             )
-            .unwrap_or_else(|| "an end is a body, a DOF, a point, a road or `ground`".into());
+            .unwrap_or_else(|| {
+                "an end is a body, a DOF, a point, a node, a road or `ground`".into()
+            });
             self.error(
                 Diagnostic::new(ident.span, format!("unknown place `{}`", ident.name))
                     .with_label("not a body, DOF, point, road or `ground`")
@@ -81,10 +83,12 @@ impl<'a> Validator<'a> {
             PlaceRef::Road(r) => Kinematics {
                 dofs: vec![],
                 road: Some(r),
+                node: None,
             },
             PlaceRef::Body(b) => Kinematics {
                 dofs: vec![(self.bodies[b].dofs[0], Poly::one())],
                 road: None,
+                node: None,
             },
             PlaceRef::Rotation(_) => {
                 self.error(
@@ -94,6 +98,11 @@ impl<'a> Validator<'a> {
                 return None;
             }
             PlaceRef::Point(k) => k,
+            PlaceRef::Node(i) => Kinematics {
+                dofs: vec![],
+                road: None,
+                node: Some(i),
+            },
         };
         Some(Place {
             name: ident.name.clone(),
@@ -164,6 +173,13 @@ impl Validator<'_> {
                     .or_insert_with(|| (format!("the {what} of DOF `{}`", d.name), d));
             }
         }
+        for n in &ir.nodes {
+            for (suffix, what) in [("_dot", "velocity"), ("_ddot", "acceleration")] {
+                generated
+                    .entry(format!("{}{suffix}", n.name.name))
+                    .or_insert_with(|| (format!("the {what} of node `{}`", n.name.name), &n.name));
+            }
+        }
         for r in &ir.roads {
             generated
                 .entry(format!("{}_dot", r.name.name))
@@ -172,6 +188,7 @@ impl Validator<'_> {
         let declared = dofs
             .iter()
             .map(|d| (*d, "DOF"))
+            .chain(ir.nodes.iter().map(|n| (&n.name, "node")))
             .chain(ir.roads.iter().map(|r| (&r.name, "road")))
             .chain(ir.actuators.iter().map(|a| (&a.name, "actuator")))
             .chain(ir.outputs.iter().map(|o| (&o.name, "output")));

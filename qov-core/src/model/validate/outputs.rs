@@ -36,6 +36,24 @@ impl<'a> Validator<'a> {
                 continue;
             }
             names.insert(o.name.name.clone(), (o.name.span, "output"));
+            let args: Vec<&Ident> = match &o.kind {
+                OutputKind::Displacement(p)
+                | OutputKind::Velocity(p)
+                | OutputKind::Acceleration(p) => vec![p],
+                OutputKind::Deflection(a, b) => vec![a, b],
+                OutputKind::Force(_) => vec![],
+            };
+            if let Some(node) = args
+                .into_iter()
+                .find(|i| matches!(self.places.get(&i.name), Some((PlaceRef::Node(_), _))))
+            {
+                self.error(
+                    Diagnostic::new(node.span, format!("output `{}` measures the motion of node `{}`", o.name.name, node.name))
+                        .with_label("a node's motion is not an output")
+                        .with_hint("measure the force of an element at the node instead (`force(NAME)`): the element's coefficient times its ends' relative motion"),
+                );
+                continue;
+            }
             let measure = match &o.kind {
                 OutputKind::Displacement(p) => {
                     self.resolve_output_place(p).map(Measure::Displacement)
@@ -103,6 +121,7 @@ impl<'a> Validator<'a> {
                 kinematics: Kinematics {
                     dofs: vec![(j, Poly::one())],
                     road: None,
+                    node: None,
                 },
             });
         }

@@ -78,6 +78,7 @@ impl<'a> Validator<'a> {
             let mut kin = Kinematics {
                 dofs: vec![(dofs[0], Poly::one())],
                 road: None,
+                node: None,
             };
             let mut next = 1;
             for (arm, has, axis, dof_kw) in [

@@ -5,12 +5,17 @@ use super::*;
 
 impl<'a> Validator<'a> {
     /// Bodies touched by no element, and bodies with no spring path to ground or a road.
-    pub(super) fn connectivity(&mut self, elements: &[ElementInfo], actuators: &[ActuatorInfo]) {
+    pub(super) fn connectivity(
+        &mut self,
+        elements: &[ElementInfo],
+        actuators: &[ActuatorInfo],
+        node_orders: &[NodeInfo],
+    ) {
         let n = self.bodies.len();
         let body_of = |j: usize, dofs: &[Dof]| dofs[j].body;
         let mut touched = vec![false; n];
-        // Union-find over bodies plus one anchor node (index n) for ground and roads.
-        let mut parent: Vec<usize> = (0..=n).collect();
+        // Union-find over bodies, one anchor (index n) for ground and roads, and the nodes (n + 1 + i).
+        let mut parent: Vec<usize> = (0..=n + node_orders.len()).collect();
         fn find(p: &mut [usize], mut i: usize) -> usize {
             while p[i] != i {
                 p[i] = p[p[i]];
@@ -19,7 +24,9 @@ impl<'a> Validator<'a> {
             i
         }
         let nodes = |place: &Place, dofs: &[Dof]| -> Vec<usize> {
-            if place.kinematics.is_fixed() {
+            if let Some(i) = place.kinematics.node {
+                vec![n + 1 + i]
+            } else if place.kinematics.is_fixed() {
                 vec![n]
             } else {
                 place
@@ -76,7 +83,24 @@ impl<'a> Validator<'a> {
                         ),
                     )
                     .with_label("free rigid-body mode")
-                    .with_hint(format!("add a spring from `{}` (or a body it is sprung to) to another body, a road or `ground`", body.name.name)),
+                    .with_hint(format!("add a spring from `{}` (or a body it is sprung to) to another body, a road or `ground`; a damper does not hold it, nor a node reached through one", body.name.name)),
+                );
+            }
+        }
+        for (i, node) in self.ir.nodes.iter().enumerate() {
+            // An inertial node without springs has no displacement state: its velocity is what moves.
+            let sprung = node_orders[i].order != NodeOrder::Inertial { sprung: false };
+            if sprung && find(&mut parent, n + 1 + i) != find(&mut parent, n) {
+                self.error(
+                    Diagnostic::new(
+                        node.name.span,
+                        format!(
+                            "node `{}` has no spring path to ground or a road input: it is free to drift, and A would be singular",
+                            node.name.name
+                        ),
+                    )
+                    .with_label("free to drift")
+                    .with_hint(format!("join `{}` by springs (through bodies or other nodes) to ground or a road", node.name.name)),
                 );
             }
         }
@@ -92,15 +116,22 @@ impl<'a> Validator<'a> {
     /// gives S an eigenvalue of (nearly) zero. A stiffness ratio of any size, in a file or through
     /// `--set`, passes alike.
     pub(super) fn free_modes(&self, model: &Model) -> Result<(), Vec<Diagnostic>> {
-        let n = model.dof_count();
+        let nd = model.dof_count();
         let values = model.default_values();
         let value = |name: &str| model.parameter_index(name).map_or(f64::NAN, |i| values[i]);
+        // The coordinates with a displacement: the DOFs, and every node but an inertial one without
+        // springs (whose displacement enters no force and is no state).
+        let coordinates: Vec<usize> = (0..model.coordinate_count())
+            .filter(|&c| {
+                c < nd || model.nodes[c - nd].order != NodeOrder::Inertial { sprung: false }
+            })
+            .collect();
+        let n = coordinates.len();
         let lever = |k: &Kinematics| {
-            let mut g = vec![0.0; n];
-            for (j, c) in &k.dofs {
-                g[*j] += c.evaluate(&value);
-            }
-            g
+            coordinates
+                .iter()
+                .map(|&c| k.coordinate(c, nd).evaluate(&value))
+                .collect::<Vec<f64>>()
         };
         let mut errors = Vec::new();
         let at_dof = |j: usize| &self.ir.bodies[model.dofs[j].body];
@@ -113,6 +144,7 @@ impl<'a> Validator<'a> {
             let (ga, gb) = (lever(&e.from.kinematics), lever(&e.to.kinematics));
             let d: Vec<f64> = ga.iter().zip(&gb).map(|(a, b)| a - b).collect();
             if let Some(j) = d.iter().position(|v| !v.is_finite()) {
+                let j = coordinates[j];
                 let body = at_dof(j);
                 errors.push(
                     Diagnostic::new(
@@ -136,9 +168,22 @@ impl<'a> Validator<'a> {
         if !errors.is_empty() {
             return Err(errors);
         }
-        let free = |j: usize| {
-            let dof = &model.dofs[j];
-            let body = at_dof(j);
+        let free = |k: usize| {
+            let c = coordinates[k];
+            if c >= nd {
+                let node = &self.ir.nodes[c - nd];
+                return Diagnostic::new(
+                    node.name.span,
+                    format!(
+                        "node `{}` has no restoring stiffness: the springs give it none, so it is free and A would be singular",
+                        node.name.name
+                    ),
+                )
+                .with_label("free mode")
+                .with_hint("join the node by springs to places that are themselves restrained");
+            }
+            let dof = &model.dofs[c];
+            let body = at_dof(c);
             Diagnostic::new(
                 body.name.span,
                 format!(
@@ -169,7 +214,7 @@ impl<'a> Validator<'a> {
             }
             None if m > 0 => errors.push(
                 Diagnostic::new(
-                    at_dof(moved[0]).name.span,
+                    free(moved[0]).span,
                     format!(
                         "the check that the springs restrain every DOF did not converge within {bound} iterations"
                     ),
