@@ -4,8 +4,8 @@
 //! implementation run by `Simulation`, and the numeric and symbolic matrices. The models exercise the
 //! terms the built-in models do not: a damper to a road (road velocities enter the derivative and the
 //! outputs), an actuator to the ground and one to a road, a rigid body with pitch and roll, springs and
-//! dampers to roads at lever arms, inerters between bodies and to the ground, and parameters named
-//! after Rust keywords.
+//! dampers to roads at lever arms, inerters between bodies and to the ground, massless nodes of every
+//! kind, and parameters named after Rust keywords.
 
 use qov::core::time::road::RoadInput;
 use qov::core::time::run::simulate_on;
@@ -234,16 +234,22 @@ macro_rules! check_generated {
             system.derivative_into(&x, &u, &w, &w_rate, &mut dx);
             let short = check_generated!(@derivative $kind, system, x, u, w, w_rate);
             assert_eq!(short, dx, "derivative equals derivative_into");
-            accelerations.extend(dx.chunks_exact(2).map(|p| p[1]));
-            velocities.extend(dx.chunks_exact(2).map(|p| p[0]));
+            // The DOFs' pairs; the massless nodes' states follow them.
+            accelerations.extend(dx.chunks_exact(2).take(<$ty>::DOFS).map(|p| p[1]));
+            velocities.extend(dx.chunks_exact(2).take(<$ty>::DOFS).map(|p| p[0]));
             let mut y = [0.0; NO];
             system.outputs_into(&x, &u, &w, &w_rate, &mut y);
             outputs.extend_from_slice(&y);
         }
-        let dofs: Vec<String> = state_names.iter().step_by(2).cloned().collect();
-        assert_series_close("derivative_into", &accelerations, &traj.accelerations, N / 2, &dofs);
-        let state_velocities: Vec<f64> = traj.states.chunks_exact(2).map(|p| p[1]).collect();
-        assert_series_close("derivative_into (rates)", &velocities, &state_velocities, N / 2, &dofs);
+        let nd = <$ty>::DOFS;
+        let dofs: Vec<String> = state_names.iter().take(2 * nd).step_by(2).cloned().collect();
+        assert_series_close("derivative_into", &accelerations, &traj.accelerations, nd, &dofs);
+        let state_velocities: Vec<f64> = traj
+            .states
+            .chunks_exact(N)
+            .flat_map(|x| x[..2 * nd].chunks_exact(2).map(|p| p[1]))
+            .collect();
+        assert_series_close("derivative_into (rates)", &velocities, &state_velocities, nd, &dofs);
         assert_series_close("outputs_into", &outputs, &traj.outputs, NO, &output_names);
 
         // The `StateSpace` implementation as `Simulation` runs it (its fixed-size steps where it has them).
@@ -257,7 +263,7 @@ macro_rules! check_generated {
             let what = format!("Simulation of the generated type, {integrator:?}");
             assert_series_close(&format!("{what}: states"), &t.states, &expected.states, N, &state_names);
             assert_series_close(&format!("{what}: outputs"), &t.outputs, &expected.outputs, NO, &output_names);
-            assert_series_close(&format!("{what}: accelerations"), &t.accelerations, &expected.accelerations, N / 2, &dofs);
+            assert_series_close(&format!("{what}: accelerations"), &t.accelerations, &expected.accelerations, nd, &dofs);
         }
     }};
     (@rates rates) => { true };
@@ -374,6 +380,31 @@ mod seat_on_floor {
     #[test]
     fn a_damper_to_the_floor_through_derive_agrees_with_the_runtime_path() {
         check_generated!(SeatDerived, &reference(), rates);
+    }
+}
+
+mod series_nodes {
+    use super::*;
+
+    qov::model!("tests/generated/series-nodes.qov");
+
+    #[test]
+    fn massless_nodes_of_every_kind_agree_with_the_runtime_path() {
+        let reference = Reference::new(
+            "series-nodes.qov",
+            SeriesNodes::SOURCE,
+            Controller::skyhook(800.0),
+        );
+        // Two states per DOF, then the nodes': mount (first-order), isd's velocity, tip's two, and
+        // none for the eliminated tyre patch.
+        assert_eq!(
+            reference.plant.model().state_names(),
+            [
+                "zs", "zs_dot", "zu", "zu_dot", "mount", "isd_dot", "tip", "tip_dot"
+            ]
+        );
+        assert_eq!(SeriesNodes::STATES, 8);
+        check_generated!(SeriesNodes, &reference, no_rates);
     }
 }
 

@@ -106,6 +106,10 @@ pub(crate) fn state_space_impl(names: &Names, sys: &SymbolicSystem) -> TokenStre
                 self.outputs_into(x, &u, &w, &w_rate, y);
             }
 
+            fn dof_count(&self) -> usize {
+                #ty::DOFS
+            }
+
             fn state_names(&self) -> ::std::vec::Vec<::std::string::String> {
                 #ty::STATE_NAMES.iter().map(|s| ::std::string::ToString::to_string(s)).collect()
             }

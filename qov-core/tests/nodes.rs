@@ -288,3 +288,18 @@ fn spring_in_series_with_an_inerter_matches_equations_written_by_hand() {
         -w * w * b * (z[1] - z[2])
     });
 }
+
+#[test]
+fn a_node_has_its_force_balance_among_the_equations() {
+    let sys = common::system(&common::model("bushing.qov", BUSHING));
+    let texts: Vec<&str> = sys.equations.iter().map(|e| e.text.as_str()).collect();
+    assert_eq!(
+        texts,
+        [
+            "ms*zs'' = -ks*(zs - zu) - kb*(zs - mount) - cb*(zs' - mount')",
+            "mu*zu'' = -ks*(zu - zs) - c*(zu' - mount') - kt*(zu - zr)",
+            "0 = -kb*(mount - zs) - cb*(mount' - zs') - c*(mount' - zu')",
+        ]
+    );
+    assert_eq!(sys.equations[2].dof, "mount");
+}

@@ -61,6 +61,9 @@ fn place_text(model: &Model, k: &Kinematics, order: Order, latex: bool) -> Strin
     if let Some(r) = k.road {
         parts.push((false, dof_symbol(&model.roads[r].name, order, latex)));
     }
+    if let Some(i) = k.node {
+        parts.push((false, dof_symbol(&model.nodes[i].name, order, latex)));
+    }
     let mut s = String::new();
     for (i, (neg, t)) in parts.iter().enumerate() {
         match (i, neg) {
@@ -95,12 +98,12 @@ fn relative(model: &Model, a: &Place, b: &Place, order: Order, latex: bool) -> S
     }
 }
 
-/// Newton's equation of every DOF: `m1*z1'' = -k1*(z1 - z4) - c1*(z1' - z4')`.
+/// Newton's equation of every DOF, `m1*z1'' = -k1*(z1 - z4) - c1*(z1' - z4')`, then the force balance
+/// of every node, `0 = -k1*(top - zs) - c*(top' - zu')`.
 pub fn newton_equations(model: &Model) -> Vec<NewtonEquation> {
-    let n = model.dof_count();
-    (0..n)
+    (0..model.coordinate_count())
         .map(|i| NewtonEquation {
-            dof: model.dofs[i].name.clone(),
+            dof: model.coordinate_name(i).to_string(),
             text: equation(model, i, false),
             latex: equation(model, i, true),
         })
@@ -108,9 +111,33 @@ pub fn newton_equations(model: &Model) -> Vec<NewtonEquation> {
 }
 
 fn equation(model: &Model, i: usize, latex: bool) -> String {
+    let nd = model.dof_count();
+    let lhs = if i >= nd {
+        // A node has no mass: the forces on it balance.
+        "0".to_string()
+    } else {
+        dof_lhs(model, i, latex)
+    };
+    let terms = forces(model, i, latex);
+    let mut rhs = String::new();
+    for (k, (neg, t)) in terms.iter().enumerate() {
+        match (k, neg) {
+            (0, true) => rhs.push_str(&format!("-{t}")),
+            (0, false) => rhs.push_str(t),
+            (_, true) => rhs.push_str(&format!(" - {t}")),
+            (_, false) => rhs.push_str(&format!(" + {t}")),
+        }
+    }
+    if rhs.is_empty() {
+        rhs.push('0');
+    }
+    format!("{lhs} = {rhs}")
+}
+
+fn dof_lhs(model: &Model, i: usize, latex: bool) -> String {
     let dof = &model.dofs[i];
     let inertia = &model.parameters[dof.inertia].name;
-    let lhs = if latex {
+    if latex {
         format!(
             "{} {}",
             latex_symbol(inertia),
@@ -121,14 +148,19 @@ fn equation(model: &Model, i: usize, latex: bool) -> String {
             "{inertia}*{}",
             dof_symbol(&dof.name, Order::Acceleration, false)
         )
-    };
+    }
+}
+
+/// Every element's and actuator's force on coordinate `i`, each with whether it is subtracted.
+fn forces(model: &Model, i: usize, latex: bool) -> Vec<(bool, String)> {
+    let nd = model.dof_count();
     let mut terms: Vec<(bool, String)> = Vec::new();
     for e in &model.elements {
         let d = e
             .from
             .kinematics
-            .coefficient(i)
-            .sub(&e.to.kinematics.coefficient(i));
+            .coordinate(i, nd)
+            .sub(&e.to.kinematics.coordinate(i, nd));
         if d.is_zero() {
             continue;
         }
@@ -181,8 +213,8 @@ fn equation(model: &Model, i: usize, latex: bool) -> String {
         let g = act
             .lower
             .kinematics
-            .coefficient(i)
-            .sub(&act.upper.kinematics.coefficient(i));
+            .coordinate(i, nd)
+            .sub(&act.upper.kinematics.coordinate(i, nd));
         if g.is_zero() {
             continue;
         }
@@ -202,17 +234,5 @@ fn equation(model: &Model, i: usize, latex: bool) -> String {
         };
         terms.push((negative, t));
     }
-    let mut rhs = String::new();
-    for (k, (neg, t)) in terms.iter().enumerate() {
-        match (k, neg) {
-            (0, true) => rhs.push_str(&format!("-{t}")),
-            (0, false) => rhs.push_str(t),
-            (_, true) => rhs.push_str(&format!(" - {t}")),
-            (_, false) => rhs.push_str(&format!(" + {t}")),
-        }
-    }
-    if rhs.is_empty() {
-        rhs.push('0');
-    }
-    format!("{lhs} = {rhs}")
+    terms
 }

@@ -117,6 +117,9 @@ pub struct SymbolicSystem {
     pub name: String,
     /// State names (z1, z1_dot, ...).
     pub states: Vec<String>,
+    /// The number of DOFs: their displacements and velocities are the first `2 * dofs` states, the
+    /// massless nodes' states follow.
+    pub dofs: usize,
     /// Control (actuator force) input names.
     pub controls: Vec<String>,
     /// Road (displacement) input names.
@@ -252,6 +255,7 @@ fn exact(model: &Model) -> Result<SymbolicSystem, AssembleError> {
     Ok(SymbolicSystem {
         name: model.name.clone(),
         states: model.state_names(),
+        dofs: model.dof_count(),
         controls: model.actuators.iter().map(|a| a.name.clone()).collect(),
         roads: model.roads.iter().map(|r| r.name.clone()).collect(),
         outputs: model.outputs.iter().map(|o| o.name.clone()).collect(),

@@ -2,7 +2,7 @@
 
 use crate::assembly::{SymMatrix, SymbolicSystem};
 use crate::model::ir::ElementKind;
-use crate::model::{Kinematics, Model, Place};
+use crate::model::{Kinematics, Model, Place, StateKind};
 use crate::symbolic::{Notation, Poly, SymExpr};
 use std::fmt::Write as _;
 
@@ -67,6 +67,9 @@ impl Symbols<'_> {
         if let Some(r) = k.road {
             parts.push((false, (self.signal)(&model.roads[r].name, dots)));
         }
+        if let Some(i) = k.node {
+            parts.push((false, (self.signal)(&model.nodes[i].name, dots)));
+        }
         signed_sum(&parts).unwrap_or_else(|| "0".into())
     }
 
@@ -88,19 +91,23 @@ impl Symbols<'_> {
     /// Newton's second law of DOF `i`: its mass times its acceleration, then every element's and
     /// actuator's force on it.
     fn equation(&self, model: &Model, i: usize) -> String {
-        let dof = &model.dofs[i];
-        let lhs = format!(
-            "{} {}",
-            (self.name)(&model.parameters[dof.inertia].name),
-            (self.signal)(&dof.name, 2)
-        );
+        let nd = model.dof_count();
+        // A node has no mass: the forces on it balance.
+        let lhs = match model.dofs.get(i) {
+            Some(dof) => format!(
+                "{} {}",
+                (self.name)(&model.parameters[dof.inertia].name),
+                (self.signal)(&dof.name, 2)
+            ),
+            None => "0".to_string(),
+        };
         let mut terms: Vec<(bool, String)> = Vec::new();
         for e in &model.elements {
             let d = e
                 .from
                 .kinematics
-                .coefficient(i)
-                .sub(&e.to.kinematics.coefficient(i));
+                .coordinate(i, nd)
+                .sub(&e.to.kinematics.coordinate(i, nd));
             if d.is_zero() {
                 continue;
             }
@@ -144,8 +151,8 @@ impl Symbols<'_> {
             let g = act
                 .lower
                 .kinematics
-                .coefficient(i)
-                .sub(&act.upper.kinematics.coefficient(i));
+                .coordinate(i, nd)
+                .sub(&act.upper.kinematics.coordinate(i, nd));
             if g.is_zero() {
                 continue;
             }
@@ -188,7 +195,7 @@ fn equations(model: &Model) -> Vec<String> {
         name: &latex_name,
         signal: &latex_signal,
     };
-    (0..model.dof_count())
+    (0..model.coordinate_count())
         .map(|i| symbols.equation(model, i))
         .collect()
 }
@@ -256,9 +263,12 @@ pub fn latex(model: &Model, system: &SymbolicSystem, source: &str) -> String {
     let _ = writeln!(out, "\\end{{align}}");
 
     let states: Vec<String> = model
-        .dofs
-        .iter()
-        .flat_map(|d| [latex_signal(&d.name, 0), latex_signal(&d.name, 1)])
+        .state_layout()
+        .into_iter()
+        .map(|s| match s {
+            StateKind::Displacement(c) => latex_signal(model.coordinate_name(c), 0),
+            StateKind::Velocity(c) => latex_signal(model.coordinate_name(c), 1),
+        })
         .collect();
     let controls: Vec<String> = model
         .actuators

@@ -332,6 +332,21 @@ pub(crate) fn script_header(e: &Export<'_>, dense: &Dense, tool: &[&str]) -> Vec
             format!("{} of {body}", rate_name(dof.kind)),
         ]);
     }
+    // The nodes' states follow the DOFs'.
+    let descriptions = model.state_descriptions();
+    let layout = model.state_layout();
+    for i in 2 * model.dof_count()..dense.states.len() {
+        let unit = match layout[i] {
+            crate::model::StateKind::Velocity(_) => "m/s",
+            crate::model::StateKind::Displacement(_) => "m",
+        };
+        rows.push(vec![
+            format!("  x{}", i + 1),
+            dense.states[i].clone(),
+            unit.into(),
+            descriptions[i].clone(),
+        ]);
+    }
     lines.extend(columns(&rows));
     lines.push("Inputs (the columns of B and D):".into());
     let mut rows = Vec::new();

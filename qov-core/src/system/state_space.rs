@@ -54,6 +54,11 @@ pub trait StateSpace {
     fn outputs(&self, x: &Self::State, input: &Input<'_>, y: &mut Self::Output);
     /// State names (z1, z1_dot, ...).
     fn state_names(&self) -> Vec<String>;
+    /// The number of DOFs: the first two states of each are its displacement and velocity, and any
+    /// states after them are massless nodes'.
+    fn dof_count(&self) -> usize {
+        self.state_names().len() / 2
+    }
     /// Control input names.
     fn control_names(&self) -> Vec<String>;
     /// Road input names.
@@ -103,6 +108,7 @@ pub struct RuntimeModel {
     du: Vec<SparseRow>,
     dw: Vec<SparseRow>,
     dw_rate: Vec<SparseRow>,
+    dofs: usize,
 }
 
 impl RuntimeModel {
@@ -118,6 +124,7 @@ impl RuntimeModel {
             du: sparse_rows(&numeric.du, &system.du),
             dw: sparse_rows(&numeric.dw, &system.dw),
             dw_rate: sparse_rows(&numeric.dw_rate, &system.dw_rate),
+            dofs: system.dofs,
             numeric,
         }
     }
@@ -155,6 +162,10 @@ impl StateSpace for RuntimeModel {
                 + dot(&self.dw[i], input.roads)
                 + dot(&self.dw_rate[i], input.road_rates);
         }
+    }
+
+    fn dof_count(&self) -> usize {
+        self.dofs
     }
 
     fn state_names(&self) -> Vec<String> {

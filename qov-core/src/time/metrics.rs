@@ -315,8 +315,7 @@ pub fn comfort_dof(model: &Model) -> Option<usize> {
 pub fn compute(ctx: &Context<'_>, trajectory: &Trajectory) -> Metrics {
     let model = ctx.model;
     let times = &trajectory.times;
-    let ns = trajectory.state_names.len();
-    let nd = ns / 2;
+    let nd = model.dof_count();
     let gains = static_gains(ctx.numeric);
     let dof_series = |j: usize| -> Vec<f64> { trajectory.state(2 * j).collect() };
     let acc_series = |j: usize| -> Vec<f64> { trajectory.acceleration(j).collect() };

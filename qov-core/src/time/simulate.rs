@@ -630,7 +630,11 @@ impl Trajectory {
 
     /// The acceleration series of DOF `j`.
     pub fn acceleration(&self, j: usize) -> impl Iterator<Item = f64> + '_ {
-        Self::column(&self.accelerations, self.state_names.len() / 2, j)
+        let width = match self.times.len() {
+            0 => 1,
+            n => self.accelerations.len() / n,
+        };
+        Self::column(&self.accelerations, width, j)
     }
 
     /// The series of actuator `j`'s force.
@@ -697,7 +701,10 @@ impl<M: StateSpace> Recorder<M> {
             model.control_names().len(),
             model.output_names().len(),
         );
-        (steps / every.max(1) + 2, 1 + 2 * nr + ns + ns / 2 + nc + no)
+        (
+            steps / every.max(1) + 2,
+            1 + 2 * nr + ns + model.dof_count() + nc + no,
+        )
     }
 
     /// Checks that a recorder of `steps` steps keeping every `every`-th fits in
@@ -749,7 +756,7 @@ impl<M: StateSpace> Recorder<M> {
                 roads: emptied(storage.roads, samples * nr),
                 road_rates: emptied(storage.road_rates, samples * nr),
                 states: emptied(storage.states, samples * ns),
-                accelerations: emptied(storage.accelerations, samples * ns / 2),
+                accelerations: emptied(storage.accelerations, samples * model.dof_count()),
                 controls: emptied(storage.controls, samples * nc),
                 outputs: emptied(storage.outputs, samples * no),
                 state_names,
@@ -765,6 +772,7 @@ impl<M: StateSpace> Recorder<M> {
             t.road_names.len(),
             t.control_names.len(),
         );
+        let dofs = model.dof_count();
         for i in self.derived..t.times.len() {
             self.state
                 .as_mut()
@@ -778,8 +786,13 @@ impl<M: StateSpace> Recorder<M> {
             model.outputs(&self.state, &input, &mut self.output);
             // Every second entry of the derivative: pairs, a length the extend knows (no check per
             // value, as a skip and a step_by had).
-            t.accelerations
-                .extend(self.derivative.as_ref().chunks_exact(2).map(|pair| pair[1]));
+            t.accelerations.extend(
+                self.derivative
+                    .as_ref()
+                    .chunks_exact(2)
+                    .take(dofs)
+                    .map(|pair| pair[1]),
+            );
             t.outputs.extend_from_slice(self.output.as_ref());
         }
         self.derived = t.times.len();
