@@ -672,3 +672,166 @@ fn powers_of_powers_past_the_limit() {
         "powers too high: the expression reaches a power beyond 1024",
     );
 }
+
+#[test]
+fn unknown_node_with_a_suggestion() {
+    // `top` is declared; `topp` is not.
+    let d = expect(
+        &with_base(
+            "param kb = 150000 N/m\nnode top\nspring kb body -- topp\ndamper cn = c top -- wheel\n",
+        ),
+        1,
+        14,
+        19,
+        "unknown place `topp`",
+    );
+    assert!(hint(&d).contains("did you mean `top`?"), "{}", d.render());
+}
+
+#[test]
+fn node_on_one_spring_is_fixed_by_nothing() {
+    let d = expect(
+        &with_base("param kb = 150000 N/m\nnode top\nspring kb body -- top\n"),
+        1,
+        13,
+        6,
+        "node `top` is held by one element only (`kb`): nothing fixes it",
+    );
+    assert!(
+        hint(&d).contains("connect a second element"),
+        "{}",
+        d.render()
+    );
+}
+
+#[test]
+fn node_with_one_damper_is_fixed_by_nothing() {
+    expect(
+        &with_base("node top\ndamper cn = c top -- wheel\n"),
+        1,
+        12,
+        6,
+        "node `top` is held by one element only (`cn`)",
+    );
+}
+
+#[test]
+fn node_connected_to_nothing() {
+    let d = expect(
+        &with_base("node top \"unused\"\n"),
+        1,
+        12,
+        6,
+        "node `top` is connected to nothing",
+    );
+    assert!(hint(&d).contains("or remove it"), "{}", d.render());
+}
+
+#[test]
+fn node_between_dampers_only_is_free_to_drift() {
+    let d = expect(
+        &with_base("node top\ndamper c1 = c body -- top\ndamper c2 = c top -- wheel\n"),
+        1,
+        12,
+        6,
+        "node `top` is joined only by dampers: nothing fixes its position",
+    );
+    assert!(hint(&d).contains("c1*c2/(c1 + c2)"), "{}", d.render());
+}
+
+#[test]
+fn node_between_inerters_only_has_nothing_to_fix_its_velocity() {
+    let d = expect(
+        &with_base(
+            "param b = 100 kg\nnode top\ninerter b1 = b body -- top\ninerter b2 = b top -- wheel\n",
+        ),
+        1,
+        13,
+        6,
+        "node `top` is joined only by inerters",
+    );
+    assert!(hint(&d).contains("b1*b2/(b1 + b2)"), "{}", d.render());
+}
+
+#[test]
+fn a_mass_declaration_on_a_node_is_an_error() {
+    let d = expect(
+        &with_base("node top mass = m\n"),
+        1,
+        12,
+        10,
+        "a node takes no `mass`",
+    );
+    assert!(
+        hint(&d).contains("mass top dof = z mass = m"),
+        "{}",
+        d.render()
+    );
+}
+
+#[test]
+fn maxwell_element_alone_leaves_the_body_free_to_drift() {
+    // A mass on a spring in series with a damper to the road, and nothing else: it creeps under any
+    // steady force.
+    let text = "\
+param m = 100 kg
+param k = 20000 N/m
+param c = 1500 N*s/m
+mass body dof = zs mass = m
+node joint
+road zr
+spring k body -- joint
+damper c joint -- zr
+";
+    let d = expect(text, 2, 4, 6, "body `body` (DOF `zs`) has no spring path");
+    assert!(
+        hint(&d).contains("nor a node reached through one"),
+        "{}",
+        d.render()
+    );
+    assert!(
+        d.render().contains("node `joint` has no spring path"),
+        "{}",
+        d.render()
+    );
+}
+
+#[test]
+fn actuator_on_a_node_is_an_error() {
+    expect(
+        &with_base(
+            "param kb = 150000 N/m\nnode top\nspring kb body -- top\ndamper cn = c top -- wheel\nactuator f top -- wheel\n",
+        ),
+        1,
+        16,
+        12,
+        "actuator `f` ends on node `top`",
+    );
+}
+
+#[test]
+fn output_of_a_node_motion_is_an_error() {
+    let d = expect(
+        &with_base(
+            "param kb = 150000 N/m\nnode top\nspring kb body -- top\ndamper cn = c top -- wheel\noutput travel = deflection(body, top)\n",
+        ),
+        1,
+        16,
+        34,
+        "output `travel` measures the motion of node `top`",
+    );
+    assert!(hint(&d).contains("force(NAME)"), "{}", d.render());
+}
+
+#[test]
+fn node_name_clashing_with_a_generated_name() {
+    expect(
+        &with_base(
+            "param kb = 150000 N/m\nnode zs_dot\nspring kb body -- zs_dot\ndamper cn = c zs_dot -- wheel\n",
+        ),
+        1,
+        13,
+        6,
+        "the name `zs_dot` is already the velocity state of DOF `zs`",
+    );
+}
