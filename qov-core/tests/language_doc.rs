@@ -177,3 +177,46 @@ fn the_coefficient_expression_example_loads_and_writes_its_expressions_out() {
     assert!(close(stiffness[(0, 0)], 18000.0), "{stiffness}");
     assert!(close(stiffness[(1, 1)], 18000.0 + 180000.0), "{stiffness}");
 }
+
+/// Every ```qov block of the section "## Elements in series: nodes".
+fn node_examples() -> Vec<&'static str> {
+    let start = DOC
+        .find("## Elements in series: nodes")
+        .expect("the doc has a section on nodes");
+    let section = &DOC[start..];
+    let section = &section[..section[3..].find("\n## ").map_or(section.len(), |e| e + 3)];
+    section
+        .split("```qov\n")
+        .skip(1)
+        .map(|b| &b[..b.find("```").expect("the block is closed")])
+        .collect()
+}
+
+#[test]
+fn every_series_layout_in_the_section_on_nodes_loads_with_the_states_it_states() {
+    let examples = node_examples();
+    assert_eq!(examples.len(), 5, "one block per layout");
+    let states: Vec<Vec<String>> = examples
+        .iter()
+        .map(|text| {
+            let model =
+                qov_core::load("nodes.qov", text).unwrap_or_else(|d| panic!("{}", d.render()));
+            let sys = assemble(&model).expect("the example assembles");
+            assert_eq!(sys.states, model.state_names());
+            sys.states
+        })
+        .collect();
+    let tail = |i: usize| states[i][4.min(states[i].len())..].to_vec();
+    assert_eq!(tail(0), ["isd_dot"]);
+    assert_eq!(tail(1), ["tip", "tip_dot"]);
+    assert_eq!(states[2], ["z", "z_dot", "joint"]);
+    assert_eq!(tail(3), ["mount"]);
+    assert_eq!(states[4], ["zs", "zs_dot", "zu", "zu_dot"]);
+    // The series tyre is one spring of kt1*kt2/(kt1 + kt2).
+    let model = qov_core::load("tyre.qov", examples[4]).unwrap();
+    let sys = assemble(&model).unwrap();
+    assert_eq!(
+        sys.a.get(3, 2).to_text(),
+        "-(ks*kt1 + ks*kt2 + kt1*kt2)/(kt1*mu + kt2*mu)"
+    );
+}
