@@ -630,7 +630,11 @@ impl Trajectory {
 
     /// The acceleration series of DOF `j`.
     pub fn acceleration(&self, j: usize) -> impl Iterator<Item = f64> + '_ {
-        Self::column(&self.accelerations, self.state_names.len() / 2, j)
+        let width = match self.times.len() {
+            0 => 1,
+            n => self.accelerations.len() / n,
+        };
+        Self::column(&self.accelerations, width, j)
     }
 
     /// The series of actuator `j`'s force.
@@ -661,7 +665,8 @@ impl Trajectory {
             self.control_names.len(),
             self.output_names.len(),
         );
-        let nd = ns / 2;
+        // The DOFs' accelerations: as many per sample as the model has DOFs (node states have none).
+        let nd = self.accelerations.len() / self.times.len().max(1);
         Row {
             index: i,
             time: self.times[i],
@@ -753,7 +758,7 @@ impl<M: StateSpace> Derive<M> {
     /// Buffers for `model`'s accelerations (when `accelerations`) and outputs (when `outputs`).
     pub(crate) fn new(model: &M, accelerations: bool, outputs: bool) -> Self {
         let derivative = accelerations.then(|| model.zero_state());
-        let n = derivative.as_ref().map_or(0, |d| d.as_ref().len() / 2);
+        let n = if accelerations { model.dof_count() } else { 0 };
         Derive {
             derivative,
             output: outputs.then(|| model.zero_output()),
@@ -842,7 +847,10 @@ impl<M: StateSpace> Recorder<M> {
             model.control_names().len(),
             model.output_names().len(),
         );
-        (steps / every.max(1) + 2, 1 + 2 * nr + ns + ns / 2 + nc + no)
+        (
+            steps / every.max(1) + 2,
+            1 + 2 * nr + ns + model.dof_count() + nc + no,
+        )
     }
 
     /// Checks that a recorder of `steps` steps keeping every `every`-th fits in
@@ -894,7 +902,7 @@ impl<M: StateSpace> Recorder<M> {
                 roads: emptied(storage.roads, samples * nr),
                 road_rates: emptied(storage.road_rates, samples * nr),
                 states: emptied(storage.states, samples * ns),
-                accelerations: emptied(storage.accelerations, samples * ns / 2),
+                accelerations: emptied(storage.accelerations, samples * model.dof_count()),
                 controls: emptied(storage.controls, samples * nc),
                 outputs: emptied(storage.outputs, samples * no),
                 state_names,
@@ -910,6 +918,7 @@ impl<M: StateSpace> Recorder<M> {
             t.road_names.len(),
             t.control_names.len(),
         );
+        let dofs = model.dof_count();
         for i in self.derived..t.times.len() {
             self.state
                 .as_mut()
@@ -923,8 +932,13 @@ impl<M: StateSpace> Recorder<M> {
             model.outputs(&self.state, &input, &mut self.output);
             // Every second entry of the derivative: pairs, a length the extend knows (no check per
             // value, as a skip and a step_by had).
-            t.accelerations
-                .extend(self.derivative.as_ref().chunks_exact(2).map(|pair| pair[1]));
+            t.accelerations.extend(
+                self.derivative
+                    .as_ref()
+                    .chunks_exact(2)
+                    .take(dofs)
+                    .map(|pair| pair[1]),
+            );
             t.outputs.extend_from_slice(self.output.as_ref());
         }
         self.derived = t.times.len();
