@@ -147,3 +147,63 @@ fn wrong_variants_and_options_name_the_fix() {
     let e = fails(&["compare", "quarter-2dof", "--duration", "0.2"]);
     assert!(e.contains("0.2"), "{e}");
 }
+
+#[test]
+fn out_writes_a_report_folder_of_the_same_numbers_and_refuses_a_foreign_one() {
+    let dir = std::env::temp_dir().join(format!("qov-compare-out-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    let out = dir.join("cmp");
+    let out_arg = out.to_str().unwrap();
+    let mut args = vec!["compare"];
+    args.extend(VARIANTS);
+    args.extend(["--points", "40", "--duration", "2"]);
+    let csv = ok(&[&args[..], &["--format", "csv", "--out", out_arg]].concat());
+    // stdout is the CSV alone; the folder holds the overlaid figures, the tables and the page.
+    assert!(csv.starts_with("section,quantity,unit,"), "{csv}");
+    for name in [
+        "index.html",
+        "modes.csv",
+        "time_domain.csv",
+        "transmissibility.csv",
+        "random_road.csv",
+        "time_zsp.svg",
+        "time_zsp.png",
+        "transmissibility_zsp.svg",
+        "transmissibility_zsp.png",
+        "transmissibility_zsp.csv",
+    ] {
+        assert!(out.join(name).is_file(), "no {name} in {}", out.display());
+    }
+    let page = std::fs::read_to_string(out.join("index.html")).unwrap();
+    assert!(page.contains("quarter-2dof ksp=30000"), "{page}");
+    assert!(page.contains("href=\"transmissibility.csv\""), "{page}");
+    // The page's modes table is the CSV's modes rows, cell for cell (4 significant digits).
+    let table = std::fs::read_to_string(out.join("modes.csv")).unwrap();
+    let stdout_modes: Vec<&str> = csv.lines().filter(|l| l.starts_with("modes,")).collect();
+    let table_rows: Vec<&str> = table.lines().skip(1).collect();
+    assert_eq!(table_rows.len(), stdout_modes.len(), "{table}");
+    for (t, s) in table_rows.iter().zip(&stdout_modes) {
+        let t: Vec<&str> = t.split(',').collect();
+        let s: Vec<&str> = s.split(',').collect();
+        assert_eq!(t[0], s[1]);
+        for (shown, exact) in t[2..].iter().zip(&s[3..]) {
+            let (shown, exact): (f64, f64) = (shown.parse().unwrap(), exact.parse().unwrap());
+            assert!(
+                (shown - exact).abs() <= 5e-4 * exact.abs(),
+                "{t:?} vs {s:?}"
+            );
+        }
+    }
+    // A second run replaces the folder qov wrote; a folder of the user's is refused and kept.
+    ok(&[&args[..], &["--out", out_arg]].concat());
+    let theirs = dir.join("theirs");
+    std::fs::create_dir_all(&theirs).unwrap();
+    std::fs::write(theirs.join("notes.txt"), "mine").unwrap();
+    let e = fails(&[&args[..], &["--out", theirs.to_str().unwrap()]].concat());
+    assert!(e.contains("--force"), "{e}");
+    assert_eq!(
+        std::fs::read_to_string(theirs.join("notes.txt")).unwrap(),
+        "mine"
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}

@@ -1,8 +1,10 @@
 //! `qov compare MODEL MODEL ...`: variants of models side by side — modes, the bump metrics, the
 //! transmissibility peaks and the random-road RMS of the outputs they share — as a text table, JSON or
-//! CSV. The library computes the comparison ([`qov::core::study::compare`]); this module renders it.
+//! CSV, and with `--out DIR` as a report folder of overlaid figures. The library computes the
+//! comparison ([`qov::core::study::compare`]); this module renders it.
 
 use super::error::CliError;
+use super::report::{ReportFolder, progress_bar};
 use super::table::{Align, TextTable};
 use qov::core::freq::frequency::{Spacing, grid};
 use qov::core::study::compare::{self, CompareOptions, Comparison, Row, Variant, cell};
@@ -10,6 +12,7 @@ use qov::core::time::controller_spec::ControllerSpec;
 use qov::core::time::road_spec::RoadSpec;
 use serde_json::{Value, json};
 use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
 
 /// How `compare` prints.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
@@ -54,6 +57,12 @@ pub struct CompareArgs {
     /// Output format.
     #[arg(long, value_enum, default_value_t = Format::Text)]
     pub format: Format,
+    /// Also write the comparison as a report folder: the overlaid figures (SVG, PNG and their CSV),
+    /// the tables as CSV and one `index.html`, written whole or not at all, as `qov report` does.
+    #[arg(long, value_name = "DIR")]
+    pub out: Option<std::path::PathBuf>,
+    #[command(flatten)]
+    pub force: crate::cli::args::ForceArg,
 }
 
 fn invalid(e: impl std::fmt::Display) -> CliError {
@@ -106,16 +115,60 @@ fn specs(words: &[String]) -> Result<Vec<String>, CliError> {
 /// Runs `qov compare`.
 pub fn run(args: CompareArgs) -> Result<String, CliError> {
     let options = options(&args)?;
-    let variants = specs(&args.variants)?
+    let specs = specs(&args.variants)?;
+    // An unwritable folder, or one qov did not write, fails before the runs.
+    let folder = match &args.out {
+        Some(out) => Some(ReportFolder::open(
+            out,
+            "`qov compare --out` writes a folder (figures, tables, index.html)",
+            &args.force,
+            inputs(&specs, &args.road).iter().map(PathBuf::as_path),
+        )?),
+        None => None,
+    };
+    let variants = specs
         .iter()
         .map(|spec| Variant::<qov::models::Builtins>::parse(spec))
         .collect::<Result<Vec<_>, _>>()?;
     let comparison = compare::compare(&variants, &options)?;
-    Ok(match args.format {
+    let printed = match args.format {
         Format::Text => text(&comparison),
         Format::Json => serde_json::to_string_pretty(&to_json(&comparison))?,
         Format::Csv => csv(&comparison),
+    };
+    let Some(folder) = folder else {
+        return Ok(printed);
+    };
+    let command = format!("qov compare {}", args.variants.join(" "));
+    let wrote = folder.write(&comparison.study(), command, &progress_bar(1))?;
+    let wrote = wrote.lines().last().unwrap_or_default().to_string();
+    Ok(match args.format {
+        Format::Text => format!("{printed}\n{wrote}"),
+        // JSON and CSV stay parseable on stdout; where the folder went goes to stderr.
+        Format::Json | Format::Csv => {
+            eprintln!("{wrote}");
+            printed
+        }
     })
+}
+
+/// The files a comparison reads (each variant's model and parameter file, a road profile), which its
+/// `--out` folder may not replace: every reading of each spec, since a name that is not a file is no
+/// harm here.
+fn inputs(specs: &[String], road: &str) -> Vec<PathBuf> {
+    let mut out = Vec::new();
+    for spec in specs {
+        out.push(PathBuf::from(spec));
+        if let Some((model, _)) = spec.split_once(":--set") {
+            out.push(PathBuf::from(model.trim()));
+        }
+        if let Some((model, file)) = spec.rsplit_once(':') {
+            out.push(PathBuf::from(model));
+            out.push(PathBuf::from(file));
+        }
+    }
+    out.extend(crate::cli::args::road_file(road).map(Path::to_path_buf));
+    out
 }
 
 /// The readable tables.

@@ -644,6 +644,25 @@ impl Comparison {
         }
         blocks.push(Block::Heading(format!("Random road: {}", self.spectrum)));
         blocks.push(table("random_road", "random road"));
+        // Each section's heading, for the summary lines that come from it.
+        let heading_of = |section: &str| {
+            let title = match section {
+                "modes" => "Modes",
+                "bump" => "Time domain",
+                "transmissibility" => "Transmissibility",
+                _ => "Random road",
+            };
+            blocks
+                .iter()
+                .position(|b| matches!(b, Block::Heading(t) if t.starts_with(title)))
+        };
+        let summarised: Vec<&Row> = self
+            .rows
+            .iter()
+            .filter(|r| r.section != "modes" || r.quantity.starts_with("mode 1 "))
+            .take(12)
+            .collect();
+        let summary_sections = summarised.iter().map(|r| heading_of(r.section)).collect();
         Study {
             model: labels.join(" vs "),
             intro: format!(
@@ -651,12 +670,8 @@ impl Comparison {
                 labels.len(),
                 labels.join(", ")
             ),
-            blocks,
-            summary: self
-                .rows
+            summary: summarised
                 .iter()
-                .filter(|r| r.section != "modes" || r.quantity.starts_with("mode 1 "))
-                .take(12)
                 .map(|r| {
                     let values: Vec<String> = r
                         .values
@@ -667,7 +682,8 @@ impl Comparison {
                     (format!("{} [{}]", r.quantity, r.unit), values.join(" | "))
                 })
                 .collect(),
-            summary_sections: Vec::new(),
+            summary_sections,
+            blocks,
             parameters: Vec::new(),
             controller: self.controller.clone(),
         }

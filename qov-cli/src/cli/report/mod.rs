@@ -42,12 +42,12 @@ fn invalid(e: impl std::fmt::Display) -> CliError {
     CliError::Invalid(e.to_string())
 }
 
-/// A progress bar on a terminal, else a hidden one.
-fn progress_bar() -> indicatif::ProgressBar {
+/// A progress bar of `steps` steps on a terminal, else a hidden one.
+pub(crate) fn progress_bar(steps: u64) -> indicatif::ProgressBar {
     if !std::io::stderr().is_terminal() {
         return indicatif::ProgressBar::hidden();
     }
-    let b = indicatif::ProgressBar::new(STEPS);
+    let b = indicatif::ProgressBar::new(steps);
     if let Ok(style) = indicatif::ProgressStyle::with_template("{bar:30} {pos}/{len} {msg}") {
         b.set_style(style);
     }
@@ -166,7 +166,7 @@ fn made_at() -> Result<String, CliError> {
 }
 
 /// The page's header from the study.
-fn header(study: &Study, title: &str, model_arg: &str, date: String) -> Header {
+fn header(study: &Study, title: &str, command: String, date: String) -> Header {
     Header {
         title: title.to_string(),
         model: study.model.clone(),
@@ -184,7 +184,7 @@ fn header(study: &Study, title: &str, model_arg: &str, date: String) -> Header {
             .collect(),
         version: env!("CARGO_PKG_VERSION").to_string(),
         date,
-        command: format!("qov report {model_arg}"),
+        command,
     }
 }
 
@@ -200,20 +200,83 @@ fn summary_lines(study: &Study) -> Vec<SummaryLine> {
         .collect()
 }
 
+/// A report folder being made: staged beside its target, and the time and date it was started.
+pub(crate) struct ReportFolder {
+    staged: Staged,
+    made: String,
+    start: std::time::Instant,
+}
+
+impl ReportFolder {
+    /// Stages the folder `out` (`what` says what goes in it, for the refusal of `-`); an unwritable
+    /// folder or one qov did not write (without `force`) fails here, before any work. `inputs` are
+    /// the files the command reads, which the folder may not replace.
+    pub(crate) fn open<'a>(
+        out: &Path,
+        what: &str,
+        force: &crate::cli::args::ForceArg,
+        inputs: impl IntoIterator<Item = &'a Path>,
+    ) -> Result<Self, CliError> {
+        let start = std::time::Instant::now();
+        crate::cli::args::refuse_stdout(out, what, None)?;
+        let made = made_at()?;
+        let staged = Staged::new(out, &force.policy(inputs)).map_err(invalid)?;
+        Ok(ReportFolder {
+            staged,
+            made,
+            start,
+        })
+    }
+
+    /// Writes `study` (figures as SVG, PNG and CSV, tables as CSV, one `index.html`) and swaps the
+    /// folder in; returns the summary to print. `command` is the command line the page shows.
+    pub(crate) fn write(
+        self,
+        study: &Study,
+        command: String,
+        bar: &indicatif::ProgressBar,
+    ) -> Result<String, CliError> {
+        let mut r = Report {
+            staged: &self.staged,
+            page: Page::default(),
+        };
+        for block in &study.blocks {
+            r.block(block)?;
+        }
+        bar.set_message("index.html");
+        bar.inc(1);
+        let title = format!("qov report: {}", study.model);
+        self.staged
+            .write(
+                "index.html",
+                r.page.finish(
+                    &header(study, &title, command, self.made),
+                    &summary_lines(study),
+                ),
+            )
+            .map_err(invalid)?;
+        bar.finish_and_clear();
+        let target = self.staged.commit().map_err(invalid)?;
+        Ok(summary(
+            &title,
+            study,
+            &target,
+            self.start.elapsed().as_secs_f64(),
+        ))
+    }
+}
+
 /// Runs `qov report`.
 pub fn run(args: ReportArgs) -> Result<String, CliError> {
-    let start = std::time::Instant::now();
-    crate::cli::args::refuse_stdout(
-        &args.out,
-        "`qov report` writes a folder (figures, tables, index.html)",
-        None,
-    )?;
-    let made = made_at()?;
     let loaded = load::load(&args.model)?;
     // An unwritable output folder fails here, before any work.
-    let policy = args.force.policy([Path::new(&args.model)]);
-    let staged = Staged::new(&args.out, &policy).map_err(invalid)?;
-    let bar = progress_bar();
+    let folder = ReportFolder::open(
+        &args.out,
+        "`qov report` writes a folder (figures, tables, index.html)",
+        &args.force,
+        [Path::new(&args.model)],
+    )?;
+    let bar = progress_bar(STEPS);
     let options = StudyOptions {
         comparison: &qov::models::PAPER_REDUCTIONS,
     };
@@ -221,31 +284,5 @@ pub fn run(args: ReportArgs) -> Result<String, CliError> {
         bar.set_message(step.to_string());
         bar.inc(1);
     })?;
-    let mut r = Report {
-        staged: &staged,
-        page: Page::default(),
-    };
-    for block in &study.blocks {
-        r.block(block)?;
-    }
-    bar.set_message("index.html");
-    bar.inc(1);
-    let title = format!("qov report: {}", study.model);
-    staged
-        .write(
-            "index.html",
-            r.page.finish(
-                &header(&study, &title, &args.model, made),
-                &summary_lines(&study),
-            ),
-        )
-        .map_err(invalid)?;
-    bar.finish_and_clear();
-    let target = staged.commit().map_err(invalid)?;
-    Ok(summary(
-        &title,
-        &study,
-        &target,
-        start.elapsed().as_secs_f64(),
-    ))
+    folder.write(&study, format!("qov report {}", args.model), &bar)
 }
