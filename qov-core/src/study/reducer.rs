@@ -75,7 +75,7 @@ impl Settling {
     /// Overshoot and settling time after `samples` samples `dt` apart, the last at `end`; neither for
     /// a run that ended before the bump or step started.
     fn finish(&self, samples: usize, dt: f64, end: f64) -> (Option<f64>, Option<f64>) {
-        if !(end > self.start) {
+        if end.partial_cmp(&self.start) != Some(std::cmp::Ordering::Greater) {
             return (None, None);
         }
         let (overshoot, last) = if self.length {

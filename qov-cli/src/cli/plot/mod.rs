@@ -279,8 +279,11 @@ impl PlotFile {
 mod tests {
     use super::*;
 
+    /// The named rectangles of a picture's `qov:layout` text.
+    type Rects = Vec<(String, [f64; 4])>;
+
     /// The decoded RGB pixels, width, height and the `qov:layout` rectangles of a PNG qov drew.
-    fn decode(bytes: &[u8]) -> (Vec<u8>, u32, u32, Vec<(String, [f64; 4])>) {
+    fn decode(bytes: &[u8]) -> (Vec<u8>, u32, u32, Rects) {
         let mut reader = png::Decoder::new(bytes).read_info().unwrap();
         let mut buf = vec![0; reader.output_buffer_size()];
         let info = reader.next_frame(&mut buf).unwrap();

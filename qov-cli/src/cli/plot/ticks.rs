@@ -56,7 +56,7 @@ fn format_linear(value: f64, step: f64, largest: f64) -> String {
     if value.abs() < step * 1e-6 {
         return "0".into();
     }
-    if largest >= 1e6 || largest < 1e-3 {
+    if !(1e-3..1e6).contains(&largest) {
         return scientific(value);
     }
     let decimals = (-(step.log10() + 1e-9).floor()).max(0.0) as usize;

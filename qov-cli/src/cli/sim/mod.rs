@@ -166,10 +166,13 @@ fn run_error(e: qov::Error) -> CliError {
 /// How a run's samples are kept.
 enum Kept {
     /// The whole trajectory, in memory.
-    Recorded(Trajectory),
+    Recorded(Box<Trajectory>),
     /// None: `--out`'s rows, if any, went to the file as they came.
     Streamed(Option<std::io::Result<out::CsvFile>>),
 }
+
+/// A recorded run, its engine, and (run seconds, of which deriving) of every repeat.
+type Timed = (Outcome, Engine, Vec<(f64, f64)>);
 
 /// The recorded run, `repeat` times (each repeat recording into the previous run's memory, as a
 /// program simulating run after run would), with (run seconds, of which deriving) of every run.
@@ -178,7 +181,7 @@ fn recorded(
     params: &ParameterSet,
     plan: &Plan<'_>,
     repeat: usize,
-) -> Result<(Outcome, Engine, Vec<(f64, f64)>), CliError> {
+) -> Result<Timed, CliError> {
     let (mut outcome, engine) = run_model(loaded, params, plan)?;
     let mut runs = vec![(outcome.seconds, outcome.derive_seconds)];
     for _ in 1..repeat {
@@ -243,7 +246,7 @@ pub fn run(args: SimArgs) -> Result<String, CliError> {
     let record = args.measure.timing || plot.is_some();
     let (metrics, engine, kept, mut runs): (Metrics, Engine, Kept, Vec<(f64, f64)>) = if record {
         let (outcome, engine, runs) = recorded(&loaded, &params, &plan, args.measure.repeat)?;
-        let kept = Kept::Recorded(outcome.trajectory);
+        let kept = Kept::Recorded(Box::new(outcome.trajectory));
         (outcome.metrics, engine, kept, runs)
     } else {
         let (summary, engine, csv) = match out.as_mut() {

@@ -108,7 +108,8 @@ impl<W: std::io::Write> RowSink for CsvRows<W> {
     }
 
     fn row(&mut self, row: &Row<'_>) {
-        if !(row.index % self.every == 0 || row.index == self.last) || self.error.is_some() {
+        if !(row.index.is_multiple_of(self.every) || row.index == self.last) || self.error.is_some()
+        {
             return;
         }
         let nd = self.dofs.len();
