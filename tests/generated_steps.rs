@@ -395,12 +395,12 @@ mod series_nodes {
             SeriesNodes::SOURCE,
             Controller::skyhook(800.0),
         );
-        // Two states per DOF, then the nodes': mount (first-order), isd's velocity, tip's two, and
-        // none for the eliminated tyre patch.
+        // Two states per DOF, then the nodes': tip's two, then the one-state nodes in declaration
+        // order, mount (first-order) and isd's velocity, and none for the eliminated tyre patch.
         assert_eq!(
             reference.plant.model().state_names(),
             [
-                "zs", "zs_dot", "zu", "zu_dot", "mount", "isd_dot", "tip", "tip_dot"
+                "zs", "zs_dot", "zu", "zu_dot", "tip", "tip_dot", "mount", "isd_dot"
             ]
         );
         assert_eq!(SeriesNodes::STATES, 8);

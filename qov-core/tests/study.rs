@@ -247,6 +247,47 @@ fn online_metrics_equal_the_recorded_ones_on_random_and_sine_roads() {
     );
 }
 
+/// A quarter car with massless nodes: a top mount (one state) in series with the damper, declared
+/// before a spring in series with an inerter (two states), and an actuator.
+const NODES: &str = "
+model nodes
+param ms = 400    kg
+param mu = 40     kg
+param ks = 20000  N/m
+param c  = 1500   N*s/m
+param kb = 150000 N/m
+param cb = 120    N*s/m
+param k1 = 60000  N/m
+param b  = 150    kg
+param kt = 180000 N/m
+mass chassis dof = zs mass = ms
+mass wheel   dof = zu mass = mu
+node mount
+node tip
+road zr
+spring ks chassis -- wheel
+spring kb chassis -- mount
+damper cb chassis -- mount
+damper c  mount -- wheel
+spring k1 chassis -- tip
+inerter b tip -- wheel
+spring kt wheel -- zr
+actuator fa chassis -- wheel
+output travel = deflection(chassis, wheel)
+";
+
+#[test]
+fn online_metrics_equal_the_recorded_ones_with_massless_nodes() {
+    let n = online_equals_recorded(NODES, Profile::Bump(Bump::default()), Integrator::Rk4, true);
+    assert!(n > 20, "{n} metrics");
+    online_equals_recorded(
+        NODES,
+        Profile::Step(Step::default()),
+        Integrator::Zoh,
+        false,
+    );
+}
+
 #[test]
 fn online_metrics_equal_the_recorded_ones_with_several_actuators_and_lever_arms() {
     // The half car and the full car with a passenger: an actuator per corner at lever arms, delayed

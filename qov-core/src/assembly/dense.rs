@@ -1,17 +1,18 @@
 //! Dense numeric assembly of M, C, K and the input matrices at one parameter set.
 //!
 //! This is deliberately a second, independent path beside the symbolic assembly: it works on `f64`
-//! throughout and inverts M numerically. Validation uses it to find free modes, and the tests use it to
-//! check the symbolic matrices entry by entry.
+//! throughout and inverts M numerically. The tests use it to check the symbolic matrices entry by
+//! entry, and the metrics take the static deflection under gravity from [`static_stiffness`].
 
 use crate::model::ir::ElementKind;
 use crate::model::{Kinematics, Model};
 use nalgebra::DMatrix;
 
-/// The second-order matrices M q'' + C q' + K q = Kw w + Cw w' + Bf u at one parameter set.
+/// The second-order matrices M q'' + C q' + K q = Kw w + Cw w' + Bf u at one parameter set, over the
+/// coordinates: the DOFs, then the massless nodes (whose rows of M hold only inerters).
 #[derive(Debug, Clone)]
 pub struct DenseSecondOrder {
-    /// Mass matrix (n x n).
+    /// Mass matrix (n x n), including inerters.
     pub mass: DMatrix<f64>,
     /// Damping matrix (n x n).
     pub damping: DMatrix<f64>,
@@ -25,17 +26,18 @@ pub struct DenseSecondOrder {
     pub actuator: DMatrix<f64>,
 }
 
-fn lever(k: &Kinematics, n: usize, value: &dyn Fn(&str) -> f64) -> Vec<f64> {
-    let mut g = vec![0.0; n];
-    for (j, c) in &k.dofs {
-        g[*j] += c.evaluate(value);
-    }
-    g
+/// A place's coefficients over the model's coordinates: its DOFs', then its node's.
+fn lever(k: &Kinematics, model: &Model, value: &dyn Fn(&str) -> f64) -> Vec<f64> {
+    let nd = model.dof_count();
+    (0..model.coordinate_count())
+        .map(|c| k.coordinate(c, nd).evaluate(value))
+        .collect()
 }
 
-/// Assembles M, C, K and the input matrices numerically for parameter values in declaration order.
+/// Assembles M, C, K and the input matrices numerically over the coordinates (the DOFs, then the
+/// nodes) for parameter values in declaration order.
 pub fn assemble(model: &Model, values: &[f64]) -> DenseSecondOrder {
-    let n = model.dof_count();
+    let n = model.coordinate_count();
     let r = model.roads.len();
     let value = |name: &str| model.parameter_index(name).map_or(f64::NAN, |i| values[i]);
     let mut out = DenseSecondOrder {
@@ -46,13 +48,13 @@ pub fn assemble(model: &Model, values: &[f64]) -> DenseSecondOrder {
         road_damping: DMatrix::zeros(n, r),
         actuator: DMatrix::zeros(n, model.actuators.len()),
     };
-    for d in 0..n {
+    for d in 0..model.dof_count() {
         out.mass[(d, d)] += values[model.dofs[d].inertia];
     }
     for e in &model.elements {
         let coefficient = e.coefficient.value(values);
-        let ga = lever(&e.from.kinematics, n, &value);
-        let gb = lever(&e.to.kinematics, n, &value);
+        let ga = lever(&e.from.kinematics, model, &value);
+        let gb = lever(&e.to.kinematics, model, &value);
         let d: Vec<f64> = ga.iter().zip(&gb).map(|(a, b)| a - b).collect();
         let (matrix, road_matrix) = match e.kind {
             ElementKind::Spring => (&mut out.stiffness, Some(&mut out.road_stiffness)),
@@ -76,13 +78,34 @@ pub fn assemble(model: &Model, values: &[f64]) -> DenseSecondOrder {
         }
     }
     for (a, act) in model.actuators.iter().enumerate() {
-        let gu = lever(&act.upper.kinematics, n, &value);
-        let gl = lever(&act.lower.kinematics, n, &value);
+        let gu = lever(&act.upper.kinematics, model, &value);
+        let gl = lever(&act.lower.kinematics, model, &value);
         for i in 0..n {
             out.actuator[(i, a)] = gl[i] - gu[i];
         }
     }
     out
+}
+
+/// The stiffness the DOFs feel at rest: `second`'s K over the DOFs, condensed over the nodes a spring
+/// meets (`K_DD - K_DN K_NN^-1 K_ND`, exact for the static deflection, since at rest dampers and
+/// inerters carry no force); `None` when `K_NN` is singular (validation admits no node without a
+/// spring path to ground, so only for stiffness values that cancel).
+pub fn static_stiffness(model: &Model, second: &DenseSecondOrder) -> Option<DMatrix<f64>> {
+    let k = &second.stiffness;
+    let dofs: Vec<usize> = (0..model.dof_count()).collect();
+    let sprung: Vec<usize> = (dofs.len()..k.nrows())
+        .filter(|&c| k[(c, c)] != 0.0)
+        .collect();
+    let pick = |rows: &[usize], cols: &[usize]| {
+        DMatrix::from_fn(rows.len(), cols.len(), |i, j| k[(rows[i], cols[j])])
+    };
+    let mut stiffness = pick(&dofs, &dofs);
+    if !sprung.is_empty() {
+        let coupling = pick(&dofs, &sprung);
+        stiffness -= &coupling * pick(&sprung, &sprung).try_inverse()? * coupling.transpose();
+    }
+    Some(stiffness)
 }
 
 /// The first-order matrices of x' = A x + Bu u + Bw w + Bwr w' for states ordered (q1, q1', q2, q2', ...).
@@ -98,7 +121,8 @@ pub struct DenseStateSpace {
     pub bw_rate: DMatrix<f64>,
 }
 
-/// Forms A, Bu, Bw, Bwr numerically from the second-order matrices; `None` when M is singular.
+/// Forms A, Bu, Bw, Bwr numerically from the second-order matrices, over (q, q') of every coordinate;
+/// `None` when M is singular (as it is for a node no inerter meets).
 pub fn state_space(second: &DenseSecondOrder) -> Option<DenseStateSpace> {
     let n = second.mass.nrows();
     let minv = second.mass.clone().try_inverse()?;

@@ -32,8 +32,10 @@ pub enum ModalError {
         /// The matrix size.
         size: usize,
     },
-    /// The states are not (q1, q1', q2, q2', ...): an odd count.
-    #[error("a model's state vector has two states per DOF; found {states} states")]
+    /// The states do not start with a pair (q1, q1'), named `q1`, `q1_dot`.
+    #[error(
+        "a model's state vector starts with two states per DOF, `q` and `q_dot`; found {states} states and no such pair"
+    )]
     OddStateCount {
         /// The number of states.
         states: usize,
@@ -81,7 +83,7 @@ pub struct OverdampedMode {
 /// The modes of a model at one parameter set.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Modes {
-    /// DOF names, the order of every shape.
+    /// DOF names (then those of nodes with two states), the order of every shape.
     pub dofs: Vec<String>,
     /// Oscillatory modes, by increasing natural frequency.
     pub modes: Vec<Mode>,
@@ -101,20 +103,23 @@ impl Modes {
     }
 }
 
-/// The modes of a numeric system whose states are (q1, q1', q2, q2', ...), as `assemble` builds them.
+/// The modes of a numeric system whose states are (q1, q1', q2, q2', ...), named `q`, `q_dot`, as
+/// `assemble` builds them, then any first-order states of massless nodes (in the eigenvalues, not in
+/// the mode shapes).
 pub fn analyse(system: &NumericSystem) -> Result<Modes, ModalError> {
     let states = system.states.len();
-    if !states.is_multiple_of(2) {
+    let paired = paired_states(&system.states);
+    if paired == 0 && states > 0 {
         return Err(ModalError::OddStateCount { states });
     }
     system.check()?;
-    let dofs: Vec<String> = system.states.iter().step_by(2).cloned().collect();
+    let dofs: Vec<String> = system.states[..paired].iter().step_by(2).cloned().collect();
     let pairs = eigenpairs(&system.a)?;
     check_pairs(&pairs, &dofs, resolution(&system.a))?;
     let mut modes = Vec::new();
     let mut overdamped = Vec::new();
     for (lambda, v) in pairs {
-        let displacement: Vec<Complex<f64>> = v.iter().step_by(2).copied().collect();
+        let displacement: Vec<Complex<f64>> = v[..paired].iter().step_by(2).copied().collect();
         let dominant_index = argmax_norm(&displacement);
         let scale = displacement[dominant_index];
         let normalise = |z: &Complex<f64>| {
@@ -165,6 +170,15 @@ pub fn analyse(system: &NumericSystem) -> Result<Modes, ModalError> {
     })
 }
 
+/// The number of leading states that come in pairs `q`, `q_dot` (the DOFs' and the second-order
+/// nodes'); the first-order states of massless nodes follow them, in the eigenvalues but not the shapes.
+fn paired_states(states: &[String]) -> usize {
+    2 * states
+        .chunks_exact(2)
+        .take_while(|p| p[1] == format!("{}_dot", p[0]))
+        .count()
+}
+
 fn argmax_norm(v: &[Complex<f64>]) -> usize {
     let mut best = 0;
     for (i, z) in v.iter().enumerate() {
@@ -206,7 +220,8 @@ fn growth_tolerance(lambda: Complex<f64>, resolution: f64) -> f64 {
 /// the DOFs (states two per DOF).
 fn check_pairs(pairs: &[Eigenpair], dofs: &[String], resolution: f64) -> Result<(), NumericError> {
     let dof = |v: &[Complex<f64>]| {
-        let displacement: Vec<Complex<f64>> = v.iter().step_by(2).copied().collect();
+        let displacement: Vec<Complex<f64>> =
+            v.iter().take(2 * dofs.len()).step_by(2).copied().collect();
         dofs.get(argmax_norm(&displacement))
             .cloned()
             .unwrap_or_default()
@@ -248,7 +263,8 @@ pub fn check_stability(system: &NumericSystem) -> Result<(), NumericError> {
         return Ok(());
     }
     // Only now the eigenvectors, for the DOF the offending mode lives on.
-    let dofs: Vec<String> = system.states.iter().step_by(2).cloned().collect();
+    let paired = paired_states(&system.states);
+    let dofs: Vec<String> = system.states[..paired].iter().step_by(2).cloned().collect();
     let pairs = eigenpairs(a).map_err(|e| match e {
         ModalError::Numbers(n) => *n,
         _ => NumericError::NoConvergence {

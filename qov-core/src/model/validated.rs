@@ -363,20 +363,27 @@ impl Model {
         self.dofs.len() + self.nodes.len()
     }
 
-    /// What each state is, in state order: every DOF's displacement and velocity, then each node's
-    /// states in declaration order (an inertial node's displacement, if sprung, and velocity; a viscous
-    /// node's displacement; an elastic node none).
+    /// What each state is, in state order: every DOF's displacement and velocity; then the nodes with
+    /// both (inertial nodes a spring meets), in declaration order; then the nodes with one (a viscous
+    /// node's displacement, the velocity of an inertial node no spring meets), in declaration order. An
+    /// elastic node has none.
     pub fn state_layout(&self) -> Vec<StateKind> {
         let n = self.dofs.len();
         let mut out: Vec<StateKind> = (0..n)
             .flat_map(|j| [StateKind::Displacement(j), StateKind::Velocity(j)])
             .collect();
+        // The nodes with both states first, so that every pair (q, q_dot) precedes the single states.
         for (i, node) in self.nodes.iter().enumerate() {
-            if node.has_displacement_state() {
-                out.push(StateKind::Displacement(n + i));
+            if node.has_displacement_state() && node.has_velocity_state() {
+                out.extend([StateKind::Displacement(n + i), StateKind::Velocity(n + i)]);
             }
-            if node.has_velocity_state() {
-                out.push(StateKind::Velocity(n + i));
+        }
+        for (i, node) in self.nodes.iter().enumerate() {
+            if node.has_displacement_state() != node.has_velocity_state() {
+                out.push(match node.has_displacement_state() {
+                    true => StateKind::Displacement(n + i),
+                    false => StateKind::Velocity(n + i),
+                });
             }
         }
         out

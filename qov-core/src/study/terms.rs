@@ -78,7 +78,8 @@ pub(crate) fn acceleration_terms(
     }
 }
 
-/// The static deflection of the DOFs under gravity, K q = -g m (None if K is singular).
+/// The static deflection of the DOFs under gravity, K q = -g m with the K the DOFs feel at rest
+/// ([`dense::static_stiffness`]; None if it is singular).
 pub(crate) fn static_deflection(model: &Model, values: &[f64]) -> Option<nalgebra::DVector<f64>> {
     let n = model.dof_count();
     let second = dense::assemble(model, values);
@@ -88,7 +89,7 @@ pub(crate) fn static_deflection(model: &Model, values: &[f64]) -> Option<nalgebr
             weight[j] = -GRAVITY * values[d.inertia];
         }
     }
-    second.stiffness.lu().solve(&weight)
+    dense::static_stiffness(model, &second)?.lu().solve(&weight)
 }
 
 /// A tyre's dynamic load k (w - z) + c (w' - v) at a run's parameter values.

@@ -439,14 +439,16 @@ fn tyre_loads(ctx: &Context<'_>, trajectory: &Trajectory) -> Vec<(String, TyreLo
     let model = ctx.model;
     let n = model.dof_count();
     let second = dense::assemble(model, ctx.values);
-    // Static deflection under gravity: K q = -g m on the heave DOFs.
+    // Static deflection under gravity: K q = -g m on the heave DOFs, K as the DOFs feel it at rest.
     let mut weight = nalgebra::DVector::zeros(n);
     for (j, d) in model.dofs.iter().enumerate() {
         if d.kind == DofKind::Heave {
             weight[j] = -GRAVITY * ctx.values[d.inertia];
         }
     }
-    let Some(q_static) = second.stiffness.clone().lu().solve(&weight) else {
+    let Some(q_static) =
+        dense::static_stiffness(model, &second).and_then(|k| k.lu().solve(&weight))
+    else {
         return Vec::new();
     };
     let mut out = Vec::new();
