@@ -797,6 +797,23 @@ damper c joint -- zr
 }
 
 #[test]
+fn nodes_joined_by_a_spring_between_dampers_have_no_spring_path() {
+    // A damper, a spring and a damper in series between the bodies: both nodes creep together.
+    let d = expect(
+        &with_base(
+            "param k2 = 5000 N/m\nnode fa\nnode fb\ndamper c1 = c body -- fa\nspring k2 fa -- fb\ndamper c2 = c fb -- wheel\n",
+        ),
+        2,
+        13,
+        6,
+        "node `fa` has no spring path to ground or a road input",
+    );
+    assert_eq!(d.positions()[1].0, 14, "{}", d.render());
+    assert!(d.positions()[1].2.contains("node `fb`"), "{}", d.render());
+    assert!(hint(&d).contains("join `fa` by springs"), "{}", d.render());
+}
+
+#[test]
 fn actuator_on_a_node_is_an_error() {
     expect(
         &with_base(
