@@ -667,3 +667,32 @@ fn the_export_headers_name_and_describe_every_node_state() {
         }
     }
 }
+/// A first-order node's row of A is its force balance solved for its rate, exactly and in the
+/// parameters' names.
+#[test]
+fn a_first_order_nodes_row_of_a_is_its_balance_solved_for_its_rate() {
+    let row = |name: &str, text: &str, state: &str| {
+        let sys = common::system(&common::model(name, text));
+        let i = sys.states.iter().position(|s| s == state).unwrap();
+        (0..sys.a.cols())
+            .map(|j| sys.a.get(i, j).to_text())
+            .collect::<Vec<String>>()
+    };
+    // Maxwell: c (joint' - zr') = k1 (z - joint), the road rate entering through Bw_rate.
+    assert_eq!(row("maxwell", MAXWELL, "joint"), ["k1/c", "0", "-k1/c"]);
+    let maxwell = common::system(&common::model("maxwell", MAXWELL));
+    assert_eq!(maxwell.bw_rate.get(2, 0).to_text(), "1");
+    // The top mount: kb (zs - mount) + cb (zs' - mount') = c (mount' - zu').
+    let want = [
+        "kb/(c + cb)",
+        "cb/(c + cb)",
+        "0",
+        "c/(c + cb)",
+        "-kb/(c + cb)",
+    ];
+    assert_eq!(row("bushing", BUSHING, "mount"), want);
+    // The same beside a two-state node, whose columns (tip, tip_dot) do not enter it.
+    let mut mixed = want.to_vec();
+    mixed.splice(4..4, ["0", "0"]);
+    assert_eq!(row("mixed", MIXED, "mount"), mixed);
+}
