@@ -291,3 +291,59 @@ fn bad_settings_are_errors() {
     );
     assert!(matches!(e, SweepError::OutputShape { .. }), "{e}");
 }
+
+#[test]
+fn a_skyhook_point_does_not_depend_on_the_frequencies_swept_with_it() {
+    // Near 2.69 Hz on the 400-point grid of `qov freq` the on-off skyhook has several attracting orbits:
+    // in the 400-point sweep with each frequency started from its lower neighbour's periodic state instead
+    // of rest, the wheel acceleration amplitude there moved by 6 %. Every frequency starts from rest, so a
+    // frequency swept among its neighbours gives exactly the numbers it gives alone.
+    let loaded = quarter_7dof();
+    let grid = grid(0.1, 20.0, 400, Spacing::Log).unwrap();
+    let at = grid
+        .iter()
+        .position(|f| (f - 2.6928622156152175).abs() < 1e-9)
+        .unwrap();
+    let frequencies = &grid[at - 3..=at];
+    let skyhook = Suspension::new(
+        &loaded.model,
+        loaded.params.values(),
+        Law::Skyhook {
+            gain: 5000.0,
+            variant: SkyhookVariant::Classical,
+        },
+        Limits::default(),
+    )
+    .unwrap();
+    let options = SweepOptions::default();
+    let sweep = sine_sweep::run(
+        &loaded.runtime,
+        &[0.0],
+        &skyhook,
+        frequencies,
+        &options,
+        None,
+    )
+    .unwrap();
+    assert!(sweep.all_converged(), "{:?}", sweep.convergence);
+    let alone = sine_sweep::run_frequency(
+        &loaded.runtime,
+        &[0.0],
+        skyhook.clone(),
+        frequencies[3],
+        &options,
+    )
+    .unwrap();
+    for (o, name) in sweep.outputs.iter().enumerate() {
+        assert_eq!(
+            alone.amplitude_ratio[o], sweep.amplitude_ratio[o][3],
+            "{name} at {} Hz",
+            frequencies[3]
+        );
+        assert_eq!(
+            alone.first_harmonic[o], sweep.first_harmonic[o][3],
+            "{name}"
+        );
+    }
+    assert_eq!(alone.convergence, sweep.convergence[3]);
+}
