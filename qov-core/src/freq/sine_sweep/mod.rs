@@ -54,6 +54,10 @@
 //!
 //! Frequencies run in parallel (rayon), the controller cloned for each; a progress callback is told each
 //! time one finishes.
+//!
+//! Every frequency starts from rest, never from a neighbour's periodic state: a switched controller's
+//! sampled system can have several attracting orbits, so a warm start would make a frequency's result
+//! depend on the grid it was swept in (`a_skyhook_point_does_not_depend_on_the_frequencies_swept_with_it`).
 
 mod options;
 mod orbit;
