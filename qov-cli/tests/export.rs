@@ -8,6 +8,8 @@
 //! with `QOV_REQUIRE_TOOLS=1` in the environment (`.ci/run` sets it, after `.ci/install-tools`) a missing
 //! tool fails them instead.
 
+mod common;
+
 use nalgebra::{Complex, DMatrix};
 use serde_json::Value;
 use std::collections::{BTreeMap, HashMap};
@@ -323,60 +325,24 @@ fn check_against_qov(tool: &str, printed: &BTreeMap<String, Printed>) -> Vec<Str
     report
 }
 
-/// Whether a missing tool fails the tests that need it (`QOV_REQUIRE_TOOLS=1`) rather than skipping them.
-fn tools_required() -> bool {
-    std::env::var_os("QOV_REQUIRE_TOOLS").is_some_and(|v| !v.is_empty() && v != "0")
-}
-
-/// Whether `program args` runs and succeeds. When it does not, fails if tools are required, and otherwise
-/// says on stderr (past the test harness's capture, so `cargo test` shows it) that `test` is skipped.
+/// Whether `program args` runs and succeeds; when it does not, the test named `test` is skipped or fails.
 fn require_tool(program: &str, args: &[&str], what: &str, test: &str) -> bool {
-    match tool_problem(program, args, what) {
-        None => true,
-        Some(why) => skip_or_fail(test, &why, tools_required()),
-    }
-}
-
-/// Why `program args` is not usable (it is missing, or it fails), or None when it runs and succeeds.
-fn tool_problem(program: &str, args: &[&str], what: &str) -> Option<String> {
-    let found = Command::new(program)
-        .args(args)
-        .stdin(Stdio::null())
-        .output();
-    match found {
-        Ok(o) if o.status.success() => None,
-        Ok(o) => Some(format!(
-            "{what} is not usable (`{program} {}` failed: {})",
-            args.join(" "),
-            text(&o.stderr).trim()
-        )),
-        Err(e) => Some(format!("{what} is missing (`{program}`: {e})")),
-    }
-}
-
-/// Fails with `why` when tools are `required`; otherwise says that `test` is skipped and why, and
-/// returns false.
-fn skip_or_fail(test: &str, why: &str, required: bool) -> bool {
-    assert!(!required, "{why}: {INSTALL_HINT}");
-    use std::io::Write;
-    let _ = writeln!(
-        std::io::stderr(),
-        "skipped: {test}: {why}; {INSTALL_HINT}, or set QOV_REQUIRE_TOOLS=1 to make this a failure"
-    );
-    false
+    common::require_tool(program, args, what, test, INSTALL_HINT)
 }
 
 #[test]
 fn a_missing_tool_skips_its_test_unless_tools_are_required() {
     let qov = env!("CARGO_BIN_EXE_qov");
-    assert_eq!(tool_problem(qov, &["--version"], "qov"), None);
-    let missing = tool_problem("qov-test-no-such-tool", &[], "a tool").expect("it is missing");
+    assert_eq!(common::tool_problem(qov, &["--version"], "qov"), None);
+    let missing =
+        common::tool_problem("qov-test-no-such-tool", &[], "a tool").expect("it is missing");
     assert!(missing.starts_with("a tool is missing"), "{missing}");
     // A tool that runs but fails is not usable either.
-    let failing = tool_problem(qov, &["no-such-subcommand"], "qov").expect("it fails");
+    let failing = common::tool_problem(qov, &["no-such-subcommand"], "qov").expect("it fails");
     assert!(failing.starts_with("qov is not usable"), "{failing}");
     // Required, a missing tool fails the test and says how to install it.
-    let failed = std::panic::catch_unwind(|| skip_or_fail("a test", &missing, true));
+    let failed =
+        std::panic::catch_unwind(|| common::skip_or_fail("a test", &missing, INSTALL_HINT, true));
     let message = failed.expect_err("a required tool that is missing fails the test");
     let message = message
         .downcast_ref::<String>()

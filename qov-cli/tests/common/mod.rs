@@ -78,3 +78,50 @@ pub fn column(header: &[String], name: &str) -> usize {
         .position(|h| h == name)
         .unwrap_or_else(|| panic!("no column {name} in {header:?}"))
 }
+
+// ---- external tools ---------------------------------------------------------------------------------
+// Tests that run an outside program (Octave, python-control, Chromium) skip, saying why on stderr, when it
+// is missing; with `QOV_REQUIRE_TOOLS=1` (`.ci/run` sets it, after `.ci/install-tools`) they fail instead.
+
+/// Whether a missing tool fails the tests that need it (`QOV_REQUIRE_TOOLS=1`) rather than skipping them.
+pub fn tools_required() -> bool {
+    std::env::var_os("QOV_REQUIRE_TOOLS").is_some_and(|v| !v.is_empty() && v != "0")
+}
+
+/// Why `program args` is not usable (it is missing, or it fails), or None when it runs and succeeds.
+pub fn tool_problem(program: &str, args: &[&str], what: &str) -> Option<String> {
+    let found = Command::new(program)
+        .args(args)
+        .stdin(Stdio::null())
+        .output();
+    match found {
+        Ok(o) if o.status.success() => None,
+        Ok(o) => Some(format!(
+            "{what} is not usable (`{program} {}` failed: {})",
+            args.join(" "),
+            String::from_utf8_lossy(&o.stderr).trim()
+        )),
+        Err(e) => Some(format!("{what} is missing (`{program}`: {e})")),
+    }
+}
+
+/// Fails with `why` and how to install the tool (`hint`) when tools are `required`; otherwise says on
+/// stderr (past the test harness's capture, so `cargo test` shows it) that `test` is skipped, and returns
+/// false.
+pub fn skip_or_fail(test: &str, why: &str, hint: &str, required: bool) -> bool {
+    assert!(!required, "{why}: {hint}");
+    use std::io::Write;
+    let _ = writeln!(
+        std::io::stderr(),
+        "skipped: {test}: {why}; {hint}, or set QOV_REQUIRE_TOOLS=1 to make this a failure"
+    );
+    false
+}
+
+/// Whether `program args` runs and succeeds; when it does not, [`skip_or_fail`] decides.
+pub fn require_tool(program: &str, args: &[&str], what: &str, test: &str, hint: &str) -> bool {
+    match tool_problem(program, args, what) {
+        None => true,
+        Some(why) => skip_or_fail(test, &why, hint, tools_required()),
+    }
+}
