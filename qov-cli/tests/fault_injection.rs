@@ -75,7 +75,9 @@ fn env_number(name: &str, default: u64) -> u64 {
 
 fn command(args: &[String], dir: &Path) -> Command {
     let mut c = Command::new(env!("CARGO_BIN_EXE_qov"));
+    // A fixed date on the report's page, so that two runs write the same bytes.
     c.args(args)
+        .env("SOURCE_DATE_EPOCH", "1767225600")
         .current_dir(dir)
         .stdin(Stdio::null())
         .stdout(Stdio::null())

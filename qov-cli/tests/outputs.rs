@@ -477,6 +477,8 @@ fn a_sweep_without_out_streams_its_rows() {
             "ksp=15000:30000:n=200000",
             "--duration",
             "0.6",
+            "--dt",
+            "1e-3",
         ])
         .stdin(Stdio::null())
         .stdout(Stdio::piped())
