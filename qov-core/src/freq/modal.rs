@@ -1,11 +1,13 @@
 //! Modal analysis: natural frequencies, damping ratios and mode shapes from the eigenvalues of A.
 //!
-//! The eigenvalues come from the real Schur form of the balanced state matrix (nalgebra's `Schur`, after a
-//! Parlett-Reinsch diagonal balancing by powers of two, which changes no eigenvalue and leaves the
-//! eigenvectors exactly recoverable). Each eigenvector is the null vector of `A - lambda I`: the right
-//! singular vector of its smallest singular value (for a cluster of k equal eigenvalues, the k smallest, so
-//! a repeated eigenvalue of a diagonalisable A gets k independent vectors). The eigenvalue is then refined
-//! by the Rayleigh quotient of that vector.
+//! One eigen decomposition of the balanced state matrix gives every eigenvalue and eigenvector: a
+//! Parlett-Reinsch diagonal balancing by powers of two (which changes no eigenvalue and leaves the
+//! eigenvectors exactly recoverable), the Hessenberg reduction, the multishift QR iteration to the real
+//! Schur form and back substitution in it for the eigenvectors (faer's `evd_real`), O(n^3) in all. Each
+//! eigenvalue is then refined by the Rayleigh quotient of its vector, and every pair's residual
+//! `||A v - lambda v||` is checked: a vector that is not an eigenvector (an iteration stopped short) is a
+//! `NoConvergence` error, not a mode. A repeated eigenvalue of a diagonalisable A gets independent vectors
+//! (each is zero below its own place in the Schur form).
 //!
 //! A complex pair `lambda = -zeta w_n +- j w_n sqrt(1 - zeta^2)` is one oscillatory [`Mode`]: natural
 //! frequency `|lambda| / 2 pi`, damping ratio `-Re(lambda) / |lambda|`. A real eigenvalue is an
@@ -17,7 +19,7 @@
 
 use crate::system::NumericSystem;
 use crate::system::numeric::{NumericError, check_finite};
-use nalgebra::{Complex, DMatrix, DVector, SVD, Schur};
+use nalgebra::{Complex, DMatrix, DVector, Schur};
 use std::f64::consts::PI;
 
 /// Why the modes could not be computed.
@@ -268,16 +270,16 @@ pub fn check_stability(system: &NumericSystem) -> Result<(), NumericError> {
     let pairs = eigenpairs(a).map_err(|e| match e {
         ModalError::Numbers(n) => *n,
         _ => NumericError::NoConvergence {
-            routine: "the eigenvector computation (SVD)",
+            routine: "the eigenvector computation",
             size: a.nrows(),
-            iterations: iteration_bound(a.nrows()),
+            iterations: schur_sweep_bound(a.nrows()),
         },
     })?;
     check_pairs(&pairs, &dofs, resolution)
 }
 
-/// The iteration bound of the Schur and SVD iterations for an `n` x `n` matrix (they take a few
-/// iterations per eigenvalue when they converge).
+/// The iteration bound of the Schur iterations of [`eigenvalues`] and of the RK4 step limit for an `n` x
+/// `n` matrix (they take a few iterations per eigenvalue when they converge).
 pub fn iteration_bound(n: usize) -> usize {
     1000 * n.max(10)
 }
@@ -286,7 +288,8 @@ pub fn iteration_bound(n: usize) -> usize {
 pub type Eigenpair = (Complex<f64>, Vec<Complex<f64>>);
 
 /// Every eigenvalue with a non-negative imaginary part (one of each conjugate pair, every real one), with
-/// its eigenvector (unit 2-norm, arbitrary phase), over the state vector of `a`.
+/// its eigenvector (unit 2-norm; a real eigenvalue's vector real, its largest component positive; a
+/// complex one's phase arbitrary), over the state vector of `a`.
 pub fn eigenpairs(a: &DMatrix<f64>) -> Result<Vec<Eigenpair>, ModalError> {
     check_finite("A", a, &[], &[])?;
     let n = a.nrows();
@@ -294,66 +297,131 @@ pub fn eigenpairs(a: &DMatrix<f64>) -> Result<Vec<Eigenpair>, ModalError> {
         return Ok(Vec::new());
     }
     let (balanced, d) = balance(a);
-    let values = schur_eigenvalues(&balanced)?;
-    let upper: Vec<Complex<f64>> = values.into_iter().filter(|l| l.im >= 0.0).collect();
+    let decomposition = decompose(&balanced)?;
+    let vectors = &decomposition.vectors;
+    // Ab U: the residual of every eigenvector and its Rayleigh quotient, in one product.
+    let products = &balanced * vectors;
     let norm = balanced.norm();
-    let bc: DMatrix<Complex<f64>> = balanced.map(|x| Complex::new(x, 0.0));
-
-    // Clusters of (numerically) equal eigenvalues share one SVD and take its smallest singular vectors.
-    let tolerance = |l: Complex<f64>| 1e-7 * l.norm() + 1e3 * f64::EPSILON * norm;
-    let mut assigned = vec![false; upper.len()];
-    let mut out = Vec::with_capacity(upper.len());
-    for i in 0..upper.len() {
-        if assigned[i] {
-            continue;
-        }
-        let cluster: Vec<usize> = (i..upper.len())
-            .filter(|&j| !assigned[j] && (upper[j] - upper[i]).norm() <= tolerance(upper[i]))
-            .collect();
-        let centre = cluster.iter().map(|&j| upper[j]).sum::<Complex<f64>>() / cluster.len() as f64;
-        let mut shifted = bc.clone();
-        for k in 0..n {
-            shifted[(k, k)] -= centre;
-        }
-        let svd = SVD::try_new(shifted, false, true, f64::EPSILON, iteration_bound(n))
-            .ok_or(ModalError::NoConvergence { size: n })?;
-        let v_t = svd
-            .v_t
-            .as_ref()
-            .ok_or(ModalError::NoConvergence { size: n })?;
-        let mut order: Vec<usize> = (0..svd.singular_values.len()).collect();
-        order.sort_by(|&p, &q| svd.singular_values[p].total_cmp(&svd.singular_values[q]));
-        for (slot, &j) in cluster.iter().enumerate() {
-            assigned[j] = true;
-            // Right singular vector = conjugate of a row of V^H.
-            let row = order[slot];
-            let vb = DVector::from_iterator(n, (0..n).map(|c| v_t[(row, c)].conj()));
-            // Rayleigh quotient on the balanced matrix: exact for an exact eigenvector.
-            let av = &bc * &vb;
-            let mut lambda = vb.dotc(&av) / vb.dotc(&vb);
-            if upper[j].im == 0.0 {
-                lambda.im = 0.0;
+    let im = &decomposition.im;
+    let mut out = Vec::with_capacity(n);
+    let mut j = 0;
+    while j < n {
+        let pair = im[j] != 0.0 && j + 1 < n;
+        // A pair's eigenvector is U[:, j] + i U[:, j + 1] for re[j] + i im[j]; the one with Im > 0 is kept.
+        let sign = if im[j] < 0.0 { -1.0 } else { 1.0 };
+        let column = |m: &DMatrix<f64>, k: usize| -> Complex<f64> {
+            if pair {
+                Complex::new(m[(k, j)], sign * m[(k, j + 1)])
+            } else {
+                Complex::new(m[(k, j)], 0.0)
             }
-            // Undo the balancing: A = D Ab D^-1, so v = D vb.
-            let mut v: Vec<Complex<f64>> = (0..n).map(|k| vb[k] * d[k]).collect();
-            let length = v.iter().map(|z| z.norm_sqr()).sum::<f64>().sqrt();
-            if length > 0.0 {
+        };
+        let vb: Vec<Complex<f64>> = (0..n).map(|k| column(vectors, k)).collect();
+        let av: Vec<Complex<f64>> = (0..n).map(|k| column(&products, k)).collect();
+        // Rayleigh quotient on the balanced matrix: exact for an exact eigenvector.
+        let length2: f64 = vb.iter().map(|z| z.norm_sqr()).sum();
+        let mut lambda = vb
+            .iter()
+            .zip(&av)
+            .map(|(v, w)| v.conj() * w)
+            .sum::<Complex<f64>>()
+            / length2;
+        if !pair {
+            lambda.im = 0.0;
+        }
+        let residual = vb
+            .iter()
+            .zip(&av)
+            .map(|(v, w)| (w - v * lambda).norm_sqr())
+            .sum::<f64>()
+            .sqrt();
+        // A Schur iteration that stopped short leaves vectors that are not eigenvectors (a NaN residual too).
+        let converged = residual <= RESIDUAL_BOUND * norm * length2.sqrt();
+        if !converged {
+            return Err(ModalError::NoConvergence { size: n });
+        }
+        // Undo the balancing: A = D Ab D^-1, so v = D vb.
+        let mut v: Vec<Complex<f64>> = vb.iter().zip(d.iter()).map(|(z, s)| z * *s).collect();
+        let length = v.iter().map(|z| z.norm_sqr()).sum::<f64>().sqrt();
+        if length > 0.0 {
+            for z in &mut v {
+                *z /= length;
+            }
+        }
+        if !pair {
+            // Real: its largest component positive.
+            let k = argmax_norm(&v);
+            if v[k].re < 0.0 {
                 for z in &mut v {
-                    *z /= length;
+                    *z = -*z;
                 }
             }
-            if upper[j].im == 0.0 {
-                // A real eigenvalue has a real eigenvector: rotate it real (largest component's phase).
-                let k = argmax_norm(&v);
-                let phase = v[k] / v[k].norm();
-                for z in &mut v {
-                    *z = Complex::new((*z / phase).re, 0.0);
-                }
-            }
-            out.push((lambda, v));
         }
+        out.push((lambda, v));
+        j += if pair { 2 } else { 1 };
     }
     Ok(out)
+}
+
+/// The largest relative residual `||Ab v - lambda v|| / (||Ab||_F ||v||)` of an eigenpair taken as
+/// converged: far above the rounding of a backward-stable decomposition (about `n eps`), far below what
+/// an unconverged Schur form leaves.
+const RESIDUAL_BOUND: f64 = 1e-8;
+
+/// The real eigen decomposition of a matrix: the imaginary parts `im[j]` of the eigenvalues (conjugate
+/// pairs adjacent; the real parts come from the Rayleigh quotients) and right eigenvectors in real storage
+/// (a pair's vector is `U[:, j] +- i U[:, j + 1]`).
+struct Decomposition {
+    im: Vec<f64>,
+    vectors: DMatrix<f64>,
+}
+
+/// The eigenvalues and right eigenvectors of a square matrix of finite entries: Hessenberg reduction,
+/// the multishift QR iteration with aggressive early deflation to the real Schur form (at most
+/// [`schur_sweep_bound`] sweeps), and back substitution in it (faer's `evd_real`, on one thread).
+fn decompose(a: &DMatrix<f64>) -> Result<Decomposition, NumericError> {
+    use faer::dyn_stack::{MemBuffer, MemStack};
+    use faer::linalg::evd::{self, ComputeEigenvectors};
+    let n = a.nrows();
+    let mut re = faer::diag::Diag::<f64>::zeros(n);
+    let mut im = faer::diag::Diag::<f64>::zeros(n);
+    let mut vectors = DMatrix::<f64>::zeros(n, n);
+    let par = faer::Par::Seq;
+    let mut buffer = MemBuffer::new(evd::evd_scratch::<f64>(
+        n,
+        ComputeEigenvectors::No,
+        ComputeEigenvectors::Yes,
+        par,
+        Default::default(),
+    ));
+    evd::evd_real(
+        faer::MatRef::from_column_major_slice(a.as_slice(), n, n),
+        re.as_mut(),
+        im.as_mut(),
+        None,
+        Some(faer::MatMut::from_column_major_slice_mut(
+            vectors.as_mut_slice(),
+            n,
+            n,
+        )),
+        par,
+        MemStack::new(&mut buffer),
+        Default::default(),
+    )
+    .map_err(|_| NumericError::NoConvergence {
+        routine: "the Schur eigenvalue iteration",
+        size: n,
+        iterations: schur_sweep_bound(n),
+    })?;
+    Ok(Decomposition {
+        im: (0..n).map(|j| im[j]).collect(),
+        vectors,
+    })
+}
+
+/// The sweep bound of the multishift QR iteration of [`eigenpairs`] for an `n` x `n` matrix.
+pub fn schur_sweep_bound(n: usize) -> usize {
+    30 * n.max(10)
 }
 
 /// `D^-1 A D` balanced by powers of two, and the diagonal of D.
