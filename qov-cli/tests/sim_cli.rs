@@ -461,7 +461,10 @@ fn text_output_reads_as_a_summary() {
         "--duration",
         "2",
     ]);
-    assert!(out.contains("suspension deflection"), "{out}");
+    assert!(
+        out.contains("deflection against the travel limit (chassis - wheel)"),
+        "{out}"
+    );
     assert!(out.contains("ISO 2631-1 Wk at zst"), "{out}");
     assert!(out.contains("tyre `kt`"), "{out}");
 }

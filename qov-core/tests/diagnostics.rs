@@ -835,3 +835,140 @@ fn node_name_clashing_with_a_generated_name() {
         "the name `zs_dot` is already the velocity state of DOF `zs`",
     );
 }
+
+// ---- roles ----
+
+#[test]
+fn roles_on_the_right_elements_load() {
+    let m = qov_core::load(
+        "test.qov",
+        &with_base(
+            "actuator f body -- wheel\noutput travel = deflection(body, wheel)\n\
+             role tyre kt\nrole travel travel limit = 3 cm\nrole comfort body\nrole suspension f\n",
+        ),
+    )
+    .unwrap_or_else(|d| panic!("{}", d.render()));
+    assert_eq!(m.roles.tyres, vec![2]);
+    assert_eq!(m.roles.comfort, vec![0]);
+    assert_eq!(m.roles.suspension, vec![0]);
+    assert_eq!(m.roles.travel.len(), 1);
+    assert!((m.roles.travel[0].limit - 0.03).abs() < 1e-15);
+    assert_eq!(m.tyres().len(), 1);
+}
+
+#[test]
+fn a_tyre_role_on_a_spring_between_bodies() {
+    let d = expect(
+        &with_base("role tyre k\n"),
+        1,
+        12,
+        11,
+        "spring `k` (body -- wheel) does not join a body to a road",
+    );
+    assert!(hint(&d).contains("road"), "{}", d.render());
+}
+
+#[test]
+fn a_tyre_role_on_a_damper() {
+    expect(
+        &with_base("role tyre c\n"),
+        1,
+        12,
+        11,
+        "`c` is a damper; a tyre is a spring",
+    );
+}
+
+#[test]
+fn a_comfort_role_on_an_element() {
+    let d = expect(
+        &with_base("role comfort kt\n"),
+        1,
+        12,
+        14,
+        "`kt` is an element; the `comfort` role needs a body or its vertical DOF",
+    );
+    assert!(hint(&d).contains("body, wheel"), "{}", d.render());
+}
+
+#[test]
+fn a_comfort_role_on_a_road() {
+    expect(
+        &with_base("role comfort zr\n"),
+        1,
+        12,
+        14,
+        "`zr` is a road; a comfort point is a body's vertical DOF",
+    );
+}
+
+#[test]
+fn a_suspension_role_on_a_spring() {
+    expect(
+        &with_base("actuator f body -- wheel\nrole suspension k\n"),
+        1,
+        13,
+        17,
+        "`k` is an element; the `suspension` role needs an actuator",
+    );
+}
+
+#[test]
+fn a_travel_role_without_a_limit_or_on_a_force() {
+    expect(
+        &with_base("actuator f body -- wheel\nrole travel f\n"),
+        1,
+        13,
+        13,
+        "the travel role of `f` needs its limit",
+    );
+    expect(
+        &with_base("output load = force(kt)\nrole travel load limit = 25 mm\n"),
+        1,
+        13,
+        13,
+        "output `load` is not a deflection",
+    );
+}
+
+#[test]
+fn a_limit_in_the_wrong_unit_or_on_another_role() {
+    let d = expect(
+        &with_base("actuator f body -- wheel\nrole travel f limit = 25 s\n"),
+        1,
+        13,
+        26,
+        "`s` is not a unit of length",
+    );
+    assert!(hint(&d).contains("mm"), "{}", d.render());
+    expect(
+        &with_base("role tyre kt limit = 25 mm\n"),
+        1,
+        12,
+        14,
+        "a `tyre` role takes no limit",
+    );
+}
+
+#[test]
+fn an_unknown_role_with_a_suggestion() {
+    let d = expect(
+        &with_base("role tire kt\n"),
+        1,
+        12,
+        6,
+        "unknown role `tire`",
+    );
+    assert!(hint(&d).contains("tyre"), "{}", d.render());
+}
+
+#[test]
+fn a_role_given_twice() {
+    expect(
+        &with_base("role tyre kt\nrole tyre kt\n"),
+        1,
+        13,
+        11,
+        "`kt` is given the role `tyre` twice",
+    );
+}

@@ -17,7 +17,7 @@ fn quarter_car() -> Plant {
         "model car\nparam ms = {MS} kg\nparam mu = {MU} kg\nparam ks = {KS} N/m\nparam cs = {CS} N*s/m\n\
          param kt = {KT} N/m\nparam csky = 3000 N*s/m\nmass body dof = zs mass = ms\n\
          mass wheel dof = zu mass = mu\nroad zr\nspring ks body -- wheel\ndamper cs body -- wheel\n\
-         spring kt wheel -- zr\nactuator fd body -- wheel\n"
+         spring kt wheel -- zr\nactuator fd body -- wheel\nrole suspension fd\n"
     );
     Plant::from_text("car.qov", &text).expect("a valid model")
 }
@@ -69,7 +69,7 @@ fn the_passive_study_matches_the_two_dof_closed_form() {
             "{f} Hz: {got} vs {expected}"
         );
     }
-    // The actuator between body and wheel is a corner: the criteria are judged on the linear response.
+    // The suspension actuator between body and wheel is a corner: the criteria are judged on the linear response.
     assert_eq!(passive.criteria.len(), 1);
     assert_eq!(result.criteria.rows.len(), 1);
 }

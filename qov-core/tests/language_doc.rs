@@ -220,3 +220,23 @@ fn every_series_layout_in_the_section_on_nodes_loads_with_the_states_it_states()
         "-(ks*kt1 + ks*kt2 + kt1*kt2)/(kt1*mu + kt2*mu)"
     );
 }
+
+/// The first ```qov block after the heading "## Roles".
+fn roles_example() -> &'static str {
+    let section = &DOC[DOC
+        .find("## Roles")
+        .expect("the doc has a section on roles")..];
+    let start = section.find("```qov\n").expect("a qov block") + "```qov\n".len();
+    let end = section[start..].find("```").expect("the block is closed");
+    &section[start..start + end]
+}
+
+#[test]
+fn the_roles_example_loads_with_the_roles_it_states() {
+    let model = qov_core::load("cab-seat.qov", roles_example())
+        .unwrap_or_else(|d| panic!("{}", d.render()));
+    assert!(model.tyres().is_empty());
+    assert_eq!(model.comfort_points(), ["z_seat", "z_head"]);
+    assert_eq!(model.travel_limit(), Some(0.04));
+    assert_eq!(model.roles.suspension, [0]);
+}

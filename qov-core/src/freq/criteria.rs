@@ -8,8 +8,8 @@
 //! (The paper's time-domain bump criterion is the time-domain issue's.)
 //!
 //! **Which bodies are "sprung" and "wheel"** is read from the model, not from indices or names: every
-//! actuator whose two ends both move (a suspension actuator, `actuator fd chassis -- wheel`) is a
-//! [`Corner`]. Its upper end (the one receiving -f) is the sprung side, its lower end the wheel side, and its
+//! actuator declared `role suspension` whose two ends both move (`actuator fd chassis -- wheel`) is a
+//! [`Corner`]; its deflection limit is its travel role's (`role travel fd limit = 25 mm`), else the spec's. Its upper end (the one receiving -f) is the sprung side, its lower end the wheel side, and its
 //! road is the road channel an element (the tyre) joins to the lower end's body. The displacement of each end
 //! is a row over the states built from the end's kinematics (lever arms included, so a point on a pitching
 //! body works); when a model output is the same linear function, the corner takes that output's name (`zsp`,
@@ -38,7 +38,7 @@ use std::fmt::Write as _;
 pub enum CriteriaError {
     /// No actuator joins two moving bodies.
     #[error(
-        "model `{model}` has no suspension actuator (an `actuator` between two moving bodies), so it has no sprung and wheel side to judge"
+        "model `{model}` has no suspension actuator (an `actuator` between two moving bodies declared `role suspension`), so it has no sprung and wheel side to judge"
     )]
     NoSuspension {
         /// The model's name.
@@ -150,6 +150,8 @@ pub struct Corner {
     pub wheel: OutputRow,
     /// Sprung minus wheel displacement: the suspension deflection.
     pub deflection: OutputRow,
+    /// The actuator's declared travel limit, m (`role travel`), if any.
+    pub limit_m: Option<f64>,
 }
 
 impl Corner {
@@ -202,7 +204,8 @@ pub fn corners(
     let lookup = params.lookup();
     let outputs = OutputRow::all(system);
     let mut out = Vec::new();
-    for actuator in &model.actuators {
+    for &a in &model.roles.suspension {
+        let actuator = &model.actuators[a];
         let (upper, lower) = (&actuator.upper, &actuator.lower);
         if upper.kinematics.is_fixed() || lower.kinematics.is_fixed() {
             continue;
@@ -220,6 +223,12 @@ pub fn corners(
             sprung: named(sprung, &outputs),
             wheel: named(wheel, &outputs),
             deflection: named(deflection, &outputs),
+            limit_m: model
+                .roles
+                .travel
+                .iter()
+                .find(|t| t.of == crate::model::TravelOf::Actuator(a))
+                .map(|t| t.limit),
         });
     }
     if out.is_empty() {
@@ -439,16 +448,22 @@ fn peak_criterion(output: &str, band: Band, peak: Peak, limit: f64) -> PeakCrite
     }
 }
 
-fn deflection_criterion(output: &str, spec: &CriteriaSpec, peak: Peak) -> DeflectionCriterion {
+fn deflection_criterion(
+    output: &str,
+    spec: &CriteriaSpec,
+    limit: Option<f64>,
+    peak: Peak,
+) -> DeflectionCriterion {
     let amplitude_m = spec.amplitude_m * peak.value;
+    let limit_m = limit.unwrap_or(spec.deflection_limit_m);
     DeflectionCriterion {
         output: output.to_string(),
         band: spec.deflection_band,
         peak,
         input_amplitude_m: spec.amplitude_m,
         amplitude_m,
-        limit_m: spec.deflection_limit_m,
-        passes: amplitude_m <= spec.deflection_limit_m,
+        limit_m,
+        passes: amplitude_m <= limit_m,
     }
 }
 
@@ -486,7 +501,12 @@ pub fn evaluate_linear(
         method: Method::Linear,
         ride_comfort: peak_criterion(&corner.sprung.name, spec.ride_band, ride, spec.ride_limit),
         road_holding: peak_criterion(&corner.wheel.name, spec.road_band, road, spec.road_limit),
-        suspension_deflection: deflection_criterion(&corner.deflection.name, spec, deflection),
+        suspension_deflection: deflection_criterion(
+            &corner.deflection.name,
+            spec,
+            corner.limit_m,
+            deflection,
+        ),
     })
 }
 
@@ -534,6 +554,7 @@ pub fn evaluate_sampled(
         suspension_deflection: deflection_criterion(
             &corner.deflection.name,
             spec,
+            corner.limit_m,
             peak(&corner.deflection, spec.deflection_band)?,
         ),
     })

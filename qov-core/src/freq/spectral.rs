@@ -363,16 +363,12 @@ pub fn standard_outputs(
             });
         }
     }
-    let mut weighted = Vec::new();
-    if let Some(j) = crate::time::metrics::comfort_dof(model) {
-        weighted.push((j, "seat"));
-    }
-    if let Some(b) = model.bodies.iter().find(|b| b.name == "head")
-        && let Some(&j) = b.dofs.first()
-        && !weighted.iter().any(|(k, _)| *k == j)
-    {
-        weighted.push((j, "head"));
-    }
+    let weighted: Vec<(usize, &str)> = model
+        .roles
+        .comfort
+        .iter()
+        .map(|&j| (j, model.bodies[model.dofs[j].body].name.as_str()))
+        .collect();
     for (j, place) in weighted {
         let dof = &model.dofs[j].name;
         out.push(SpectralOutput {

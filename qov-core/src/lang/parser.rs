@@ -12,8 +12,14 @@ use crate::model::units::{ACCEPTED_UNITS, parse_unit};
 /// The statement keywords, for hints.
 pub const KEYWORDS: &[&str] = &[
     "model", "param", "mass", "rigid", "point", "node", "road", "spring", "damper", "inerter",
-    "actuator", "output",
+    "actuator", "output", "role",
 ];
+
+/// The roles a `role` statement may give.
+pub const ROLE_KINDS: &[&str] = &["tyre", "travel", "comfort", "suspension"];
+
+/// The units a travel limit may be written in, with their factor to metres.
+const LENGTH_UNITS: &[(&str, f64)] = &[("m", 1.0), ("cm", 0.01), ("mm", 0.001)];
 
 /// The output kinds, for hints.
 pub const OUTPUT_KINDS: &[&str] = &[
@@ -152,6 +158,7 @@ impl Parser {
             "inerter" => self.element(start, ElementKind::Inerter),
             "actuator" => self.actuator(start),
             "output" => self.output(start),
+            "role" => self.role(start),
             other => Err(
                 Diagnostic::new(start, format!("unknown statement `{other}`"))
                     .with_label("expected a statement keyword")
@@ -593,6 +600,72 @@ impl Parser {
             name,
             upper,
             lower,
+            description,
+            span,
+        });
+        Ok(())
+    }
+
+    fn role(&mut self, start: Span) -> PResult<()> {
+        let kind = self.ident(&format!("a role ({})", ROLE_KINDS.join(", ")))?;
+        if !ROLE_KINDS.contains(&kind.name.as_str()) {
+            return Err(
+                Diagnostic::new(kind.span, format!("unknown role `{}`", kind.name))
+                    .with_label("not a role")
+                    .with_hint(
+                        did_you_mean(&kind.name, ROLE_KINDS.iter().copied())
+                            .unwrap_or_else(|| format!("the roles are: {}", ROLE_KINDS.join(", "))),
+                    ),
+            );
+        }
+        let target = self.ident(match kind.name.as_str() {
+            "tyre" => "the tyre's spring",
+            "travel" => "the actuator or deflection output whose travel is limited",
+            "comfort" => "the body or DOF where comfort is evaluated",
+            _ => "the suspension's actuator",
+        })?;
+        let mut limit = None;
+        if let TokenKind::Ident(word) = self.peek().kind.clone() {
+            if word != "limit" {
+                return Err(self
+                    .unexpected("`limit = VALUE UNIT`, a description or the end of the line")
+                    .with_hint("a role takes one name, and a travel role its limit: `role travel fd limit = 25 mm`"));
+            }
+            let key = self.bump().span;
+            self.punct('=')
+                .map_err(|e| e.with_hint("write `limit = 25 mm`"))?;
+            let (text, value_span) = match self.peek().kind.clone() {
+                TokenKind::Number(s) => (s, self.bump().span),
+                _ => {
+                    return Err(self
+                        .unexpected("a length such as 25 mm")
+                        .with_hint("a limit is a positive number and a unit: m, cm or mm"));
+                }
+            };
+            let unit = self.ident("the limit's unit (m, cm or mm)")?;
+            let Some(&(_, factor)) = LENGTH_UNITS.iter().find(|(u, _)| *u == unit.name) else {
+                return Err(Diagnostic::new(
+                    unit.span,
+                    format!("`{}` is not a unit of length", unit.name),
+                )
+                .with_label("expected m, cm or mm")
+                .with_hint("write the limit in m, cm or mm: `limit = 25 mm`"));
+            };
+            let value = parse_number(&text).unwrap_or(f64::NAN) * factor;
+            if !(value.is_finite() && value > 0.0) {
+                return Err(Diagnostic::new(
+                    value_span,
+                    format!("a travel limit must be a positive, finite length; found `{text}`"),
+                ));
+            }
+            limit = Some((value, key.join(unit.span)));
+        }
+        let description = self.description();
+        let span = self.span_from(start);
+        self.ir.roles.push(RoleDecl {
+            kind,
+            target,
+            limit,
             description,
             span,
         });

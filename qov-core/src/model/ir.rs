@@ -50,6 +50,23 @@ pub struct ModelIr {
     pub actuators: Vec<Actuator>,
     /// Named outputs beyond the DOF displacements.
     pub outputs: Vec<Output>,
+    /// What elements, DOFs, outputs and actuators are for (`role KIND NAME`), in declaration order.
+    pub roles: Vec<RoleDecl>,
+}
+
+/// `role KIND NAME [limit = VALUE UNIT] "description"`: what a named element, DOF, output or actuator is for.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct RoleDecl {
+    /// The role: `tyre`, `travel`, `comfort` or `suspension`.
+    pub kind: Ident,
+    /// The name it is given to.
+    pub target: Ident,
+    /// A travel limit in metres, with where it was written.
+    pub limit: Option<(f64, Span)>,
+    /// What the role says.
+    pub description: Option<String>,
+    /// The whole declaration.
+    pub span: Span,
 }
 
 /// `param NAME = VALUE UNIT "description"`.

@@ -31,6 +31,41 @@ pub struct Model {
     pub actuators: Vec<ActuatorInfo>,
     /// Outputs: every DOF's displacement first (named by the DOF), then the declared ones.
     pub outputs: Vec<OutputInfo>,
+    /// What elements, DOFs, outputs and actuators are for, as declared by `role` lines.
+    pub roles: Roles,
+}
+
+/// The declared roles of a model (`role KIND NAME`): what the analyses read instead of guessing.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct Roles {
+    /// The tyres: springs from a moving place to a road (indices into [`Model::elements`]), in element order.
+    pub tyres: Vec<usize>,
+    /// The deflections with a travel limit, in declaration order.
+    pub travel: Vec<Travel>,
+    /// The comfort points: heave DOFs (indices into [`Model::dofs`]), in declaration order.
+    pub comfort: Vec<usize>,
+    /// The suspension's actuators (indices into [`Model::actuators`]), in actuator order.
+    pub suspension: Vec<usize>,
+}
+
+/// A deflection with a travel limit (`role travel NAME limit = 25 mm`).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Travel {
+    /// The name the role was given to: an actuator or an output.
+    pub name: String,
+    /// What deflects.
+    pub of: TravelOf,
+    /// The largest acceptable absolute deflection, m.
+    pub limit: f64,
+}
+
+/// What a travel limit applies to.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum TravelOf {
+    /// An actuator's stroke: its upper end's displacement minus its lower end's.
+    Actuator(usize),
+    /// A deflection output (index into [`Model::outputs`]).
+    Output(usize),
 }
 
 /// What a parameter is used as, which fixes the values it may take.
@@ -459,6 +494,20 @@ impl Model {
         self.outputs.iter().position(|o| o.name == name)
     }
 
+    /// The comfort points' DOF names, in declaration order (`role comfort`).
+    pub fn comfort_points(&self) -> Vec<&str> {
+        self.roles
+            .comfort
+            .iter()
+            .map(|&j| self.dofs[j].name.as_str())
+            .collect()
+    }
+
+    /// The tightest declared travel limit, m (`role travel ... limit = ...`), if any.
+    pub fn travel_limit(&self) -> Option<f64> {
+        self.roles.travel.iter().map(|t| t.limit).reduce(f64::min)
+    }
+
     /// Default parameter values, in declaration order.
     pub fn default_values(&self) -> Vec<f64> {
         self.parameters.iter().map(|p| p.value).collect()
@@ -469,12 +518,12 @@ impl Model {
         self.bodies.iter().map(|b| values[b.mass]).sum()
     }
 
-    /// The tyres, in element order: every spring with one end on a road and the other on a place that
-    /// moves with some DOF (not a node), with the dampers between the same two places.
+    /// The tyres, in element order: the springs declared `role tyre` (each from a place that moves with
+    /// some DOF to a road), with the dampers between the same two places. None without a tyre role.
     pub fn tyres(&self) -> Vec<Tyre<'_>> {
         let mut out = Vec::new();
         for (spring, e) in self.elements.iter().enumerate() {
-            if e.kind != ElementKind::Spring {
+            if e.kind != ElementKind::Spring || !self.roles.tyres.contains(&spring) {
                 continue;
             }
             let (body, road) = match (e.from.kinematics.road, e.to.kinematics.road) {

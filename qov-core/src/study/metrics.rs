@@ -213,15 +213,16 @@ fn output_has_acceleration(measure: &Measure) -> bool {
     }
 }
 
-/// Whether the model has a suspension deflection to measure.
+/// Whether the model has a deflection with a declared travel limit to measure.
 fn has_suspension(model: &Model) -> bool {
-    !model.actuators.is_empty() || model.output_index("suspension_deflection").is_some()
+    !model.roles.travel.is_empty()
 }
 
-/// The DOF of the sprung mass: the body on the first actuator's upper end, else the heaviest body.
+/// The DOF of the sprung mass: the body on the upper end of the first actuator declared
+/// `role suspension`, else the heaviest body.
 fn sprung_dof(model: &Model) -> Option<usize> {
-    if let Some(a) = model.actuators.first()
-        && let Some((j, _)) = a.upper.kinematics.dofs.first()
+    if let Some(&a) = model.roles.suspension.first()
+        && let Some((j, _)) = model.actuators[a].upper.kinematics.dofs.first()
     {
         return model.bodies[model.dofs[*j].body].dofs.first().copied();
     }
@@ -415,7 +416,7 @@ impl Selection {
             "suspension" => {
                 if !has_suspension(model) {
                     return Err(unusable(
-                        "the model has neither an actuator nor a `suspension_deflection` output"
+                        "the model declares no travel limit (`role travel NAME limit = 25 mm`)"
                             .into(),
                     ));
                 }

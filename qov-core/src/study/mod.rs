@@ -44,10 +44,10 @@
 //!   so far (a decreasing stack, usually a few entries per oscillation peak; a response creeping
 //!   monotonically towards its final value keeps one entry per sample of the creep).
 //! - `suspension.min`, `.max`, `.peak`, `.range` (max - min): the suspension deflection of
-//!   [`crate::time::metrics::DeflectionMetrics`], over every actuator (upper end minus lower end), or the
-//!   model's `suspension_deflection` output when it has no actuator.
+//!   [`crate::time::metrics::DeflectionMetrics`], over every deflection declared `role travel` (an
+//!   actuator's upper end minus its lower end, or a deflection output).
 //! - `iso2631.a_w`, `.crest_factor`, `.mtvv`, `.vdv`: ISO 2631-1 with the Wk filter run online on the
-//!   acceleration of the comfort DOF (the seat by default, see [`crate::time::metrics::comfort_dof`]); the
+//!   acceleration of the comfort DOF (the first `role comfort`, see [`crate::time::metrics::comfort_dof`]); the
 //!   MTVV keeps the last second of weighted samples.
 //! - `max_force`: the largest absolute actuator force.
 //! - `tyre_load.TYRE.STAT` for every spring to a road: `static_load`, `max_dynamic_load`,

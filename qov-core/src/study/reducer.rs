@@ -3,10 +3,10 @@
 //! selection of it, [`MetricsReducer`] every metric of a single run ([`Metrics`]), and
 //! [`crate::time::metrics::compute`] feeds it the rows of a recorded trajectory.
 
-use crate::model::{Model, Tyre};
+use crate::model::{Model, TravelOf, Tyre};
 use crate::study::metrics::output_is_length;
 use crate::study::terms::{
-    ActuatorTerms, TyreTerms, acceleration_terms, actuator_terms, static_deflection, tyre_terms,
+    ActuatorTerms, TyreTerms, acceleration_terms, static_deflection, travel_terms, tyre_terms,
 };
 use crate::study::{
     ComfortStatistic, Quantity, Selection, Statistic, SuspensionStatistic, TyreStatistic,
@@ -16,8 +16,8 @@ use crate::system::state_space::StateSpace;
 use crate::time::control::Controller;
 use crate::time::iso2631::{self, Evaluation, WK, WeightingFilter};
 use crate::time::metrics::{
-    self, Comfort, Context, DEFLECTION_LIMIT, DeflectionMetrics, Metrics, Named, OutputMetrics,
-    SETTLING_BAND, TyreLoad, static_gains,
+    self, Comfort, Context, DeflectionMetrics, Metrics, Named, OutputMetrics, SETTLING_BAND,
+    TyreLoad, static_gains,
 };
 use crate::time::road::{RoadInput, Transient};
 use crate::time::simulate::{
@@ -75,7 +75,7 @@ impl Settling {
     /// Overshoot and settling time after `samples` samples `dt` apart, the last at `end`; neither for
     /// a run that ended before the bump or step started.
     fn finish(&self, samples: usize, dt: f64, end: f64) -> (Option<f64>, Option<f64>) {
-        if !(end > self.start) {
+        if end.partial_cmp(&self.start) != Some(std::cmp::Ordering::Greater) {
             return (None, None);
         }
         let (overshoot, last) = if self.length {
@@ -123,7 +123,11 @@ struct Acceleration {
 #[derive(Debug, Clone)]
 struct SuspensionTrack {
     actuators: Vec<ActuatorTerms>,
-    output: Option<usize>,
+    outputs: Vec<usize>,
+    /// Each deflection's limit: the actuators' first, then the outputs'.
+    limits: Vec<f64>,
+    /// Whether every deflection stayed within its own limit.
+    within: bool,
     min: f64,
     max: f64,
 }
@@ -257,16 +261,25 @@ impl TyreTracks {
 }
 
 impl SuspensionTrack {
-    /// Every actuator's deflection, or the `suspension_deflection` output without an actuator.
+    /// Every deflection with a declared travel limit: actuators' strokes and deflection outputs.
     fn new(model: &Model, values: &[f64]) -> Self {
-        let actuators = actuator_terms(model, values);
+        let (actuators, outputs) = travel_terms(model, values);
+        let travel = &model.roles.travel;
+        let limits = travel
+            .iter()
+            .filter(|t| matches!(t.of, TravelOf::Actuator(_)))
+            .chain(
+                travel
+                    .iter()
+                    .filter(|t| matches!(t.of, TravelOf::Output(_))),
+            )
+            .map(|t| t.limit)
+            .collect();
         SuspensionTrack {
-            output: if actuators.is_empty() {
-                model.output_index("suspension_deflection")
-            } else {
-                None
-            },
+            outputs,
             actuators,
+            limits,
+            within: true,
             min: f64::INFINITY,
             max: f64::NEG_INFINITY,
         }
@@ -369,7 +382,7 @@ impl Reduction {
                 || None,
             );
         }
-        if !model.actuators.is_empty() || model.output_index("suspension_deflection").is_some() {
+        if !model.roles.travel.is_empty() {
             r.suspension = Some(SuspensionTrack::new(model, values));
         }
         let dof = match ctx.comfort_dof {
@@ -391,7 +404,10 @@ impl Reduction {
     /// Whether a row must carry the outputs.
     fn needs_outputs(&self) -> bool {
         self.outputs.iter().any(|t| t.value)
-            || self.suspension.as_ref().is_some_and(|s| s.output.is_some())
+            || self
+                .suspension
+                .as_ref()
+                .is_some_and(|s| !s.outputs.is_empty())
     }
 
     /// Whether a row must carry the DOF accelerations.
@@ -423,7 +439,7 @@ impl Reduction {
             }
         }
         if let Some(sus) = self.suspension.as_mut() {
-            for a in &sus.actuators {
+            for (a, &limit) in sus.actuators.iter().zip(&sus.limits) {
                 let mut d = combine(&a.up, |j| x[2 * j]);
                 d -= combine(&a.low, |j| x[2 * j]);
                 // + 1 * w for a road at the upper end, + (-1) * w at the lower.
@@ -435,10 +451,13 @@ impl Reduction {
                 }
                 sus.min = sus.min.min(d);
                 sus.max = sus.max.max(d);
+                sus.within &= d.abs() <= limit;
             }
-            if let Some(o) = sus.output {
+            let limits = &sus.limits[sus.actuators.len()..];
+            for (&o, &limit) in sus.outputs.iter().zip(limits) {
                 sus.min = sus.min.min(y[o]);
                 sus.max = sus.max.max(y[o]);
+                sus.within &= y[o].abs() <= limit;
             }
         }
         if let Some(c) = self.comfort.as_mut() {
@@ -576,21 +595,25 @@ impl Reduction {
             .map(|t| (model.outputs[t.output].name.clone(), self.output(t)))
             .collect();
         let suspension_deflection = self.suspension.as_ref().map(|s| {
-            let measured = if s.output.is_some() {
-                vec!["suspension_deflection".to_string()]
-            } else {
-                model
-                    .actuators
-                    .iter()
-                    .map(|a| format!("{} - {}", a.upper.name, a.lower.name))
-                    .collect()
-            };
+            let measured = model
+                .roles
+                .travel
+                .iter()
+                .map(|t| match t.of {
+                    TravelOf::Actuator(a) => {
+                        let a = &model.actuators[a];
+                        format!("{} - {}", a.upper.name, a.lower.name)
+                    }
+                    TravelOf::Output(o) => model.outputs[o].name.clone(),
+                })
+                .collect();
+            let limit = model.travel_limit().unwrap_or(f64::INFINITY);
             DeflectionMetrics {
                 min: s.min,
                 max: s.max,
                 peak: s.min.abs().max(s.max.abs()),
-                limit: DEFLECTION_LIMIT,
-                within_limit: s.min >= -DEFLECTION_LIMIT && s.max <= DEFLECTION_LIMIT,
+                limit,
+                within_limit: s.within,
                 measured,
             }
         });

@@ -53,6 +53,21 @@ pub(crate) fn actuator_terms(model: &Model, values: &[f64]) -> Vec<ActuatorTerms
         .collect()
 }
 
+/// The deflections with a declared travel limit (`role travel`): the end terms of each such actuator,
+/// in declaration order, and the indices of such outputs.
+pub(crate) fn travel_terms(model: &Model, values: &[f64]) -> (Vec<ActuatorTerms>, Vec<usize>) {
+    let all = actuator_terms(model, values);
+    let mut actuators = Vec::new();
+    let mut outputs = Vec::new();
+    for t in &model.roles.travel {
+        match t.of {
+            crate::model::TravelOf::Actuator(a) => actuators.push(all[a].clone()),
+            crate::model::TravelOf::Output(o) => outputs.push(o),
+        }
+    }
+    (actuators, outputs)
+}
+
 /// The (DOF, coefficient) terms of an output's acceleration: displacements and deflections of bodies
 /// only (`None` for others).
 pub(crate) fn acceleration_terms(

@@ -19,18 +19,20 @@
 //! - `peak_acceleration` and `rms_acceleration` are those of the output's own second derivative, for
 //!   outputs that are displacements or deflections of bodies (a DOF's displacement gives that DOF's
 //!   acceleration); `null` for the others.
-//! - `suspension_deflection` is the displacement of each actuator's upper end minus its lower end
-//!   (zsp - zu for the quarter models): its range over the run against the +-2.5 cm limit.
-//! - Tyre load: every spring with one end on a road is a tyre. Its dynamic load is k (z_road - z_body)
+//! - `suspension_deflection` is the range over the run of every deflection declared with a travel limit
+//!   (`role travel NAME limit = 25 mm`): an actuator's stroke, its upper end's displacement minus its
+//!   lower end's (zsp - zu for the quarter models), or a deflection output. `within_limit` says whether
+//!   each stayed within its own limit; `limit` is the tightest. `null` without a travel role.
+//! - Tyre load: every spring declared `role tyre` (a spring from a body to a road) is a tyre. Its dynamic load is k (z_road - z_body)
 //!   (plus c (v_road - v_body) for a damper between the same two places), compression positive; its
 //!   static load is the spring force under gravity (g = 9.80665 m/s^2 on every body's mass), from the
 //!   static deflection K q = -M g: for a quarter model this is the total mass times g. The tyre would
 //!   leave the road when static + dynamic load < 0 (the linear model itself keeps it attached).
-//! - `iso2631` is the ISO 2631-1 Wk evaluation of the seat's vertical acceleration (the body named
-//!   `seat`; failing that the body the first actuator's upper end is on, the sprung mass).
+//! - `iso2631` is the ISO 2631-1 Wk evaluation of the vertical acceleration at the first comfort point
+//!   declared (`role comfort seat`), or at the DOF the run names; `null` without either.
 
 use crate::lang::diagnostic::UnknownName;
-use crate::model::{DofKind, Model};
+use crate::model::Model;
 use crate::study::Reduction;
 use crate::system::NumericSystem;
 use crate::time::iso2631::Evaluation;
@@ -42,7 +44,7 @@ use serde::ser::SerializeMap;
 /// Standard gravity, m/s^2.
 pub const GRAVITY: f64 = 9.806_65;
 
-/// The suspension deflection limit of the paper's criterion 4, m.
+/// The suspension deflection limit of the paper's criterion 4, m (the built-in models declare it).
 pub const DEFLECTION_LIMIT: f64 = 0.025;
 
 /// The settling band, as a fraction.
@@ -208,17 +210,9 @@ pub(crate) fn static_gains(numeric: &NumericSystem) -> Option<Vec<f64>> {
     Some(y.iter().copied().collect())
 }
 
-/// The DOF comfort is evaluated at (see the module documentation).
+/// The DOF comfort is evaluated at by default: the first declared comfort point (`role comfort`).
 pub fn comfort_dof(model: &Model) -> Option<usize> {
-    if let Some(b) = model.bodies.iter().find(|b| b.name == "seat") {
-        return b.dofs.first().copied();
-    }
-    if let Some(a) = model.actuators.first()
-        && let Some((j, _)) = a.upper.kinematics.dofs.first()
-    {
-        return model.bodies[model.dofs[*j].body].dofs.first().copied();
-    }
-    model.dofs.iter().position(|d| d.kind == DofKind::Heave)
+    model.roles.comfort.first().copied()
 }
 
 /// Computes every metric of a recorded run: its rows fed, in order, through the online reduction a

@@ -50,7 +50,7 @@ Controllers (--controller, repeatable; gains and limits as for `qov sim`)
   With several controllers the criteria table gives each peak's change against passive.
 
 Random road (--road iso8608:class=C,speed=20[,nmin=0.011,nmax=2.83,coherence=1] --rms)
-  The RMS of every output, ISO 2631-1 Wk-weighted seat and head acceleration, suspension deflection
+  The RMS of every output, ISO 2631-1 Wk-weighted acceleration at every `role comfort` point, suspension deflection
   and dynamic tyre load, from the spectral density: the integral of |H(jw)|^2 times the road PSD
   Gd(f/v)/v over nmin*v..nmax*v, the road channels' delays as phases, on a log grid refined until
   every mean square changes by less than 1e-7. The linear (passive) model only. coherence: squared

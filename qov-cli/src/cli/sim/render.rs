@@ -169,7 +169,7 @@ pub(super) fn text_report(header: &str, m: &Metrics) -> String {
     if let Some(d) = &m.suspension_deflection {
         let _ = writeln!(
             out,
-            "suspension deflection ({}): min {:.2} mm, max {:.2} mm; limit +-{} mm: {}",
+            "deflection against the travel limit ({}): min {:.2} mm, max {:.2} mm; limit +-{} mm: {}",
             d.measured.join(", "),
             1e3 * d.min,
             1e3 * d.max,

@@ -27,11 +27,11 @@ Metrics (--metric NAME, repeatable or comma-separated; --list-metrics lists the 
   OUTPUT.STAT   every output of the model (DOF displacements and declared outputs); STAT is peak, max,
                 min, peak_to_peak, rms, overshoot, settling_time (bump or step road), peak_acceleration,
                 rms_acceleration (displacements and deflections)
-  suspension.min|max|peak|range   suspension deflection (actuator upper end minus lower end), m
-  iso2631.a_w|crest_factor|mtvv|vdv   ISO 2631-1 Wk at the seat (or --comfort-at DOF)
+  suspension.min|max|peak|range   every deflection with a `role travel` limit, m
+  iso2631.a_w|crest_factor|mtvv|vdv   ISO 2631-1 Wk at the first `role comfort` point (or --comfort-at DOF)
   max_force     largest actuator force, N
   tyre_load.TYRE.static_load|max_dynamic_load|rms_dynamic_load|max_load_ratio|rms_load_ratio|
-                min_total_load|lift_off_time   for every spring to a road
+                min_total_load|lift_off_time   for every `role tyre` spring
   Default: the sprung mass's peak and rms acceleration, suspension.min and .max, every tyre's
   rms_dynamic_load, iso2631.a_w and max_force. Each run's metrics are the numbers `qov sim` reports
   for the same settings (to the bit with --kernel scalar; the batched kernel, which --kernel auto picks

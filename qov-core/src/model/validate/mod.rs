@@ -6,6 +6,7 @@ mod names;
 mod nodes;
 mod outputs;
 mod places;
+mod roles;
 mod topology;
 mod units;
 mod values;
@@ -46,6 +47,7 @@ pub fn validate(ir: &ModelIr, fallback_name: &str) -> Result<Model, Vec<Diagnost
     let elements = v.elements();
     let actuators = v.actuators();
     let outputs = v.outputs(&elements, &actuators);
+    let roles = v.roles(&elements, &actuators, &outputs);
     v.signal_names();
     // Topology is judged only on a fully resolved model: a dropped element would make it look disconnected.
     let mut nodes = Vec::new();
@@ -126,6 +128,7 @@ pub fn validate(ir: &ModelIr, fallback_name: &str) -> Result<Model, Vec<Diagnost
         elements,
         actuators,
         outputs: all_outputs,
+        roles,
     };
     v.free_modes(&model)?;
     Ok(model)

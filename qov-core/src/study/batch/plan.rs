@@ -10,7 +10,7 @@ use super::road::{ROAD_TABLE_LIMIT, RoadTable};
 use super::setup::{Layout, Setup, step_matrix};
 use super::{Lane, Outcome, Run, Unsupported};
 use crate::model::{Model, Tyre};
-use crate::study::terms::{acceleration_terms, actuator_terms, static_deflection, tyre_terms};
+use crate::study::terms::{acceleration_terms, static_deflection, travel_terms, tyre_terms};
 use crate::study::{
     ComfortStatistic, Quantity, Selection, Statistic, SuspensionStatistic, TyreStatistic,
 };
@@ -399,7 +399,7 @@ impl<'m> Plan<'m> {
             rows.push(row);
         }
         if self.suspension {
-            let actuators = actuator_terms(model, values);
+            let (actuators, outputs) = travel_terms(model, values);
             for a in &actuators {
                 let mut row = vec![0.0; width];
                 for &(j, c) in &a.up {
@@ -416,9 +416,7 @@ impl<'m> Plan<'m> {
                 }
                 rows.push(row);
             }
-            if actuators.is_empty()
-                && let Some(o) = model.output_index("suspension_deflection")
-            {
+            for o in outputs {
                 rows.push(output_row(o));
             }
         }
