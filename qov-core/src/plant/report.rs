@@ -2,7 +2,7 @@
 
 use super::Plant;
 use super::error::Result;
-use crate::study::report::{Study, StudyOptions, paper_study};
+use crate::study::report::{ModelStudyOptions, Study, StudyOptions, model_study, paper_study};
 use crate::system::engine::Registry;
 
 impl<R: Registry> Plant<R> {
@@ -14,5 +14,16 @@ impl<R: Registry> Plant<R> {
         progress: &mut dyn FnMut(&str),
     ) -> Result<Study> {
         paper_study(self, options, progress)
+    }
+
+    /// The study of this plant's own model as data (see [`crate::study::report::model_study`]): its
+    /// time response, criteria of its declared roles, transmissibility, modes, ISO 2631 at its comfort
+    /// points and, with a controller, a gain study; `progress` is called with each section's name.
+    pub fn model_study(
+        &self,
+        options: &ModelStudyOptions,
+        progress: &mut dyn FnMut(&str),
+    ) -> Result<Study> {
+        model_study(self, options, progress)
     }
 }

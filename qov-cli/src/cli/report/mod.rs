@@ -1,4 +1,8 @@
-//! `qov report [MODEL] [--out DIR]`: the paper's whole study in one run, on built-in defaults.
+//! `qov report [MODEL] [--out DIR]`: without a model, the paper's whole study in one run, on built-in
+//! defaults; with one, the study of that model in its own names ([`qov::core::study::report::model_study`]:
+//! its time response to `--road`, the criteria of its declared roles, transmissibility, modes, ISO 2631
+//! at its comfort points, and with `--controller` a comparison and a `--gains` study). `--paper` runs
+//! the paper's study on the given model instead.
 //!
 //! Road bump in the time domain (Figure 3), transmissibility (Figure 4), the skyhook gain study, the
 //! 2/3/7-DOF comparison, the modes, the section 3.3 criteria and the ISO 2631 comfort on an ISO 8608
@@ -14,17 +18,41 @@ use super::load;
 use crate::cli::plot::{self, Format};
 use html::{Header, Page, ParameterLine, SummaryLine};
 use output::Staged;
-use qov::core::study::report::{Block, Figure, Study, StudyOptions, Table};
+use qov::core::study::report::{Block, Figure, ModelStudyOptions, Study, StudyOptions, Table};
 use std::fmt::Write as _;
 use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
 
+/// The model of the paper's study when none is given.
+const PAPER_MODEL: &str = "quarter-7dof";
+
 /// Arguments of `qov report`.
 #[derive(Debug, clap::Args)]
+#[command(allow_negative_numbers = true)]
 pub struct ReportArgs {
-    /// A built-in model name (see `qov list`) or a path to a .qov file.
-    #[arg(default_value = "quarter-7dof")]
-    pub model: String,
+    /// A built-in model name (see `qov list`) or a path to a .qov file: the report of that model. Without
+    /// one, the paper's study of quarter-7dof with its 2/3/7-DOF comparison.
+    pub model: Option<String>,
+    /// Run the paper's study (bump, skyhook gain study, 2/3/7-DOF comparison, Figure 4, criteria) on
+    /// the given model instead of the model's own report.
+    #[arg(long)]
+    pub paper: bool,
+    /// The road event of the model's report: bump, step, sine, chirp, iso8608[:...], csv:FILE, flat.
+    #[arg(long, value_name = "SPEC", default_value = "bump")]
+    pub road: String,
+    /// A controller compared with passive in the model's report (default: the parameter file's
+    /// [controller] kind, else none).
+    #[arg(long, value_enum)]
+    pub controller: Option<crate::cli::sim::ControllerKind>,
+    #[command(flatten)]
+    pub gains: crate::cli::sim::GainArgs,
+    /// The controller's gains to study, Ns/m, comma-separated (its skyhook gain; a groundhook's cgnd).
+    #[arg(long = "gain-study", value_name = "NS/M,...", value_delimiter = ',')]
+    pub gain_study: Vec<f64>,
+    #[command(flatten)]
+    pub run: crate::cli::args::RunArgs,
+    #[command(flatten)]
+    pub parameters: crate::cli::args::ParameterArgs,
     /// The folder to write the report into. It is built beside the folder and swapped in whole when
     /// complete (a killed run leaves the old report or the new one, and the next run tidies up); an
     /// existing folder is replaced only if it is a report qov wrote (its `.qov-report` marker lists
@@ -268,21 +296,102 @@ impl ReportFolder {
 
 /// Runs `qov report`.
 pub fn run(args: ReportArgs) -> Result<String, CliError> {
-    let loaded = load::load(&args.model)?;
+    let model = args
+        .model
+        .clone()
+        .unwrap_or_else(|| PAPER_MODEL.to_string());
+    let loaded = load::load(&model)?;
+    let paper = args.paper || args.model.is_none();
+    let mut inputs = vec![PathBuf::from(&model)];
+    inputs.extend(args.parameters.params.clone());
+    if let Some(file) = crate::cli::args::road_file(&args.road) {
+        inputs.push(file.to_path_buf());
+    }
+    if paper {
+        refuse_model_flags(&args)?;
+    }
     // An unwritable output folder fails here, before any work.
     let folder = ReportFolder::open(
         &args.out,
         "`qov report` writes a folder (figures, tables, index.html)",
         &args.force,
-        [Path::new(&args.model)],
+        inputs.iter().map(PathBuf::as_path),
     )?;
-    let bar = progress_bar(STEPS);
-    let options = StudyOptions {
-        comparison: &qov::models::PAPER_REDUCTIONS,
+    if paper {
+        let bar = progress_bar(STEPS);
+        let options = StudyOptions {
+            comparison: &qov::models::PAPER_REDUCTIONS,
+        };
+        let study = loaded.report_study(&options, &mut |step| {
+            bar.set_message(step.to_string());
+            bar.inc(1);
+        })?;
+        let command = match &args.model {
+            Some(m) => format!("qov report {m} --paper"),
+            None => "qov report".to_string(),
+        };
+        return folder.write(&study, command, &bar);
+    }
+    let (params, file) = crate::cli::sim::parameters(
+        loaded.model(),
+        args.parameters.params.as_deref(),
+        &args.parameters.set,
+    )?;
+    let plant = loaded.with_parameters(params)?;
+    let controller = match args.controller {
+        Some(kind) => Some(crate::cli::sim::controller_spec(Some(kind), &args.gains).or(&file)),
+        None => file
+            .kind
+            .filter(|k| *k != qov::core::time::controller_spec::ControllerKind::Passive)
+            .map(|_| crate::cli::sim::controller_spec(None, &args.gains).or(&file)),
     };
-    let study = loaded.report_study(&options, &mut |step| {
+    if controller.is_none() && !args.gain_study.is_empty() {
+        return Err(CliError::Invalid(
+            "--gain-study varies a controller's gain: give one with --controller".into(),
+        ));
+    }
+    let options = ModelStudyOptions {
+        road: args.road.parse()?,
+        controller,
+        gains: args.gain_study.clone(),
+        options: args.run.options(),
+        ..ModelStudyOptions::default()
+    };
+    let bar = progress_bar(MODEL_STEPS);
+    let study = plant.model_study(&options, &mut |step| {
         bar.set_message(step.to_string());
         bar.inc(1);
     })?;
-    folder.write(&study, format!("qov report {}", args.model), &bar)
+    // The command line as given, from the subcommand on.
+    let words: Vec<String> = std::env::args().collect();
+    let from = words
+        .iter()
+        .position(|w| w == "report")
+        .map_or(words.len(), |i| i + 1);
+    let command = std::iter::once("qov report".to_string())
+        .chain(words[from..].iter().cloned())
+        .collect::<Vec<_>>()
+        .join(" ");
+    folder.write(&study, command, &bar)
+}
+
+/// How many steps the progress bar of a model's report counts.
+const MODEL_STEPS: u64 = 7;
+
+/// The paper's study runs on its own settings: the model report's flags are refused with it.
+fn refuse_model_flags(args: &ReportArgs) -> Result<(), CliError> {
+    let given = [
+        ("--road", args.road != "bump"),
+        ("--controller", args.controller.is_some()),
+        ("--gain-study", !args.gain_study.is_empty()),
+        ("--set", !args.parameters.set.is_empty()),
+        ("--params", args.parameters.params.is_some()),
+    ];
+    if let Some((flag, _)) = given.iter().find(|(_, g)| *g) {
+        return Err(CliError::Invalid(format!(
+            "{flag} is a setting of a model's report; the paper's study (`qov report` without a model, or \
+             --paper) runs on the paper's settings. Name a model: `qov report MODEL {flag} ...`"
+        )));
+    }
+    Ok(())
 }

@@ -7,10 +7,12 @@
 
 mod comparison;
 mod frequency;
+mod model_study;
 mod modes;
 mod time_domain;
 
 pub use frequency::BAND_EDGE;
+pub use model_study::{ModelStudyOptions, model_study};
 
 use crate::model::{DofKind, Model};
 use crate::plant::Plant;
