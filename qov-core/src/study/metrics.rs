@@ -126,7 +126,7 @@ pub enum Quantity {
     Comfort(ComfortStatistic),
     /// The largest absolute actuator force, N.
     MaxForce,
-    /// A tyre-load value of a spring to a road (index into [`Model::elements`]).
+    /// A tyre-load value of a `role tyre` spring (index into [`Model::elements`]).
     Tyre {
         /// The spring.
         element: usize,
@@ -453,10 +453,12 @@ impl Selection {
                     .find(|&e| model.elements[e].name == tyre)
                 else {
                     if all.is_empty() {
-                        return Err(unusable("the model has no spring to a road".into()));
+                        return Err(unusable(
+                            "the model declares no tyre (`role tyre SPRING`)".into(),
+                        ));
                     }
                     return Err(unknown(format!(
-                        "`{tyre}` is not a tyre (a spring to a road); {}",
+                        "`{tyre}` is not a tyre (a spring declared `role tyre`); {}",
                         hint(tyre, all.iter().map(|&e| model.elements[e].name.as_str()))
                     )));
                 };

@@ -50,7 +50,7 @@
 //!   acceleration of the comfort DOF (the first `role comfort`, see [`crate::time::metrics::comfort_dof`]); the
 //!   MTVV keeps the last second of weighted samples.
 //! - `max_force`: the largest absolute actuator force.
-//! - `tyre_load.TYRE.STAT` for every spring to a road: `static_load`, `max_dynamic_load`,
+//! - `tyre_load.TYRE.STAT` for every `role tyre` spring: `static_load`, `max_dynamic_load`,
 //!   `rms_dynamic_load` (N; not in [`crate::time::metrics::TyreLoad`], it is `rms_load_ratio` times the static
 //!   load), `max_load_ratio`, `rms_load_ratio`, `min_total_load`, `lift_off_time`.
 //!

@@ -153,7 +153,7 @@ pub struct Metrics {
     pub iso2631: Option<Comfort>,
     /// Largest absolute actuator force, N.
     pub max_force: f64,
-    /// Per tyre (a spring to a road), by element name.
+    /// Per tyre (a spring declared `role tyre`), by element name.
     pub tyre_load: Named<TyreLoad>,
 }
 
@@ -169,7 +169,7 @@ impl Metrics {
         })
     }
 
-    /// The load metrics of tyre `name` (a spring to a road, by element name).
+    /// The load metrics of tyre `name` (a `role tyre` spring, by element name).
     pub fn tyre(&self, name: &str) -> Result<&TyreLoad, UnknownName> {
         self.tyre_load.get(name).ok_or_else(|| {
             UnknownName::new(
