@@ -328,7 +328,7 @@ pub fn run(args: ReportArgs) -> Result<String, CliError> {
         })?;
         let command = match &args.model {
             Some(m) => format!("qov report {m} --paper"),
-            None => "qov report".to_string(),
+            None => format!("qov report {PAPER_MODEL}"),
         };
         return folder.write(&study, command, &bar);
     }
