@@ -111,7 +111,11 @@ pub fn model_study<R: Registry>(
     let mut runs = Vec::new();
     let mut specs = vec![("passive".to_string(), ControllerSpec::passive())];
     if let Some(c) = options.controller {
-        specs.push((plant.law(&c)?.0.name().to_string(), c));
+        let name = plant.law(&c)?.0.name();
+        // A passive "controller" is the passive run itself.
+        if name != "passive" {
+            specs.push((name.to_string(), c));
+        }
     }
     let mut road_text = String::new();
     for (label, spec) in &specs {
