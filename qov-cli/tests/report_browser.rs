@@ -57,7 +57,7 @@ fn report() -> &'static Built {
             std::fs::remove_dir_all(&out).unwrap();
         }
         let run = Command::new(env!("CARGO_BIN_EXE_qov"))
-            .args(["report", MODEL, "--out"])
+            .args(["report", MODEL, "--paper", "--out"])
             .arg(&out)
             .env("SOURCE_DATE_EPOCH", EPOCH)
             .stdin(Stdio::null())
@@ -223,7 +223,7 @@ fn the_page_has_no_markdown_and_its_header_names_version_date_and_parameters() {
     let header = &html[html.find("<header").unwrap()..html.find("</header>").unwrap()];
     let version = format!("qov {}", env!("CARGO_PKG_VERSION"));
     let title = format!("<h1>qov report: {}</h1>", model.name);
-    let command = format!("<code>qov report {MODEL}</code>");
+    let command = format!("<code>qov report {MODEL} --paper</code>");
     for part in [
         title.as_str(),
         version.as_str(),
