@@ -126,7 +126,7 @@ pub enum Quantity {
     Comfort(ComfortStatistic),
     /// The largest absolute actuator force, N.
     MaxForce,
-    /// A tyre-load value of a spring to a road (index into [`Model::elements`]).
+    /// A tyre-load value of a `role tyre` spring (index into [`Model::elements`]).
     Tyre {
         /// The spring.
         element: usize,
@@ -213,15 +213,16 @@ fn output_has_acceleration(measure: &Measure) -> bool {
     }
 }
 
-/// Whether the model has a suspension deflection to measure.
+/// Whether the model has a deflection with a declared travel limit to measure.
 fn has_suspension(model: &Model) -> bool {
-    !model.actuators.is_empty() || model.output_index("suspension_deflection").is_some()
+    !model.roles.travel.is_empty()
 }
 
-/// The DOF of the sprung mass: the body on the first actuator's upper end, else the heaviest body.
+/// The DOF of the sprung mass: the body on the upper end of the first actuator declared
+/// `role suspension`, else the heaviest body.
 fn sprung_dof(model: &Model) -> Option<usize> {
-    if let Some(a) = model.actuators.first()
-        && let Some((j, _)) = a.upper.kinematics.dofs.first()
+    if let Some(&a) = model.roles.suspension.first()
+        && let Some((j, _)) = model.actuators[a].upper.kinematics.dofs.first()
     {
         return model.bodies[model.dofs[*j].body].dofs.first().copied();
     }
@@ -415,7 +416,7 @@ impl Selection {
             "suspension" => {
                 if !has_suspension(model) {
                     return Err(unusable(
-                        "the model has neither an actuator nor a `suspension_deflection` output"
+                        "the model declares no travel limit (`role travel NAME limit = 25 mm`)"
                             .into(),
                     ));
                 }
@@ -452,10 +453,12 @@ impl Selection {
                     .find(|&e| model.elements[e].name == tyre)
                 else {
                     if all.is_empty() {
-                        return Err(unusable("the model has no spring to a road".into()));
+                        return Err(unusable(
+                            "the model declares no tyre (`role tyre SPRING`)".into(),
+                        ));
                     }
                     return Err(unknown(format!(
-                        "`{tyre}` is not a tyre (a spring to a road); {}",
+                        "`{tyre}` is not a tyre (a spring declared `role tyre`); {}",
                         hint(tyre, all.iter().map(|&e| model.elements[e].name.as_str()))
                     )));
                 };

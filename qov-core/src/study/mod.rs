@@ -44,13 +44,13 @@
 //!   so far (a decreasing stack, usually a few entries per oscillation peak; a response creeping
 //!   monotonically towards its final value keeps one entry per sample of the creep).
 //! - `suspension.min`, `.max`, `.peak`, `.range` (max - min): the suspension deflection of
-//!   [`crate::time::metrics::DeflectionMetrics`], over every actuator (upper end minus lower end), or the
-//!   model's `suspension_deflection` output when it has no actuator.
+//!   [`crate::time::metrics::DeflectionMetrics`], over every deflection declared `role travel` (an
+//!   actuator's upper end minus its lower end, or a deflection output).
 //! - `iso2631.a_w`, `.crest_factor`, `.mtvv`, `.vdv`: ISO 2631-1 with the Wk filter run online on the
-//!   acceleration of the comfort DOF (the seat by default, see [`crate::time::metrics::comfort_dof`]); the
+//!   acceleration of the comfort DOF (the first `role comfort`, see [`crate::time::metrics::comfort_dof`]); the
 //!   MTVV keeps the last second of weighted samples.
 //! - `max_force`: the largest absolute actuator force.
-//! - `tyre_load.TYRE.STAT` for every spring to a road: `static_load`, `max_dynamic_load`,
+//! - `tyre_load.TYRE.STAT` for every `role tyre` spring: `static_load`, `max_dynamic_load`,
 //!   `rms_dynamic_load` (N; not in [`crate::time::metrics::TyreLoad`], it is `rms_load_ratio` times the static
 //!   load), `max_load_ratio`, `rms_load_ratio`, `min_total_load`, `lift_off_time`.
 //!
