@@ -419,6 +419,7 @@ damper c  mount -- wheel
 spring k1 chassis -- tip
 inerter b tip -- wheel
 spring kt wheel -- zr
+role tyre kt
 ";
 
 /// `MIXED`'s M, C, K over the coordinates (zs, zu, mount, tip), written by hand.
