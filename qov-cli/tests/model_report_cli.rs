@@ -2,32 +2,13 @@
 
 use std::process::Command;
 
-const SEAT: &str = "\
-model cab_seat \"a seat on a cab floor, a torso on its cushion, a head on the neck\"
-param m_seat  = 20     kg
-param m_torso = 40     kg
-param m_head  = 5      kg
-param k_seat  = 30000  N/m
-param c_seat  = 600    N*s/m
-param k_cush  = 60000  N/m
-param c_cush  = 900    N*s/m
-param k_neck  = 120000 N/m
-param c_neck  = 300    N*s/m
-mass seat  dof = z_seat  mass = m_seat
-mass torso dof = z_torso mass = m_torso
-mass head  dof = z_head  mass = m_head
-road floor \"cab floor\"
-spring k_seat seat  -- floor
-damper c_seat seat  -- floor
-spring k_cush torso -- seat
-damper c_cush torso -- seat
-spring k_neck head  -- torso
-damper c_neck head  -- torso
-actuator fa seat -- floor \"active seat force\"
-output seat_travel = deflection(seat, floor)
-role travel seat_travel limit = 40 mm
-role comfort head
-";
+/// The seat model (tests/models/cab-seat.qov) with its travel limit and comfort point declared.
+fn seat() -> String {
+    format!(
+        "{}role travel seat_travel limit = 40 mm\nrole comfort head\n",
+        include_str!("../../tests/models/cab-seat.qov")
+    )
+}
 
 fn qov(dir: &std::path::Path, args: &[&str]) -> (bool, String, String) {
     let out = Command::new(env!("CARGO_BIN_EXE_qov"))
@@ -45,7 +26,7 @@ fn qov(dir: &std::path::Path, args: &[&str]) -> (bool, String, String) {
 #[test]
 fn a_model_files_report_is_written_in_its_own_names() {
     let dir = tempfile::tempdir().unwrap();
-    std::fs::write(dir.path().join("seat.qov"), SEAT).unwrap();
+    std::fs::write(dir.path().join("seat.qov"), seat()).unwrap();
     let (ok, stdout, stderr) = qov(
         dir.path(),
         &[
@@ -100,7 +81,7 @@ fn a_model_files_report_is_written_in_its_own_names() {
 #[test]
 fn the_model_reports_flags_are_refused_where_they_cannot_apply() {
     let dir = tempfile::tempdir().unwrap();
-    std::fs::write(dir.path().join("seat.qov"), SEAT).unwrap();
+    std::fs::write(dir.path().join("seat.qov"), seat()).unwrap();
     let (ok, _, stderr) = qov(dir.path(), &["report", "--road", "sine", "--out", "rep"]);
     assert!(
         !ok && stderr.contains("--road is a setting of a model's report"),
@@ -122,7 +103,7 @@ fn a_role_on_the_wrong_element_is_a_diagnostic_with_its_place() {
     let dir = tempfile::tempdir().unwrap();
     std::fs::write(
         dir.path().join("seat.qov"),
-        format!("{SEAT}role tyre k_cush\n"),
+        format!("{}role tyre k_cush\n", seat()),
     )
     .unwrap();
     let (ok, _, stderr) = qov(dir.path(), &["report", "seat.qov", "--out", "rep"]);

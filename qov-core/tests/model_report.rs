@@ -7,30 +7,7 @@ use qov_core::study::report::{Block, ModelStudyOptions, Study};
 use qov_core::time::controller_spec::ControllerSpec;
 use qov_core::time::simulate::{Integrator, Options};
 
-const SEAT: &str = "\
-model cab_seat \"a seat on a cab floor, a torso on its cushion, a head on the neck\"
-param m_seat  = 20     kg
-param m_torso = 40     kg
-param m_head  = 5      kg
-param k_seat  = 30000  N/m
-param c_seat  = 600    N*s/m
-param k_cush  = 60000  N/m
-param c_cush  = 900    N*s/m
-param k_neck  = 120000 N/m
-param c_neck  = 300    N*s/m
-mass seat  dof = z_seat  mass = m_seat
-mass torso dof = z_torso mass = m_torso
-mass head  dof = z_head  mass = m_head
-road floor \"cab floor\"
-spring k_seat seat  -- floor
-damper c_seat seat  -- floor
-spring k_cush torso -- seat
-damper c_cush torso -- seat
-spring k_neck head  -- torso
-damper c_neck head  -- torso
-actuator fa seat -- floor \"active seat force\"
-output seat_travel = deflection(seat, floor)
-";
+const SEAT: &str = include_str!("../../tests/models/cab-seat.qov");
 
 const FREQUENCIES: [f64; 4] = [0.5, 3.0, 11.0, 30.0];
 
