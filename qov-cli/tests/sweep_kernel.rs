@@ -158,6 +158,10 @@ damper cs body -- wheel
 spring kt wheel -- zr
 damper ct wheel -- zr
 actuator f body -- wheel
+role tyre kt
+role travel f limit = 25 mm
+role comfort body
+role suspension f
 ";
 
 #[test]
