@@ -1,7 +1,7 @@
 //! `qov report [MODEL] [--out DIR]`: without a model, the paper's whole study in one run, on built-in
 //! defaults; with one, the study of that model in its own names ([`qov::core::study::report::model_study`]:
 //! its time response to `--road`, the criteria of its declared roles, transmissibility, modes, ISO 2631
-//! at its comfort points, and with `--controller` a comparison and a `--gains` study). `--paper` runs
+//! at its comfort points, and with `--controller` a comparison and a `--gain-study`). `--paper` runs
 //! the paper's study on the given model instead.
 //!
 //! Road bump in the time domain (Figure 3), transmissibility (Figure 4), the skyhook gain study, the
