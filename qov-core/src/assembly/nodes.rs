@@ -339,10 +339,10 @@ pub(crate) fn invert_blocks(
             }
         } else {
             // Entries that are quotients themselves (coefficient expressions with a denominator).
-            let det = determinant_of_quotients(&entries);
+            let det = determinant(&entries);
             for (bi, &i) in members.iter().enumerate() {
                 for (bj, &j) in members.iter().enumerate() {
-                    let mut cof = determinant_of_quotients(&minor(bi, bj));
+                    let mut cof = determinant(&minor(bi, bj));
                     if (bi + bj) % 2 == 1 {
                         cof = cof.neg();
                     }
@@ -358,18 +358,55 @@ pub(crate) fn invert_blocks(
     Ok(inverse)
 }
 
+/// What a block's determinant is taken over: polynomials, or quotients of them.
+trait Entry: Clone {
+    fn zero() -> Self;
+    fn one() -> Self;
+    fn is_zero(&self) -> bool;
+    fn add(&self, other: &Self) -> Self;
+    fn sub(&self, other: &Self) -> Self;
+    fn mul(&self, other: &Self) -> Self;
+}
+
+macro_rules! entry {
+    ($t:ty) => {
+        impl Entry for $t {
+            fn zero() -> Self {
+                <$t>::zero()
+            }
+            fn one() -> Self {
+                <$t>::one()
+            }
+            fn is_zero(&self) -> bool {
+                <$t>::is_zero(self)
+            }
+            fn add(&self, other: &Self) -> Self {
+                <$t>::add(self, other)
+            }
+            fn sub(&self, other: &Self) -> Self {
+                <$t>::sub(self, other)
+            }
+            fn mul(&self, other: &Self) -> Self {
+                <$t>::mul(self, other)
+            }
+        }
+    };
+}
+entry!(Poly);
+entry!(SymExpr);
+
 /// Determinant by Laplace expansion along the first row (blocks are small).
-fn determinant(m: &[Vec<Poly>]) -> Poly {
+fn determinant<T: Entry>(m: &[Vec<T>]) -> T {
     match m.len() {
-        0 => Poly::one(),
+        0 => T::one(),
         1 => m[0][0].clone(),
         n => {
-            let mut det = Poly::zero();
+            let mut det = T::zero();
             for c in 0..n {
                 if m[0][c].is_zero() {
                     continue;
                 }
-                let minor: Vec<Vec<Poly>> = m[1..]
+                let minor: Vec<Vec<T>> = m[1..]
                     .iter()
                     .map(|row| {
                         row.iter()
@@ -380,35 +417,6 @@ fn determinant(m: &[Vec<Poly>]) -> Poly {
                     })
                     .collect();
                 let t = m[0][c].mul(&determinant(&minor));
-                det = if c % 2 == 0 { det.add(&t) } else { det.sub(&t) };
-            }
-            det
-        }
-    }
-}
-
-/// [`determinant`] of a matrix of quotients.
-fn determinant_of_quotients(m: &[Vec<SymExpr>]) -> SymExpr {
-    match m.len() {
-        0 => SymExpr::one(),
-        1 => m[0][0].clone(),
-        n => {
-            let mut det = SymExpr::zero();
-            for c in 0..n {
-                if m[0][c].is_zero() {
-                    continue;
-                }
-                let minor: Vec<Vec<SymExpr>> = m[1..]
-                    .iter()
-                    .map(|row| {
-                        row.iter()
-                            .enumerate()
-                            .filter(|(j, _)| *j != c)
-                            .map(|(_, p)| p.clone())
-                            .collect()
-                    })
-                    .collect();
-                let t = m[0][c].mul(&determinant_of_quotients(&minor));
                 det = if c % 2 == 0 { det.add(&t) } else { det.sub(&t) };
             }
             det

@@ -77,6 +77,23 @@ pub struct Parameter {
     pub description: Option<String>,
 }
 
+impl Parameter {
+    /// Every parameter of `plant`'s model at the plant's values, in the model's order.
+    pub(crate) fn all<R: Registry>(plant: &Plant<R>) -> Vec<Parameter> {
+        plant
+            .model()
+            .parameters
+            .iter()
+            .map(|p| Parameter {
+                name: p.name.clone(),
+                value: plant.parameters().get(&p.name).unwrap_or(p.value),
+                unit: p.unit_text.clone(),
+                description: p.description.clone(),
+            })
+            .collect()
+    }
+}
+
 /// One piece of the study, in reading order.
 #[derive(Debug, Clone, PartialEq)]
 pub enum Block {
@@ -190,16 +207,7 @@ pub fn paper_study<R: Registry>(
         blocks: Vec::new(),
         summary: Vec::new(),
         summary_sections: Vec::new(),
-        parameters: model
-            .parameters
-            .iter()
-            .map(|p| Parameter {
-                name: p.name.clone(),
-                value: plant.parameters().get(&p.name).unwrap_or(p.value),
-                unit: p.unit_text.clone(),
-                description: p.description.clone(),
-            })
-            .collect(),
+        parameters: Parameter::all(plant),
         controller: format!(
             "skyhook {csky} Ns/m ({} variant) against passive (the model's own dampers)",
             SkyhookVariant::default().name()

@@ -94,16 +94,7 @@ pub fn model_study<R: Registry>(
         blocks: Vec::new(),
         summary: Vec::new(),
         summary_sections: Vec::new(),
-        parameters: model
-            .parameters
-            .iter()
-            .map(|p| Parameter {
-                name: p.name.clone(),
-                value: plant.parameters().get(&p.name).unwrap_or(p.value),
-                unit: p.unit_text.clone(),
-                description: p.description.clone(),
-            })
-            .collect(),
+        parameters: Parameter::all(plant),
         controller,
     };
 
